@@ -1,0 +1,31 @@
+"""mcaframe: MCA2-style modular controllers in Python.
+
+Modules with four uniform port vectors are wired into groups, compiled into a plan that runs on
+one buffer, scheduled by an executor, gated by coordination nets and recorded to MCAP.
+"""
+
+from mcaframe.errors import (
+    AlgebraicLoopError,
+    MCAFrameError,
+    ModuleError,
+    ParameterError,
+    StructureError,
+)
+from mcaframe.group import Group
+from mcaframe.module import CycleTime, Module
+from mcaframe.parameter import Parameter
+from mcaframe.plan import Partition, Plan
+
+__all__ = [
+    "AlgebraicLoopError",
+    "CycleTime",
+    "Group",
+    "MCAFrameError",
+    "Module",
+    "ModuleError",
+    "Parameter",
+    "ParameterError",
+    "Partition",
+    "Plan",
+    "StructureError",
+]

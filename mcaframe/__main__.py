@@ -1,0 +1,7 @@
+"""`python -m mcaframe` is the same as the `mcaframe` command."""
+
+import sys
+
+from mcaframe.cli import main
+
+sys.exit(main())

@@ -1,0 +1,47 @@
+"""The `mcaframe` command: a thin layer over public functions.
+
+Each file in this package contributes one subcommand through `register(subparsers)`; the
+subcommand stores its handler as `func` (returning the exit code). Adding a command means adding
+a file, never editing a central table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+from mcaframe.errors import MCAFrameError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="mcaframe",
+        description="Compose, run, record, replay and draw MCA2-style controller groups.",
+    )
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda i: i.name):
+        command = importlib.import_module(f"{__name__}.{info.name}")
+        command.register(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except MCAFrameError as error:
+        print(f"mcaframe: error: {error}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("mcaframe: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,35 @@
+"""The project's exception types: every error a user can cause is one of these."""
+
+
+class MCAFrameError(Exception):
+    """Base of every error mcaframe raises on purpose."""
+
+
+class StructureError(MCAFrameError):
+    """A group, edge or export is wired wrongly; raised at build/compile time."""
+
+
+class AlgebraicLoopError(StructureError):
+    """Elements feed back into themselves within one pass without a delay edge."""
+
+
+class ParameterError(MCAFrameError):
+    """A parameter value is refused (wrong type, out of range, unknown name)."""
+
+
+class ModuleError(MCAFrameError):
+    """A module raised inside sense()/control(); carries its full path and the cycle."""
+
+    def __init__(self, path: str, phase: str, cycle: int, cause: BaseException):
+        self.path = path
+        self.phase = phase
+        self.cycle = cycle
+        self.cause = cause
+        super().__init__(
+            f"module '{path}' failed in {phase}() at cycle {cycle}: "
+            f"{type(cause).__name__}: {cause}"
+        )
+
+
+class TargetError(MCAFrameError):
+    """A command-line TARGET could not be resolved to a group."""

@@ -1,0 +1,192 @@
+"""Module: the unit of reuse, with MCA2's four port vectors and two cyclic methods.
+
+`sense()` computes sensor outputs from sensor inputs (data flows up), `control()` computes
+controller outputs from controller inputs (commands flow down). Vectors are plain float64 numpy
+arrays; after compilation they are views into one plan buffer, so modules must write them in
+place (`self.so[:] = ...`, `self.co[i] = ...`) and never rebind them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+
+from mcaframe.errors import ParameterError, StructureError
+from mcaframe.parameter import Parameter
+from mcaframe.ports import VECTORS, ElementIndex, check_element_names
+
+
+class CycleTime:
+    """What a module knows of time, identical under the real-time and the simulated clock."""
+
+    __slots__ = ("now", "dt", "missed", "cycle", "period")
+
+    def __init__(self, period: float = 0.0):
+        self.now = 0.0
+        self.dt = period
+        self.missed = 0
+        self.cycle = 0
+        self.period = period
+
+    def __repr__(self) -> str:
+        return f"CycleTime(now={self.now}, dt={self.dt}, missed={self.missed}, cycle={self.cycle})"
+
+
+class Module:
+    """Base class of every block: override `sense()` and/or `control()`.
+
+    Declare element names on the class (`sensor_inputs = ("x",)`) or pass them per instance to
+    `__init__` (an arm driver's elements come from its joint names). Parameters are `Parameter`
+    class attributes; keyword arguments to `__init__` set their initial values.
+    """
+
+    sensor_inputs: Iterable[str] = ()
+    sensor_outputs: Iterable[str] = ()
+    controller_inputs: Iterable[str] = ()
+    controller_outputs: Iterable[str] = ()
+
+    def __init__(
+        self,
+        name: str,
+        *,
+        sensor_inputs: Iterable[str] | None = None,
+        sensor_outputs: Iterable[str] | None = None,
+        controller_inputs: Iterable[str] | None = None,
+        controller_outputs: Iterable[str] | None = None,
+        **parameter_values: Any,
+    ):
+        if not isinstance(name, str) or not name or "/" in name or not name.isidentifier():
+            raise StructureError(
+                f"module name {name!r} must be a non-empty identifier (no '/'; paths use it)"
+            )
+        self.name = name
+        self.parent = None
+        self.time = CycleTime()
+        self.container: str | None = None
+        self.state = "idle"
+        self.error: BaseException | None = None
+        declared = {
+            "si": sensor_inputs if sensor_inputs is not None else type(self).sensor_inputs,
+            "so": sensor_outputs if sensor_outputs is not None else type(self).sensor_outputs,
+            "ci": controller_inputs if controller_inputs is not None
+            else type(self).controller_inputs,
+            "co": controller_outputs if controller_outputs is not None
+            else type(self).controller_outputs,
+        }
+        self._names: dict[str, tuple[str, ...]] = {}
+        for vector in VECTORS:
+            self._set_vector(vector, declared[vector])
+        self._changed_snapshots: dict[str, np.ndarray] = {}
+        self._parameter_values: dict[str, Any] = {
+            p.name: p.default for p in self.parameter_declarations().values()
+        }
+        for key, value in parameter_values.items():
+            self.set_parameter(key, value)
+
+    # -- vectors -----------------------------------------------------------------------------
+    def _set_vector(self, vector: str, names: Iterable[str]) -> None:
+        names = check_element_names(names, f"{self.name}.{vector}")
+        self._names[vector] = names
+        setattr(self, vector.upper(), ElementIndex(names, f"{self.name}.{vector}"))
+        setattr(self, vector, np.zeros(len(names)))
+
+    def element_names(self, vector: str) -> tuple[str, ...]:
+        """Element names of one of 'si', 'so', 'ci', 'co'."""
+        if vector not in VECTORS:
+            raise StructureError(f"{self.path}: no vector {vector!r} (use si, so, ci or co)")
+        return self._names[vector]
+
+    def named(self, vector: str) -> dict[str, float]:
+        """The vector's current values by element name (for inspection, not for hot loops)."""
+        return dict(zip(self.element_names(vector), getattr(self, vector).tolist(), strict=True))
+
+    def changed(self, vector: str) -> bool:
+        """True if the vector differs from when this module last asked (True the first time).
+
+        Lazy: only modules that ask pay for the comparison, like Finroc's changed flags let a
+        module skip work without the framework comparing every vector every cycle.
+        """
+        current = getattr(self, vector)
+        snapshot = self._changed_snapshots.get(vector)
+        if snapshot is None or snapshot.shape != current.shape:
+            self._changed_snapshots[vector] = current.copy()
+            return True
+        if np.array_equal(snapshot, current):
+            return False
+        np.copyto(snapshot, current)
+        return True
+
+    # -- identity ----------------------------------------------------------------------------
+    @property
+    def path(self) -> str:
+        """Full path from the root group, e.g. 'robot/right_arm/ik'."""
+        if self.parent is None:
+            return self.name
+        return f"{self.parent.path}/{self.name}"
+
+    @property
+    def is_group(self) -> bool:
+        return False
+
+    # -- parameters --------------------------------------------------------------------------
+    @classmethod
+    def parameter_declarations(cls) -> dict[str, Parameter]:
+        found: dict[str, Parameter] = {}
+        for klass in reversed(cls.__mro__):
+            for key, value in vars(klass).items():
+                if isinstance(value, Parameter):
+                    found[key] = value
+        return found
+
+    def set_parameter(self, name: str, value: Any) -> None:
+        """Change a parameter (also while running); refused values raise ParameterError."""
+        declarations = self.parameter_declarations()
+        if name not in declarations:
+            raise ParameterError(
+                f"{self.path}: no parameter {name!r} "
+                f"(known: {', '.join(declarations) or 'none'})"
+            )
+        self._parameter_values[name] = declarations[name].coerce(value, self.path)
+        self.parameters_changed(name)
+
+    def parameters(self) -> dict[str, dict]:
+        """Every parameter with value, default, type, range and doc (JSON-able)."""
+        return {
+            name: declaration.describe(self._parameter_values[name])
+            for name, declaration in self.parameter_declarations().items()
+        }
+
+    # -- cyclic methods and hooks: override what you need --------------------------------------
+    def sense(self) -> None:
+        """Compute sensor outputs from sensor inputs. Runs bottom-up every cycle."""
+
+    def control(self) -> None:
+        """Compute controller outputs from controller inputs. Runs top-down every cycle."""
+
+    def start(self) -> None:
+        """Called once before the first cycle (open devices, spawn helpers)."""
+
+    def stop(self) -> None:
+        """Called once after the last cycle or when the module's group is stopped."""
+
+    def reset(self) -> None:
+        """Return to the initial state (vectors are zeroed by the plan)."""
+
+    def parameters_changed(self, name: str) -> None:
+        """Called after a parameter changed; recompute derived values here."""
+
+    def on_deactivate(self) -> None:
+        """Called when the module's group is gated off; write safe controller outputs here."""
+
+    def safe_state(self) -> None:
+        """Called when the executor escalates overruns: bring hardware to a safe state."""
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.path}>"
+
+
+def overrides(module: Module, method: str) -> bool:
+    """True if `module` defines its own `sense`/`control` (the plan skips empty ones)."""
+    return getattr(type(module), method) is not getattr(Module, method)

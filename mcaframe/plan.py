@@ -1,0 +1,616 @@
+"""The compiled plan: one buffer, resolved element links, an execution order, no loops.
+
+Compiling flattens the hierarchy. Every element of every vector gets a slot in one contiguous
+float64 buffer (each module as [si, so, ci, co], each group's subtree contiguous, depth first),
+so a recorder can write a whole subsystem as one memory range. Edges through group boundaries
+are resolved to the leaf that really produces the value, and each cycle is a flat tuple of
+calls: module methods and vectorised copies, with no per-element Python work.
+
+One cycle of a partition, in this order, and why:
+  1. gates and activation changes are applied (cycle boundary: a group never switches mid-pass);
+  2. hand-over inputs from other containers are fetched (latest complete value, under a lock);
+  3. the sense pass runs bottom-up along sensor edges, so every module sees this cycle's data;
+  4. the control pass runs top-down along control edges, after sensing, so commands are computed
+     from fresh measurements (MCA2 ran Sense then Control for the same reason);
+  5. delay edges and co -> si cross edges are copied: their destinations see the value next cycle;
+  6. outputs read by other containers are published.
+"""
+
+from __future__ import annotations
+
+import heapq
+import logging
+import threading
+from collections import defaultdict
+from functools import partial
+from typing import Any
+
+import numpy as np
+
+from mcaframe.errors import AlgebraicLoopError, ModuleError, StructureError
+from mcaframe.module import CycleTime, Module, overrides
+from mcaframe.ports import VECTORS
+
+log = logging.getLogger("mcaframe.plan")
+
+DEFAULT_CONTAINER = "main"
+_RUN_LENGTH_LIMIT = 2  # above this many contiguous runs, one fancy-index copy is cheaper
+
+
+class Link:
+    """A resolved element connection from the producing slot to a leaf or group input slot."""
+
+    __slots__ = ("src", "dst", "phase", "through")
+
+    def __init__(self, src: int, dst: int, phase: str, through: list):
+        self.src = src
+        self.dst = dst
+        self.phase = phase  # "sense", "control", "end", "handover"
+        self.through = through  # the declared edges on the way, outermost last
+
+
+class Plan:
+    """Immutable description of how a group runs, plus the buffer it runs in."""
+
+    def __init__(self, root: Module, *, strict: bool = False):
+        if not root.is_group:
+            raise StructureError(f"'{root.path}' is a module; compile a Group")
+        self.root = root
+        self.nodes: list[Module] = list(root.walk())
+        self.leaves: list[Module] = [n for n in self.nodes if not n.is_group]
+        self._index_of = {id(n): i for i, n in enumerate(self.nodes)}
+        self._assign_containers()
+        self._layout()
+        self._resolve_links()
+        self._check_unconnected(strict)
+        self._order = {"sense": self._topological("sense"), "control": self._topological("control")}
+        self.errors: list[ModuleError] = []
+        self._version = 0
+        self._requested_active: dict[int, bool] = {}
+        self._failed_units: set[int] = set()
+        self.partitions: dict[str, Partition] = {}
+        for name in self.container_names:
+            self.partitions[name] = Partition(self, name)
+        self._wire_handover()
+        for partition in self.partitions.values():
+            partition.rebuild()
+
+    # -- construction ------------------------------------------------------------------------
+    def _assign_containers(self) -> None:
+        self.container_of: dict[int, str] = {}
+        names: list[str] = []
+        for node in self.nodes:
+            if node.container is not None:
+                name = node.container
+            elif node.parent is not None and node is not self.root:
+                name = self.container_of[id(node.parent)]
+            else:
+                name = DEFAULT_CONTAINER
+            self.container_of[id(node)] = name
+            if not node.is_group and name not in names:
+                names.append(name)
+        self.container_names = names or [DEFAULT_CONTAINER]
+
+    def _layout(self) -> None:
+        self.offsets: dict[int, dict[str, int]] = {}
+        slot_owner: list[tuple[int, str, int]] = []
+        offset = 0
+        for node_index, node in enumerate(self.nodes):
+            starts = {}
+            for vector in VECTORS:
+                starts[vector] = offset
+                count = len(node.element_names(vector))
+                slot_owner.extend((node_index, vector, k) for k in range(count))
+                offset += count
+            self.offsets[id(node)] = starts
+        self.buffer = np.zeros(offset)
+        self._slot_owner = slot_owner
+        for node in self.nodes:
+            for vector in VECTORS:
+                start = self.offsets[id(node)][vector]
+                view = self.buffer[start:start + len(node.element_names(vector))]
+                setattr(node, vector, view)
+            node._changed_snapshots = {}
+
+    def slot(self, module: Module, vector: str, element: int | str) -> int:
+        """Buffer index of one element."""
+        if isinstance(element, str):
+            element = getattr(module, vector.upper())[element]
+        return self.offsets[id(module)][vector] + element
+
+    def describe_slot(self, index: int) -> str:
+        node_index, vector, element = self._slot_owner[index]
+        node = self.nodes[node_index]
+        return f"{node.path}.{vector}.{node.element_names(vector)[element]}"
+
+    def _node_of_slot(self, index: int) -> Module:
+        return self.nodes[self._slot_owner[index][0]]
+
+    def _resolve_links(self) -> None:
+        driver: dict[int, tuple[int, Any]] = {}
+        for node in self.nodes:
+            if not node.is_group:
+                continue
+            for edge in node.edges:
+                for s, d in edge.pairs:
+                    driver[self.slot(edge.dst, edge.dst_vector, d)] = (
+                        self.slot(edge.src, edge.src_vector, s), edge)
+        self.links: list[Link] = []
+        self.unconnected: list[str] = []
+        for node in self.nodes:
+            for vector in VECTORS:
+                for k in range(len(node.element_names(vector))):
+                    dst = self.slot(node, vector, k)
+                    is_leaf_input = not node.is_group and vector in ("si", "ci")
+                    is_group_view = node.is_group and not (node is self.root
+                                                           and vector in ("si", "ci"))
+                    if not (is_leaf_input or is_group_view):
+                        continue
+                    resolved = self._follow(dst, driver)
+                    if resolved is None:
+                        if is_leaf_input:
+                            self.unconnected.append(self.describe_slot(dst))
+                        continue
+                    src, through = resolved
+                    self.links.append(Link(src, dst, self._phase(src, dst, through), through))
+
+    def _follow(self, dst: int, driver) -> tuple[int, list] | None:
+        through = []
+        current = dst
+        for _ in range(len(self._slot_owner) + 1):
+            if current not in driver:
+                node = self._node_of_slot(current)
+                vector = self._slot_owner[current][1]
+                if current != dst and node is self.root and vector in ("si", "ci"):
+                    return current, through
+                return None
+            current, edge = driver[current]
+            through.append(edge)
+            node = self._node_of_slot(current)
+            if not node.is_group:
+                return current, through
+        raise StructureError(f"edge chain into {self.describe_slot(dst)} does not end")
+
+    def _phase(self, src: int, dst: int, through: list) -> str:
+        src_node = self._node_of_slot(src)
+        dst_node = self._node_of_slot(dst)
+        src_vector = self._slot_owner[src][1]
+        dst_vector = self._slot_owner[dst][1]
+        if dst_node.is_group:
+            return "view"
+        if not src_node.is_group and (
+            self.container_of[id(src_node)] != self.container_of[id(dst_node)]
+        ):
+            return "handover"
+        if any(edge.kind == "delay" for edge in through):
+            return "end"
+        if src_vector == "co" and dst_vector == "si":
+            return "end"
+        return "sense" if dst_vector == "si" else "control"
+
+    def _check_unconnected(self, strict: bool) -> None:
+        if not self.unconnected:
+            return
+        listing = ", ".join(self.unconnected)
+        if strict:
+            raise StructureError(f"{self.root.path}: unconnected inputs: {listing}")
+        log.warning("%s: unconnected inputs (kept at 0): %s", self.root.path, listing)
+
+    def _dependencies(self, phase: str) -> dict[int, list[Link]]:
+        """Leaf -> links that must be produced before it runs in this pass."""
+        wanted = ("so", "si") if phase == "sense" else ("co", "ci")
+        deps: dict[int, list[Link]] = defaultdict(list)
+        for link in self.links:
+            if link.phase != phase:
+                continue
+            src_node = self._node_of_slot(link.src)
+            if src_node.is_group:
+                continue
+            if (self._slot_owner[link.src][1], self._slot_owner[link.dst][1]) == wanted:
+                deps[self._index_of[id(self._node_of_slot(link.dst))]].append(link)
+        return deps
+
+    def _topological(self, phase: str) -> list[int]:
+        deps = self._dependencies(phase)
+        successors: dict[int, set[int]] = defaultdict(set)
+        indegree = {self._index_of[id(leaf)]: 0 for leaf in self.leaves}
+        for dst, links in deps.items():
+            for source in {self._index_of[id(self._node_of_slot(lk.src))] for lk in links}:
+                if dst not in successors[source]:
+                    successors[source].add(dst)
+                    indegree[dst] += 1
+        ready = [i for i, d in indegree.items() if d == 0]
+        heapq.heapify(ready)
+        order: list[int] = []
+        level = dict.fromkeys(indegree, 0)
+        while ready:
+            current = heapq.heappop(ready)
+            order.append(current)
+            for nxt in successors[current]:
+                level[nxt] = max(level[nxt], level[current] + 1)
+                indegree[nxt] -= 1
+                if indegree[nxt] == 0:
+                    heapq.heappush(ready, nxt)
+        if len(order) != len(indegree):
+            stuck = [i for i in indegree if i not in set(order)]
+            raise AlgebraicLoopError(self._describe_loop(phase, stuck, deps))
+        setattr(self, f"_{phase}_level", level)
+        return order
+
+    def _describe_loop(self, phase: str, stuck: list[int], deps) -> str:
+        """Find one concrete loop among the stuck leaves and print it element by element."""
+        stuck_set = set(stuck)
+        incoming: dict[int, list[Link]] = {
+            dst: [lk for lk in links
+                  if self._index_of[id(self._node_of_slot(lk.src))] in stuck_set]
+            for dst, links in deps.items() if dst in stuck_set
+        }
+        # Walk backwards from any stuck node until a node repeats: that is a loop.
+        start = min(i for i in stuck if incoming.get(i))
+        seen: dict[int, int] = {}
+        trail: list[Link] = []
+        current = start
+        while current not in seen:
+            seen[current] = len(trail)
+            link = incoming[current][0]
+            trail.append(link)
+            current = self._index_of[id(self._node_of_slot(link.src))]
+        loop = list(reversed(trail[seen[current]:]))
+        hops = []
+        for link in loop:
+            hops.append(f"{self.describe_slot(link.src)} -> {self.describe_slot(link.dst)}")
+        return (
+            f"algebraic loop in the {phase} pass of '{self.root.path}': "
+            + "; then ".join(hops)
+            + ". Each module's outputs depend on its inputs within one pass, so this cannot be "
+            "ordered; break it with Group.delay_edge(...) where a one-cycle delay is acceptable"
+        )
+
+    def _wire_handover(self) -> None:
+        by_pair: dict[tuple[str, str], list[Link]] = defaultdict(list)
+        for link in self.links:
+            if link.phase == "handover":
+                src_part = self.container_of[id(self._node_of_slot(link.src))]
+                dst_part = self.container_of[id(self._node_of_slot(link.dst))]
+                by_pair[(src_part, dst_part)].append(link)
+        self.handovers: list[Handover] = []
+        for (src_part, dst_part), links in by_pair.items():
+            handover = Handover(self.buffer, src_part, dst_part, links)
+            self.handovers.append(handover)
+            self.partitions[src_part].publishers.append(handover.publish)
+            self.partitions[dst_part].fetchers.append(handover.fetch)
+
+    # -- public ------------------------------------------------------------------------------
+    def unit_of(self, module: Module) -> Module:
+        """The top-level child of the root containing `module`: what a failure stops."""
+        node = module
+        while node.parent is not None and node.parent is not self.root:
+            node = node.parent
+        return node
+
+    def find(self, path: str) -> Module:
+        return self.root.find(path)
+
+    def set_active(self, path: str, active: bool) -> None:
+        """Gate a group's control pass on or off, from the next cycle boundary on."""
+        group = self.find(path)
+        if not group.is_group:
+            raise StructureError(f"set_active: '{path}' is a module, not a group")
+        self._requested_active[id(group)] = bool(active)
+        self._version += 1
+
+    def is_active(self, path: str) -> bool:
+        group = self.find(path)
+        return self._requested_active.get(id(group), True)
+
+    def start(self) -> None:
+        for leaf in self.leaves:
+            leaf.start()
+            leaf.state = "running"
+
+    def stop(self) -> None:
+        for leaf in reversed(self.leaves):
+            if leaf.state == "running":
+                _stop_quietly(leaf)
+                leaf.state = "stopped"
+
+    def reset(self) -> None:
+        """Zero all vectors, clear failures and activation overrides, call reset hooks."""
+        self.buffer[:] = 0.0
+        self.errors.clear()
+        self._failed_units.clear()
+        self._requested_active.clear()
+        self._version += 1
+        for leaf in self.leaves:
+            leaf.error = None
+            leaf._changed_snapshots = {}
+            leaf.reset()
+        for partition in self.partitions.values():
+            partition.cycle_count = 0
+            partition.rebuild()
+
+    def cycle(self) -> None:
+        """One cycle of every partition, in declaration order (single-rate convenience)."""
+        for partition in self.partitions.values():
+            partition.cycle()
+
+    def structure(self) -> dict:
+        """Plain JSON-able description: what the renderer, the recorder and the CLI use."""
+        sense_level = getattr(self, "_sense_level", {})
+        control_level = getattr(self, "_control_level", {})
+        modules = []
+        for index, node in enumerate(self.nodes):
+            doc = (node.doc if node.is_group else type(node).__doc__) or ""
+            modules.append({
+                "path": node.path,
+                "name": node.name,
+                "class": f"{type(node).__module__}.{type(node).__qualname__}",
+                "kind": "group" if node.is_group else "module",
+                "parent": node.parent.path if node.parent is not None and node is not self.root
+                else None,
+                "container": self.container_of[id(node)],
+                "doc": doc.strip().splitlines()[0] if doc.strip() else "",
+                "vectors": {v: list(node.element_names(v)) for v in VECTORS},
+                "offsets": dict(self.offsets[id(node)]),
+                "parameters": node.parameters(),
+                "levels": None if node.is_group else {
+                    "sense": sense_level.get(index, 0), "control": control_level.get(index, 0)},
+            })
+        edges = [edge.to_dict() for node in self.nodes if node.is_group for edge in node.edges]
+        gates = [gate.to_dict() for node in self.nodes if node.is_group for gate in node.gates]
+        root_prefix = self.root.path
+        return {
+            "format": "mcaframe.structure/1",
+            "root": root_prefix,
+            "buffer_size": int(self.buffer.size),
+            "modules": modules,
+            "edges": edges,
+            "gates": gates,
+            "order": {phase: [self.nodes[i].path for i in self._order[phase]]
+                      for phase in ("sense", "control")},
+            "containers": {name: [m.path for m in part.modules]
+                           for name, part in self.partitions.items()},
+            "unconnected": list(self.unconnected),
+        }
+
+
+class Handover:
+    """Latest complete value from one container to another; never a torn vector.
+
+    The producer copies its outputs into a staging array at the end of its cycle and the
+    consumer copies them out at the start of its cycle, both under one lock, so a consumer
+    sees either the whole previous publication or the whole new one.
+    """
+
+    def __init__(self, buffer: np.ndarray, src_part: str, dst_part: str, links: list[Link]):
+        self.src_part = src_part
+        self.dst_part = dst_part
+        self._buffer = buffer
+        self._src = np.array([lk.src for lk in links], dtype=np.intp)
+        self._dst = np.array([lk.dst for lk in links], dtype=np.intp)
+        self._staging = np.zeros(len(links))
+        self._lock = threading.Lock()
+        self.publications = 0
+
+    def publish(self) -> None:
+        with self._lock:
+            np.take(self._buffer, self._src, out=self._staging)
+            self.publications += 1
+
+    def fetch(self) -> None:
+        with self._lock:
+            self._buffer[self._dst] = self._staging
+
+
+class Partition:
+    """The part of a plan one thread container runs: its leaves, in pass order."""
+
+    def __init__(self, plan: Plan, name: str):
+        self.plan = plan
+        self.name = name
+        self.time = CycleTime()
+        self.cycle_count = 0
+        self.publishers: list = []
+        self.fetchers: list = []
+        leaf_indices = [plan._index_of[id(leaf)] for leaf in plan.leaves
+                        if plan.container_of[id(leaf)] == name]
+        self._leaf_indices = leaf_indices
+        self.modules: list[Module] = [plan.nodes[i] for i in leaf_indices]
+        self._position = {i: k for k, i in enumerate(leaf_indices)}
+        member = set(leaf_indices)
+        self._sense_order = [i for i in plan._order["sense"] if i in member]
+        self._control_order = [i for i in plan._order["control"] if i in member]
+        for node in plan.nodes:
+            if plan.container_of[id(node)] == name:
+                node.time = self.time
+        self._gates = [
+            (gate.group, plan.slot(gate.source, "co", gate.element))
+            for node in plan.nodes if node.is_group for gate in node.gates
+            if any(plan.container_of[id(leaf)] == name for leaf in _leaves(gate.group))
+        ]
+        self.buffer_ranges = _ranges(
+            (plan.offsets[id(m)]["si"], plan.offsets[id(m)]["si"] + _width(m)) for m in self.modules)
+        self._built_version = -1
+        self._inactive: set[int] = set()
+        self._steps: tuple = ()
+        self._timed_steps: list = []
+
+    @property
+    def step_paths(self) -> list[str]:
+        return [m.path for m in self.modules]
+
+    def rebuild(self) -> None:
+        """Recompute the flat call tuple after an activation change or a failure."""
+        plan = self.plan
+        inactive: set[int] = set()
+        failed: set[int] = set()
+        for index in self._leaf_indices:
+            leaf = plan.nodes[index]
+            node = leaf.parent
+            while node is not None:
+                if plan._requested_active.get(id(node), True) is False:
+                    inactive.add(index)
+                node = node.parent
+            if id(plan.unit_of(leaf)) in plan._failed_units:
+                failed.add(index)
+        for index in sorted(inactive - self._inactive - failed):
+            plan.nodes[index].on_deactivate()
+        self._inactive = inactive
+        links_by_dst: dict[tuple[int, str], list[Link]] = defaultdict(list)
+        views: dict[str, list[Link]] = defaultdict(list)
+        ends: list[Link] = []
+        for link in plan.links:
+            dst_node = plan._node_of_slot(link.dst)
+            if plan.container_of[id(dst_node)] != self.name:
+                continue
+            if link.phase == "view":
+                views["sense" if plan._slot_owner[link.dst][1] in ("si", "so")
+                      else "control"].append(link)
+            elif link.phase == "end":
+                ends.append(link)
+            elif link.phase in ("sense", "control"):
+                links_by_dst[(plan._index_of[id(dst_node)], link.phase)].append(link)
+        timed: list = []
+        for phase, order in (("sense", self._sense_order), ("control", self._control_order)):
+            for index in order:
+                if index in failed:
+                    continue
+                position = self._position[index]
+                for op in _copy_ops(plan.buffer, links_by_dst.get((index, phase), [])):
+                    timed.append((position, op))
+                leaf = plan.nodes[index]
+                if overrides(leaf, phase) and not (phase == "control" and index in inactive):
+                    timed.append((position, getattr(leaf, phase)))
+            timed.extend((-1, op) for op in _copy_ops(plan.buffer, views[phase]))
+        live_ends = [lk for lk in ends
+                     if plan._index_of[id(plan._node_of_slot(lk.dst))] not in failed]
+        timed.extend((-1, op) for op in _copy_ops(plan.buffer, live_ends))
+        timed = [(-1, f) for f in self.fetchers] + timed + [(-1, f) for f in self.publishers]
+        self._timed_steps = timed
+        self._steps = tuple(op for _, op in timed)
+        self._built_version = plan._version
+
+    def _apply_gates(self) -> None:
+        plan = self.plan
+        buffer = plan.buffer
+        for group, slot in self._gates:
+            wanted = bool(buffer[slot] > 0.5)
+            if plan._requested_active.get(id(group), True) is not wanted:
+                plan._requested_active[id(group)] = wanted
+                plan._version += 1
+
+    def cycle(self) -> None:
+        """Run one cycle: see the module docstring for the order of its steps."""
+        if self._gates:
+            self._apply_gates()
+        if self._built_version != self.plan._version:
+            self.rebuild()
+        try:
+            for step in self._steps:
+                step()
+        except Exception as exc:  # noqa: BLE001 - re-raised as ModuleError below
+            self._fail(exc)
+        self.cycle_count += 1
+
+    def cycle_timed(self, ns_out: np.ndarray) -> None:
+        """Same as cycle(), adding each module's nanoseconds (its copies included) to ns_out."""
+        from time import perf_counter_ns
+
+        if self._gates:
+            self._apply_gates()
+        if self._built_version != self.plan._version:
+            self.rebuild()
+        try:
+            for position, step in self._timed_steps:
+                if position < 0:
+                    step()
+                    continue
+                start = perf_counter_ns()
+                step()
+                ns_out[position] += perf_counter_ns() - start
+        except Exception as exc:  # noqa: BLE001
+            self._fail(exc)
+        self.cycle_count += 1
+
+    def _fail(self, exc: Exception) -> None:
+        plan = self.plan
+        module, phase = _failing_module(exc, self.modules)
+        if module is None:
+            raise exc
+        error = ModuleError(module.path, phase, self.cycle_count, exc)
+        module.error = exc
+        unit = plan.unit_of(module)
+        plan._failed_units.add(id(unit))
+        plan._version += 1
+        plan.errors.append(error)
+        log.error("%s; stopping '%s'", error, unit.path)
+        for leaf in _leaves(unit) if unit.is_group else [unit]:
+            if leaf.state == "running":
+                _stop_quietly(leaf)
+                leaf.state = "stopped"
+        module.state = "error"
+        self.cycle_count += 1
+        raise error from exc
+
+
+def _failing_module(exc: BaseException, modules: list[Module]) -> tuple[Module | None, str]:
+    tb = exc.__traceback__
+    members = {id(m) for m in modules}
+    while tb is not None:
+        frame = tb.tb_frame
+        candidate = frame.f_locals.get("self")
+        if isinstance(candidate, Module) and id(candidate) in members:
+            return candidate, frame.f_code.co_name
+        tb = tb.tb_next
+    return None, ""
+
+
+def _stop_quietly(module: Module) -> None:
+    try:
+        module.stop()
+    except Exception:  # noqa: BLE001 - a failing stop hook must not hide the first error
+        log.exception("stop() of '%s' failed", module.path)
+
+
+def _leaves(group: Module):
+    return [n for n in group.walk() if not n.is_group] if group.is_group else [group]
+
+
+def _width(module: Module) -> int:
+    return sum(len(module.element_names(v)) for v in VECTORS)
+
+
+def _ranges(spans) -> list[tuple[int, int]]:
+    merged: list[list[int]] = []
+    for start, stop in sorted(spans):
+        if stop == start:
+            continue
+        if merged and merged[-1][1] == start:
+            merged[-1][1] = stop
+        else:
+            merged.append([start, stop])
+    return [(a, b) for a, b in merged]
+
+
+def _scatter(buffer: np.ndarray, dst: np.ndarray, src: np.ndarray) -> None:
+    buffer[dst] = buffer[src]
+
+
+def _copy_ops(buffer: np.ndarray, links: list[Link]) -> list:
+    """Vectorised copies for a set of links: slice copies for few runs, else one gather."""
+    if not links:
+        return []
+    pairs = sorted((lk.dst, lk.src) for lk in links)
+    runs: list[list[int]] = []  # [dst_start, src_start, length]
+    for dst, src in pairs:
+        if runs and runs[-1][0] + runs[-1][2] == dst and runs[-1][1] + runs[-1][2] == src:
+            runs[-1][2] += 1
+        else:
+            runs.append([dst, src, 1])
+    if len(runs) <= _RUN_LENGTH_LIMIT:
+        return [partial(np.copyto, buffer[d:d + n], buffer[s:s + n]) for d, s, n in runs]
+    dst = np.array([d for d, _ in pairs], dtype=np.intp)
+    src = np.array([s for _, s in pairs], dtype=np.intp)
+    if dst[-1] - dst[0] + 1 == len(dst):
+        return [partial(np.take, buffer, src, None, buffer[dst[0]:dst[-1] + 1], "clip")]
+    return [partial(_scatter, buffer, dst, src)]
