@@ -29,7 +29,9 @@ class Parameter:
     ):
         self.type = type or default.__class__
         if self.type not in _TYPE_NAMES:
-            raise ParameterError(f"parameter type {self.type!r} is not one of float, int, bool, str")
+            raise ParameterError(
+                f"parameter type {self.type!r} is not one of float, int, bool, str"
+            )
         self.range = range
         self.choices = tuple(choices) if choices is not None else None
         self.doc = doc

@@ -428,8 +428,9 @@ class Partition:
             for node in plan.nodes if node.is_group for gate in node.gates
             if any(plan.container_of[id(leaf)] == name for leaf in _leaves(gate.group))
         ]
+        starts = [plan.offsets[id(m)]["si"] for m in self.modules]
         self.buffer_ranges = _ranges(
-            (plan.offsets[id(m)]["si"], plan.offsets[id(m)]["si"] + _width(m)) for m in self.modules)
+            (start, start + _width(m)) for start, m in zip(starts, self.modules, strict=True))
         self._built_version = -1
         self._inactive: set[int] = set()
         self._steps: tuple = ()
