@@ -1,1 +1,25 @@
-"""Package marker; see the files beside it."""
+"""Real-time and simulated execution of a compiled plan: containers, clocks, overrun policies,
+real-time set-up and timing statistics. Start with `Executor`."""
+
+from mcaframe.executor.clock import Clock, Grid, RealClock, SimClock
+from mcaframe.executor.errors import ExecutorError, OverrunEscalation
+from mcaframe.executor.executor import Executor, RunResult
+from mcaframe.executor.overrun import CatchUp, Escalate, SkipToNextSlot
+from mcaframe.executor.realtime import RealtimeConfig
+from mcaframe.executor.stats import VECTOR_FIELDS
+
+__all__ = [
+    "VECTOR_FIELDS",
+    "CatchUp",
+    "Clock",
+    "Escalate",
+    "Executor",
+    "ExecutorError",
+    "Grid",
+    "OverrunEscalation",
+    "RealClock",
+    "RealtimeConfig",
+    "RunResult",
+    "SimClock",
+    "SkipToNextSlot",
+]

@@ -1,0 +1,444 @@
+"""The executor: runs a compiled plan's partitions as containers, each at its own rate.
+
+Real time: one thread per partition, each on its own absolute grid, after the real-time set-up
+(`realtime.py`). Simulated: one loop steps every container in global time order (ties in
+declaration order of `plan.partitions`), as fast as possible and bit-for-bit repeatable.
+
+Hand-over between containers is the kernel's (`mcaframe.plan.Handover`): a producer publishes
+the elements other containers read at the end of each completed cycle, a consumer fetches them
+at the start of its cycle, both under one lock per (producer, consumer) pair. The rule:
+a consumer cycle sees the values of the producer's latest cycle that had *completed* when the
+consumer cycle started, all elements from that same cycle (never a torn vector); zeros before
+the producer's first cycle; a producer cycle that failed publishes nothing. Under the
+simulated clock "completed before" means "started earlier in global time order, or at the same
+instant and declared earlier": data moves at a cycle's start instant, virtual cost only moves
+the container's own timeline.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mcaframe.errors import ModuleError
+from mcaframe.executor.clock import NS_PER_S, Clock, Grid, SimClock, make_clock
+from mcaframe.executor.container import Container
+from mcaframe.executor.errors import ExecutorError, OverrunEscalation
+from mcaframe.executor.overrun import Decision, OverrunPolicy, SkipToNextSlot
+from mcaframe.executor.realtime import (
+    ProcessSetup,
+    RealtimeConfig,
+    apply_thread_setup,
+    summary_line,
+    warnings_for,
+)
+from mcaframe.executor.shutdown import ShutdownSignals
+from mcaframe.executor.stats import VECTOR_FIELDS, ContainerStats, format_table
+
+SLEEP_CHUNK_NS = 50_000_000  # a sleeping container looks at stop requests at least this often
+START_DELAY_NS = 5_000_000  # t0 lies this far after set-up, so every first wake-up is on time
+JOIN_TIMEOUT_S = 5.0
+
+
+def _stderr_line(line: str) -> None:
+    print(f"mcaframe: {line}", file=sys.stderr, flush=True)
+
+
+@dataclass
+class RunResult:
+    """How a run ended. `exit_code`: 0 normal end, 128+signal after a signal, 1 when an error
+    (root failure, escalation to stop, internal error) ended it."""
+
+    reason: str
+    signal: int | None = None
+    failed: bool = False
+    errors: list[ModuleError] = field(default_factory=list)
+
+    @property
+    def exit_code(self) -> int:
+        if self.signal is not None:
+            return 128 + self.signal
+        return 1 if self.failed else 0
+
+
+class Executor:
+    """Run `plan` with `rates` (Hz; one value for every partition or a dict per partition name).
+
+    clock: "sim" (default), "real", or a Clock instance (e.g. RealClock(spin_margin_s=...),
+      SimClock(cost_ns=...)).
+    overrun: an OverrunPolicy for every container, or a dict partition name -> policy.
+    realtime: RealtimeConfig for the real clock (default RealtimeConfig()); ignored by the
+      simulated clock, which needs none.
+    observers: objects with on_cycle(partition, t_intended) called after every cycle of every
+      container (from that container's thread; t_intended in s since t0), close() at the end,
+      and optionally on_start(executor) before the first cycle.
+    log: where report lines go (default: stderr). Real-time threads never write themselves;
+      the main thread forwards their lines, so a slow terminal cannot delay a cycle.
+    """
+
+    def __init__(self, plan, rates: dict[str, float] | float, clock: str | Clock = "sim", *,
+                 overrun: OverrunPolicy | dict[str, OverrunPolicy] | None = None,
+                 realtime: RealtimeConfig | None = None, observers: Iterable = (),
+                 log: Callable[[str], None] | None = None, handle_signals: bool = True,
+                 print_table: bool = True, stats_capacity: int = 1 << 18,
+                 module_sample_every: int = 10):
+        partitions = getattr(plan, "partitions", None)
+        if not partitions:
+            raise ExecutorError(f"{plan!r} has no partitions: pass a compiled Plan")
+        self.plan = plan
+        self.clock = make_clock(clock)
+        self.realtime = realtime if realtime is not None else (
+            RealtimeConfig.off() if self.clock.simulated else RealtimeConfig())
+        self.observers = list(observers)
+        self.log = log or _stderr_line
+        self.handle_signals = handle_signals
+        self.print_table = print_table
+        self._pending: deque[str] = deque()
+        self._stop = threading.Event()
+        self._stop_reason: str | None = None
+        self._failed = False
+        self._signal: int | None = None
+        self._ran = False
+        self._running = False
+        self._thread_failure: BaseException | None = None
+        rate_of = self._rates(partitions, rates)
+        policy_of = self._policies(partitions, overrun)
+        self.containers: dict[str, Container] = {}
+        for index, (name, partition) in enumerate(partitions.items()):
+            grid = Grid(rate_of[name])
+            partition.time.period = grid.period_ns / NS_PER_S
+            stats = ContainerStats(name, rate_of[name], tuple(partition.step_paths),
+                                   capacity=stats_capacity,
+                                   module_sample_every=module_sample_every)
+            self.containers[name] = Container(name, index, partition, grid, policy_of[name],
+                                              stats, self.clock, self._emit)
+
+    # -- configuration -------------------------------------------------------------------------
+    @staticmethod
+    def _rates(partitions, rates) -> dict[str, float]:
+        if isinstance(rates, int | float):
+            return dict.fromkeys(partitions, float(rates))
+        unknown = sorted(set(rates) - set(partitions))
+        missing = [name for name in partitions if name not in rates]
+        if unknown or missing:
+            raise ExecutorError(
+                f"rates must name every container exactly: plan has {list(partitions)}"
+                + (f", unknown {unknown}" if unknown else "")
+                + (f", missing {missing}" if missing else "")
+            )
+        return {name: float(rates[name]) for name in partitions}
+
+    @staticmethod
+    def _policies(partitions, overrun) -> dict[str, OverrunPolicy]:
+        if overrun is None or not isinstance(overrun, dict):
+            policy = overrun or SkipToNextSlot()
+            return dict.fromkeys(partitions, policy)
+        unknown = sorted(set(overrun) - set(partitions))
+        if unknown:
+            raise ExecutorError(f"overrun policies for unknown containers {unknown}; plan has "
+                                f"{list(partitions)}")
+        return {name: overrun.get(name, SkipToNextSlot()) for name in partitions}
+
+    # -- public --------------------------------------------------------------------------------
+    stats_fields = VECTOR_FIELDS
+
+    @property
+    def running(self) -> bool:
+        return self._running
+
+    def stop(self, reason: str = "stop() called") -> None:
+        """Ask every container to stop at its next cycle boundary (any thread, signal-safe)."""
+        if self._stop_reason is None:
+            self._stop_reason = reason
+        self._stop.set()
+
+    def stats_vector(self, container: str) -> np.ndarray:
+        """The container's live statistics vector (element names: `stats_fields`)."""
+        return self._container(container).stats.vector
+
+    def stats(self) -> dict:
+        """Per container and per module timing statistics so far (JSON-able)."""
+        modules: dict[str, dict] = {}
+        for container in self.containers.values():
+            modules.update(container.stats.module_summary())
+        return {
+            "clock": self.clock.describe(),
+            "containers": {name: c.stats.summary() for name, c in self.containers.items()},
+            "modules": modules,
+        }
+
+    def table(self) -> str:
+        s = self.stats()
+        return format_table(s["containers"], s["modules"])
+
+    def run(self, duration: float | None = None, cycles: int | None = None) -> RunResult:
+        """Start the plan, run until `duration` s of clock time or `cycles` slots of the fastest
+        container have passed (whichever first; neither: until stop() or a signal), then run
+        the stop hooks, close the observers and print the statistics table."""
+        if self._ran:
+            raise ExecutorError("an Executor runs once; make a new one for another run")
+        self._ran = True
+        process = ProcessSetup(self.realtime)
+        self._running = True
+        try:
+            with ShutdownSignals(self._on_signal, enabled=self.handle_signals):
+                if not any(leaf.state == "running" for leaf in self.plan.leaves):
+                    self.plan.start()
+                for observer in self.observers:
+                    if hasattr(observer, "on_start"):
+                        observer.on_start(self)
+                if self.clock.simulated:
+                    self._run_simulated(duration, cycles)
+                else:
+                    self._run_real(duration, cycles, process)
+        finally:
+            self._running = False
+            process.undo()
+            self._finish()
+        if self._thread_failure is not None:
+            raise self._thread_failure
+        errors = [e for c in self.containers.values() for e in c.errors]
+        return RunResult(self._stop_reason or "end", self._signal, self._failed, errors)
+
+    # -- shared ----------------------------------------------------------------------------
+    def _container(self, name: str) -> Container:
+        try:
+            return self.containers[name]
+        except KeyError:
+            raise ExecutorError(
+                f"no container '{name}' (containers: {', '.join(self.containers)})") from None
+
+    def _emit(self, line: str) -> None:
+        self._pending.append(line)
+
+    def _flush(self) -> None:
+        while self._pending:
+            self.log(self._pending.popleft())
+
+    def _on_signal(self, signum: int) -> None:
+        self._signal = signum
+        self.stop(f"signal {signum}")
+
+    def _end_ns(self, t0_ns: int, duration: float | None, cycles: int | None) -> int | None:
+        ends = []
+        if duration is not None:
+            ends.append(t0_ns + int(round(duration * NS_PER_S)))
+        if cycles is not None:
+            fastest = max(self.containers.values(), key=lambda c: c.grid.rate_hz)
+            ends.append(fastest.grid.time(int(cycles)))
+        return min(ends) if ends else None
+
+    def _set_t0(self, t0_ns: int) -> None:
+        for container in self.containers.values():
+            container.grid.t0_ns = t0_ns
+            container.stats.t0_ns = t0_ns
+
+    def _after_step(self, container: Container, decision: Decision, errors_before: int) -> None:
+        """Module failures and escalations: reported, and acted on."""
+        for error in container.errors[errors_before:]:
+            self._report_module_error(container, error)
+        if decision.escalate == "stop":
+            container.stats.escalations += 1
+            self._emit(f"error: container '{container.name}': {container.policy.describe()} "
+                       f"triggered at cycle {container.stats.cycles - 1}: stopping the run")
+            self._failed = True
+            self.stop(str(OverrunEscalation(
+                f"container '{container.name}': too many overruns ({container.policy.describe()})"
+            )))
+        elif decision.escalate == "safe_state":
+            container.stats.escalations += 1
+            called = self._safe_state(container)
+            self._emit(f"warning: container '{container.name}': {container.policy.describe()} "
+                       f"triggered at cycle {container.stats.cycles - 1}: safe_state() called on "
+                       f"{', '.join(called) or 'nothing'}")
+
+    def _report_module_error(self, container: Container, error: ModuleError) -> None:
+        plan = self.plan
+        try:
+            unit = plan.unit_of(plan.find(error.path))
+        except Exception:  # noqa: BLE001 - the report must not fail on an odd path
+            unit = None
+        if unit is None or unit is plan.root or self._every_unit_failed():
+            self._emit(f"error: container '{container.name}': {error}; nothing left running: "
+                       "stopping the run")
+            self._failed = True
+            self.stop(f"module error: {error}")
+            return
+        self._emit(f"error: container '{container.name}': {error}; '{unit.path}' stopped, the "
+                   "other groups keep running")
+
+    def _every_unit_failed(self) -> bool:
+        plan = self.plan
+        return all(leaf.state in ("error", "stopped") for leaf in plan.leaves)
+
+    def _safe_state(self, container: Container) -> list[str]:
+        """safe_state() on the container's groups and modules, innermost first, failures
+        reported but never stopping the others."""
+        plan = self.plan
+        targets = [node for node in plan.nodes
+                   if plan.container_of[id(node)] == container.name and node is not plan.root
+                   and node.state != "error"]
+        called = []
+        for node in reversed(targets):
+            try:
+                node.safe_state()
+                called.append(node.path)
+            except Exception as error:  # noqa: BLE001
+                self._emit(f"error: safe_state() of '{node.path}' failed: "
+                           f"{type(error).__name__}: {error}")
+        return called
+
+    def _finish(self) -> None:
+        """Stop hooks, then observers (the recorder closes its file), then the table."""
+        try:
+            self.plan.stop()
+        except Exception as error:  # noqa: BLE001 - observers must still close
+            self._emit(f"error: stop hooks failed: {type(error).__name__}: {error}")
+        for observer in self.observers:
+            close = getattr(observer, "close", None)
+            if close is None:
+                continue
+            try:
+                close()
+            except Exception as error:  # noqa: BLE001
+                self._emit(f"error: observer {type(observer).__name__}.close() failed: "
+                           f"{type(error).__name__}: {error}")
+        if self.print_table and any(c.stats.cycles for c in self.containers.values()):
+            for line in self.table().splitlines():
+                self._emit(line)
+        self._flush()
+
+    # -- simulated ---------------------------------------------------------------------------
+    def _run_simulated(self, duration: float | None, cycles: int | None) -> None:
+        clock = self.clock
+        assert isinstance(clock, SimClock)
+        self._set_t0(0)
+        for container in self.containers.values():
+            clock.use(container.name, 0)
+        end_ns = self._end_ns(0, duration, cycles)
+        self._emit(f"simulated clock: {self._describe_containers()}")
+        self._flush()
+        active = list(self.containers.values())
+        observers = {c.name: list(self.observers) for c in active}
+        cost = clock.cost_ns
+        while active and not self._stop.is_set():
+            best = None
+            best_wake = 0
+            for container in active:
+                wake = max(container.intended_ns(), clock.timeline_ns(container.name))
+                if best is None or wake < best_wake:
+                    best, best_wake = container, wake
+            if end_ns is not None and best.intended_ns() >= end_ns:
+                active.remove(best)
+                continue
+            clock.use(best.name)
+            wake = clock.sleep_until(best.intended_ns())
+            if cost is not None:
+                clock.advance_ns(int(cost(best.name, best.stats.cycles)))
+            errors_before = len(best.errors)
+            decision = best.step(wake, observers[best.name])
+            if decision.escalate or len(best.errors) != errors_before:
+                self._after_step(best, decision, errors_before)
+            if self._pending:
+                self._flush()
+        if self._stop_reason is None:
+            self._stop_reason = "end"
+
+    def _describe_containers(self) -> str:
+        return ", ".join(f"{c.name} {c.grid.rate_hz:g} Hz ({len(c.partition.modules)} modules, "
+                         f"{c.policy.describe()})" for c in self.containers.values())
+
+    # -- real time -----------------------------------------------------------------------------
+    def _run_real(self, duration: float | None, cycles: int | None,
+                  process: ProcessSetup) -> None:
+        process.apply_before_start()
+        ranked = sorted(self.containers.values(), key=lambda c: (-c.grid.rate_hz, c.index))
+        rank_of = {c.name: r for r, c in enumerate(ranked)}
+        ready = {name: threading.Event() for name in self.containers}
+        thread_results: dict[str, list] = {}
+        go = threading.Event()
+        timing: dict[str, int | None] = {"end_ns": None}
+        threads = []
+        for container in self.containers.values():
+            thread = threading.Thread(
+                target=self._thread_main, name=f"mcaframe-{container.name}", daemon=True,
+                args=(container, rank_of[container.name], ready[container.name], go,
+                      thread_results, timing))
+            threads.append(thread)
+            thread.start()
+        for name, event in ready.items():
+            if not event.wait(10.0):
+                self._emit(f"error: container '{name}' did not finish its set-up in 10 s")
+        process.freeze_gc()
+        ordered = {name: thread_results.get(name, []) for name in self.containers}
+        for line in warnings_for(process.results, ordered):
+            self._emit(line)
+        self._emit(summary_line(process.results, ordered))
+        self._emit(f"{self.clock.describe()}: {self._describe_containers()}")
+        self._flush()
+        t0 = self.clock.now_ns() + START_DELAY_NS
+        self._set_t0(t0)
+        timing["end_ns"] = self._end_ns(t0, duration, cycles)
+        go.set()
+        try:
+            while any(t.is_alive() for t in threads):
+                self._stop.wait(0.1)
+                self._flush()
+                if self._stop.is_set():
+                    break
+        finally:
+            self._stop.set()  # also when KeyboardInterrupt or anything else ends the wait
+            deadline = time.monotonic() + JOIN_TIMEOUT_S
+            for thread in threads:
+                thread.join(max(0.0, deadline - time.monotonic()))
+                if thread.is_alive():
+                    self._emit(f"error: {thread.name} did not stop within {JOIN_TIMEOUT_S:g} s "
+                               "(a module blocks); leaving it behind")
+            self._flush()
+        if self._stop_reason is None:
+            self._stop_reason = "end"
+
+    def _thread_main(self, container: Container, rank: int, ready: threading.Event,
+                     go: threading.Event, results: dict, timing: dict) -> None:
+        try:
+            results[container.name] = apply_thread_setup(self.realtime, container.name, rank)
+        finally:
+            ready.set()
+        go.wait()
+        try:
+            self._real_loop(container, timing["end_ns"])
+        except BaseException as error:  # noqa: BLE001 - handed to the main thread
+            self._thread_failure = error
+            self._failed = True
+            self._emit(f"error: container '{container.name}' failed: "
+                       f"{type(error).__name__}: {error}")
+            self.stop(f"internal error in container '{container.name}'")
+
+    def _real_loop(self, container: Container, end_ns: int | None) -> None:
+        clock = self.clock
+        stop = self._stop
+        observers = list(self.observers)
+        errors = container.errors
+        while not stop.is_set():
+            intended = container.intended_ns()
+            if end_ns is not None and intended >= end_ns:
+                break
+            now = clock.now_ns()
+            while intended - now > SLEEP_CHUNK_NS:
+                clock.sleep_until(now + SLEEP_CHUNK_NS)
+                if stop.is_set():
+                    return
+                now = clock.now_ns()
+            wake = clock.sleep_until(intended)
+            if stop.is_set():
+                break
+            errors_before = len(errors)
+            decision = container.step(wake, observers)
+            if decision.escalate or len(errors) != errors_before:
+                self._after_step(container, decision, errors_before)

@@ -1,0 +1,217 @@
+"""Timing statistics per container and per module, cheap enough to keep inside the loop.
+
+Per cycle the loop only writes integers into preallocated rings and a small vector; the
+percentiles are computed when someone asks (`summary()`, `Executor.stats()`, the end table),
+never inside the loop. Rings keep the most recent `capacity` samples for percentiles; counts
+and maxima cover the whole run.
+
+Per-module execution times come from `Partition.cycle_timed(ns_out)` on every k-th cycle only,
+so timing every module costs nothing on the other cycles.
+
+`ContainerStats.vector` is the published form: a float64 vector updated in place each cycle,
+element names in `VECTOR_FIELDS`, so observers (the recorder) can log it like any module
+vector.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+VECTOR_FIELDS = (
+    "cycle",            # cycles executed before the one being observed (+1 once it ended)
+    "t_intended",       # intended wake of the last cycle, s since run start
+    "latency_us",       # wake-up latency of the last cycle (actual wake - intended)
+    "latency_max_us",   # worst wake-up latency so far
+    "exec_us",          # execution time of the last completed cycle (incl. observers)
+    "overruns",         # cycles that ended after their deadline, so far
+    "missed",           # slots dropped by the overrun policy, so far
+    "rate_hz",          # achieved rate so far (executed cycles per second of run time)
+)
+V = {name: i for i, name in enumerate(VECTOR_FIELDS)}
+PERCENTILES = (50.0, 99.0, 99.9)
+
+
+def _percentiles_us(samples_ns: np.ndarray) -> dict[str, float]:
+    if samples_ns.size == 0:
+        return {"p50_us": float("nan"), "p99_us": float("nan"), "p999_us": float("nan"),
+                "max_us": float("nan")}
+    p50, p99, p999 = np.percentile(samples_ns, PERCENTILES) / 1000.0
+    return {"p50_us": float(p50), "p99_us": float(p99), "p999_us": float(p999),
+            "max_us": float(samples_ns.max()) / 1000.0}
+
+
+class _Ring:
+    """Fixed-size int64 sample ring: no allocation while running."""
+
+    def __init__(self, capacity: int, width: int | None = None):
+        shape = (capacity,) if width is None else (capacity, width)
+        self.data = np.zeros(shape, dtype=np.int64)
+        self.capacity = capacity
+        self.count = 0
+
+    def slot(self) -> int:
+        i = self.count % self.capacity
+        self.count += 1
+        return i
+
+    def valid(self) -> np.ndarray:
+        return self.data[: min(self.count, self.capacity)]
+
+
+class ContainerStats:
+    """Everything measured for one container; written only by that container's thread."""
+
+    def __init__(self, name: str, rate_hz: float, module_paths: tuple[str, ...],
+                 capacity: int = 1 << 18, module_sample_every: int = 10,
+                 module_capacity: int = 1 << 14):
+        self.name = name
+        self.rate_hz = rate_hz
+        self.module_paths = tuple(module_paths)
+        self.module_sample_every = max(1, int(module_sample_every))
+        self.latency = _Ring(capacity)
+        self.exec = _Ring(capacity)
+        self.module_ns = _Ring(module_capacity, max(1, len(self.module_paths)))
+        self.module_scratch = np.zeros(max(1, len(self.module_paths)), dtype=np.int64)
+        self.module_max_ns = np.zeros(max(1, len(self.module_paths)), dtype=np.int64)
+        self.cycles = 0
+        self.overruns = 0
+        self.missed = 0
+        self.escalations = 0
+        self.errors = 0
+        self.latency_max_ns = 0
+        self.first_wake_ns: int | None = None
+        self.last_wake_ns: int | None = None
+        self.t0_ns = 0
+        self._wake_ns = 0
+        self.retired_modules: dict[str, dict] = {}
+        self.vector = np.zeros(len(VECTOR_FIELDS), dtype=np.float64)
+
+    def wants_module_sample(self) -> bool:
+        """True on the cycles whose per-module times are sampled (every k-th, starting with 0)."""
+        return self.cycles % self.module_sample_every == 0
+
+    def record_modules(self, ns: np.ndarray) -> None:
+        self.module_ns.data[self.module_ns.slot()] = ns
+        np.maximum(self.module_max_ns, ns, out=self.module_max_ns)
+
+    def scratch_for(self, partition) -> np.ndarray:
+        """ns_out for cycle_timed: one int64 per step path of the partition (re-made if the
+        partition lost steps after a module error)."""
+        paths = tuple(partition.step_paths)
+        if paths != self.module_paths:
+            self._rebind_modules(paths)
+        return self.module_scratch
+
+    def _rebind_modules(self, paths: tuple[str, ...]) -> None:
+        """A removed module keeps its numbers so far; the remaining ones start a new window."""
+        old = self.module_summary() if self.module_ns.count else {}
+        self.retired_modules.update({p: s for p, s in old.items() if p not in paths})
+        self.module_paths = paths
+        width = max(1, len(paths))
+        self.module_ns = _Ring(self.module_ns.capacity, width)
+        self.module_scratch = np.zeros(width, dtype=np.int64)
+        self.module_max_ns = np.zeros(width, dtype=np.int64)
+
+    def record_wake(self, intended_ns: int, wake_ns: int) -> None:
+        """Before the cycle: latency is known, so observers of this cycle already see it."""
+        latency = wake_ns - intended_ns
+        self.latency.data[self.latency.slot()] = latency
+        if latency > self.latency_max_ns:
+            self.latency_max_ns = latency
+        if self.first_wake_ns is None:
+            self.first_wake_ns = wake_ns
+        self.last_wake_ns = wake_ns
+        self._wake_ns = wake_ns
+        v = self.vector
+        v[0] = self.cycles
+        v[1] = (intended_ns - self.t0_ns) / 1e9
+        v[2] = latency / 1000.0
+        v[3] = self.latency_max_ns / 1000.0
+        v[7] = self.achieved_rate_hz()
+
+    def record_end(self, end_ns: int, overrun: bool, missed: int) -> None:
+        """After the cycle and its observers (their time counts: they run in this thread)."""
+        execution = end_ns - self._wake_ns
+        self.exec.data[self.exec.slot()] = execution
+        self.cycles += 1
+        self.overruns += overrun
+        self.missed += missed
+        v = self.vector
+        v[0] = self.cycles
+        v[4] = execution / 1000.0
+        v[5] = self.overruns
+        v[6] = self.missed
+
+    def record_cycle(self, intended_ns: int, wake_ns: int, end_ns: int, overrun: bool,
+                     missed: int) -> None:
+        """Both halves at once (for callers that time a cycle from outside)."""
+        self.record_wake(intended_ns, wake_ns)
+        self.record_end(end_ns, overrun, missed)
+
+    def achieved_rate_hz(self) -> float:
+        """Executed cycles per second between the first and the last wake-up."""
+        if self.cycles < 2 or self.last_wake_ns == self.first_wake_ns:
+            return float("nan")
+        return (self.cycles - 1) * 1e9 / (self.last_wake_ns - self.first_wake_ns)
+
+    def summary(self) -> dict:
+        """Percentiles over the ring window, counts over the run (JSON-able)."""
+        latency = _percentiles_us(self.latency.valid().copy())
+        latency["max_us"] = self.latency_max_ns / 1000.0 if self.cycles else float("nan")
+        execution = _percentiles_us(self.exec.valid().copy())
+        return {
+            "rate_hz": self.rate_hz,
+            "achieved_rate_hz": self.achieved_rate_hz(),
+            "cycles": self.cycles,
+            "overruns": self.overruns,
+            "missed": self.missed,
+            "escalations": self.escalations,
+            "errors": self.errors,
+            "latency": latency,
+            "exec": execution,
+        }
+
+    def module_summary(self) -> dict[str, dict]:
+        """Per module path: p50/p99/max execution time over the sampled cycles (us)."""
+        samples = self.module_ns.valid().copy()
+        result = {}
+        for i, path in enumerate(self.module_paths):
+            column = samples[:, i]
+            if column.size == 0:
+                stats = {"p50_us": float("nan"), "p99_us": float("nan"),
+                         "max_us": float("nan")}
+            else:
+                p50, p99 = np.percentile(column, (50.0, 99.0)) / 1000.0
+                stats = {"p50_us": float(p50), "p99_us": float(p99),
+                         "max_us": float(self.module_max_ns[i]) / 1000.0}
+            stats["container"] = self.name
+            stats["samples"] = int(column.size)
+            result[path] = stats
+        for path, stats in self.retired_modules.items():
+            result.setdefault(path, dict(stats, removed=True))
+        return result
+
+
+def format_table(containers: dict[str, dict], modules: dict[str, dict],
+                 top_modules: int = 10) -> str:
+    """The end-of-run table: containers, then the slowest modules by p99."""
+    lines = [
+        f"{'container':<14}{'rate':>9}{'achieved':>10}{'cycles':>9}{'overruns':>9}"
+        f"{'missed':>8}{'lat p50':>9}{'p99':>8}{'p99.9':>8}{'max':>9}  (us)",
+    ]
+    for name, s in containers.items():
+        lat = s["latency"]
+        lines.append(
+            f"{name:<14}{s['rate_hz']:>9g}{s['achieved_rate_hz']:>10.2f}{s['cycles']:>9}"
+            f"{s['overruns']:>9}{s['missed']:>8}{lat['p50_us']:>9.1f}{lat['p99_us']:>8.1f}"
+            f"{lat['p999_us']:>8.1f}{lat['max_us']:>9.1f}"
+        )
+    ranked = sorted(modules.items(), key=lambda kv: -np.nan_to_num(kv[1]["p99_us"], nan=-1.0))
+    if ranked:
+        lines.append(f"{'module (slowest by p99)':<44}{'p50':>9}{'p99':>9}{'max':>9}  (us)")
+        for path, s in ranked[:top_modules]:
+            lines.append(
+                f"{path[-44:]:<44}{s['p50_us']:>9.2f}{s['p99_us']:>9.2f}{s['max_us']:>9.2f}")
+        if len(ranked) > top_modules:
+            lines.append(f"... {len(ranked) - top_modules} more modules in Executor.stats()")
+    return "\n".join(lines)
