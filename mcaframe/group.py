@@ -199,7 +199,7 @@ class Group(Module):
                  dst_start) -> Edge:
         for module, what in ((src, "source"), (dst, "destination")):
             self._require_child(module, f"{kind} edge {what}")
-        if src is dst:
+        if src is dst and kind != "delay":
             raise StructureError(
                 f"{self.path}: {kind} edge from '{src.path}' to itself; a module feeding itself "
                 "needs a delay edge (or internal state)"

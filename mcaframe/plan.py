@@ -137,6 +137,7 @@ class Plan:
                         self.slot(edge.src, edge.src_vector, s), edge)
         self.links: list[Link] = []
         self.unconnected: list[str] = []
+        self._open_group_inputs: set[int] = set()
         for node in self.nodes:
             for vector in VECTORS:
                 for k in range(len(node.element_names(vector))):
@@ -153,6 +154,7 @@ class Plan:
                         continue
                     src, through = resolved
                     self.links.append(Link(src, dst, self._phase(src, dst, through), through))
+        self.unconnected.extend(self.describe_slot(s) for s in sorted(self._open_group_inputs))
 
     def _follow(self, dst: int, driver) -> tuple[int, list] | None:
         through = []
@@ -161,8 +163,10 @@ class Plan:
             if current not in driver:
                 node = self._node_of_slot(current)
                 vector = self._slot_owner[current][1]
-                if current != dst and node is self.root and vector in ("si", "ci"):
-                    return current, through
+                if current != dst and node.is_group and vector in ("si", "ci"):
+                    if node is not self.root:
+                        self._open_group_inputs.add(current)
+                    return current, through  # an input of the plan, written from outside
                 return None
             current, edge = driver[current]
             through.append(edge)
@@ -194,7 +198,8 @@ class Plan:
         listing = ", ".join(self.unconnected)
         if strict:
             raise StructureError(f"{self.root.path}: unconnected inputs: {listing}")
-        log.warning("%s: unconnected inputs (kept at 0): %s", self.root.path, listing)
+        log.warning("%s: unconnected inputs (0 unless written from outside): %s",
+                    self.root.path, listing)
 
     def _dependencies(self, phase: str) -> dict[int, list[Link]]:
         """Leaf -> links that must be produced before it runs in this pass."""

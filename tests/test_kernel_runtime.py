@@ -1,0 +1,159 @@
+"""Run-time behaviour of a plan: failures, gating, containers, lifecycle hooks."""
+
+import pytest
+from kernel_blocks import Constant, Explodes, Relay, Scale
+
+from mcaframe import Group, Module, ModuleError
+
+
+def _two_subsystems():
+    root = Group("robot")
+    src = root.add(Constant("src", {"x": 1.0}))
+    arm = root.add(Group("arm"))
+    bad = arm.add(Explodes("sensor", at_cycle=2))
+    after = arm.add(Scale("after"))
+    arm.sensor_edge(bad, after)
+    arm.export("si", bad)
+    head = root.add(Group("head"))
+    good = head.add(Scale("good", gain=3.0))
+    head.export("si", good)
+    root.sensor_edge(src, arm)
+    root.sensor_edge(src, head)
+    return root, bad, after, good
+
+
+def test_exception_stops_the_modules_group_and_names_path_and_cycle():
+    root, bad, after, good = _two_subsystems()
+    plan = root.compile()
+    plan.start()
+    plan.cycle()
+    plan.cycle()
+    with pytest.raises(ModuleError) as error:
+        plan.cycle()
+    assert error.value.path == "robot/arm/sensor"
+    assert error.value.cycle == 2
+    assert error.value.phase == "sense"
+    assert "sensor cable cut" in str(error.value)
+    assert bad.state == "error" and bad.stopped
+    assert after.state == "stopped"
+    assert plan.errors and plan.errors[0] is error.value
+    # the rest of the robot keeps running; the failed group stays out
+    good.si[0] = 0.0
+    plan.cycle()
+    assert good.so[0] == 3.0
+    assert bad.calls == 2
+
+
+def test_gate_holds_control_pass_and_switches_at_the_next_cycle():
+    class Switch(Module):
+        controller_outputs = ("arm_active",)
+
+        def __init__(self, name):
+            super().__init__(name)
+            self.on = 0.0
+
+        def control(self):
+            self.co[0] = self.on
+
+    class Deactivated(Relay):
+        def __init__(self, name):
+            super().__init__(name)
+            self.deactivations = 0
+
+        def on_deactivate(self):
+            self.deactivations += 1
+            self.co[0] = -1.0  # declared safe value
+
+    root = Group("robot")
+    switch = root.add(Switch("net"))
+    arm = root.add(Group("arm"))
+    relay = arm.add(Deactivated("relay"))
+    arm.export("ci", relay)
+    root.gate(arm, switch, "arm_active")
+    plan = root.compile()
+    relay.ci[0] = 0.0
+    plan.cycle()  # gate reads 0 at this boundary -> arm inactive from the next cycle
+    plan.cycle()
+    assert relay.deactivations == 1 and relay.co[0] == -1.0
+    arm.ci[0] = 4.0
+    switch.on = 1.0
+    plan.cycle()  # switch writes 1 during this control pass
+    assert relay.co[0] == -1.0  # held: activation takes effect at the next boundary
+    plan.cycle()
+    assert relay.co[0] == 4.0
+    assert plan.structure()["gates"] == [
+        {"group": "robot/arm", "source": "robot/net", "element": "arm_active"}]
+
+
+def test_set_active_by_path():
+    root = Group("robot")
+    arm = root.add(Group("arm"))
+    relay = arm.add(Relay("relay"))
+    arm.export("ci", relay)
+    plan = root.compile()
+    arm.ci[0] = 1.0
+    plan.set_active("robot/arm", False)
+    plan.cycle()
+    assert relay.co[0] == 0.0 and relay.si.size == 0
+    plan.set_active("robot/arm", True)
+    plan.cycle()
+    assert relay.co[0] == 1.0
+
+
+def test_containers_hand_over_latest_complete_value():
+    root = Group("robot")
+    src = root.add(Constant("src", {"a": 1.0, "b": 2.0}), container="fast")
+    slow = root.add(Scale("slow", inputs=("a", "b"), gain=1.0), container="slow")
+    root.sensor_edge(src, slow)
+    plan = root.compile()
+    assert set(plan.partitions) == {"fast", "slow"}
+    fast, slow_part = plan.partitions["fast"], plan.partitions["slow"]
+    slow_part.cycle()
+    assert list(slow.so) == [0.0, 0.0]  # nothing published yet
+    fast.cycle()
+    src._values = [10.0, 20.0]
+    slow_part.cycle()
+    assert list(slow.so) == [1.0, 2.0]  # the last publication, not the module's new state
+    fast.cycle()
+    slow_part.cycle()
+    assert list(slow.so) == [10.0, 20.0]
+    assert plan.structure()["containers"] == {"fast": ["robot/src"], "slow": ["robot/slow"]}
+
+
+def test_lifecycle_hooks_and_reset():
+    events = []
+
+    class Hooked(Scale):
+        def start(self):
+            events.append(("start", self.name))
+
+        def stop(self):
+            events.append(("stop", self.name))
+
+        def reset(self):
+            events.append(("reset", self.name))
+
+    root = Group("robot")
+    root.add(Hooked("a"))
+    root.add(Hooked("b"))
+    plan = root.compile()
+    plan.start()
+    plan.buffer[:] = 3.0
+    plan.reset()
+    assert not plan.buffer.any()
+    plan.stop()
+    assert events == [("start", "a"), ("start", "b"), ("reset", "a"), ("reset", "b"),
+                      ("stop", "b"), ("stop", "a")]
+
+
+def test_cycle_timed_attributes_time_to_each_module():
+    import numpy as np
+
+    root = Group("robot")
+    root.add(Constant("src", {"x": 1.0}))
+    root.add(Scale("a", inputs=("y",)))
+    partition = root.compile().partitions["main"]
+    ns = np.zeros(len(partition.modules))
+    partition.cycle_timed(ns)
+    assert (ns > 0).all()
+    assert partition.step_paths == ["robot/src", "robot/a"]
