@@ -1,0 +1,27 @@
+"""Inline SVG for notebooks: what a Group's `_repr_svg_` returns."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from mcaframe.render.errors import DotNotFoundError
+from mcaframe.render.structure_graph import structure_graph
+from mcaframe.render.writer import run_dot
+
+
+def group_svg(structure: Mapping[str, Any], **options: Any) -> str:
+    """SVG text of a structure dict; options as for `structure_graph` (depth, group, ports...).
+
+    Raises DotNotFoundError when `dot` is missing (use `repr_svg` where None is the right answer).
+    """
+    graph = structure_graph(structure, **options)
+    return run_dot(graph.source, "svg").decode("utf-8")
+
+
+def repr_svg(structure: Mapping[str, Any], **options: Any) -> str | None:
+    """`group_svg`, or None without `dot`: Jupyter then falls back to the text repr."""
+    try:
+        return group_svg(structure, **options)
+    except DotNotFoundError:
+        return None
