@@ -1,0 +1,116 @@
+"""`mcaframe run TARGET`: build a group, run it on the simulated or real-time clock.
+
+With `--scenario NAME` the run is handed to a registered scenario (entry-point group
+`mcaframe.scenarios`), which builds its own world and coordination net and ends with a verdict.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from importlib.metadata import entry_points
+
+from mcaframe.errors import TargetError
+
+SCENARIO_GROUP = "mcaframe.scenarios"
+
+
+def _parse_rates(text: str) -> float | dict[str, float]:
+    """'1000' for every container, or 'main=1000,coord=100' per container."""
+    if "=" not in text:
+        return float(text)
+    rates = {}
+    for item in text.split(","):
+        name, _, value = item.partition("=")
+        rates[name.strip()] = float(value)
+    return rates
+
+
+def run_target(args) -> int:
+    from mcaframe.executor import Executor
+    from mcaframe.targets import resolve_target
+
+    if args.scenario:
+        return _run_scenario(args)
+    group = resolve_target(args.target)
+    plan = group.compile(strict=args.strict)
+    observers = []
+    recorder = None
+    if args.record:
+        from mcaframe.log import Recorder
+
+        recorder = Recorder(args.record, plan, config={
+            "target": args.target, "rate": args.rate, "clock": "sim" if args.sim else "real"})
+        observers.append(recorder)
+    executor = Executor(plan, _parse_rates(args.rate), "sim" if args.sim else "real",
+                        observers=observers, print_table=not args.json)
+    result = executor.run(duration=args.duration, cycles=args.cycles)
+    if args.json:
+        print(json.dumps({
+            "target": args.target,
+            "reason": result.reason,
+            "exit_code": result.exit_code,
+            "errors": [str(error) for error in result.errors],
+            "stats": executor.stats(),
+            "outputs": {vector: group.named(vector) for vector in ("so", "co")},
+        }, indent=2, default=float))
+    else:
+        print(f"{args.target}: {result.reason}")
+        for vector in ("so", "co"):
+            values = group.named(vector)
+            if values:
+                shown = ", ".join(f"{k}={v:.4g}" for k, v in values.items())
+                print(f"  {group.path}.{vector}: {shown}")
+        if recorder is not None:
+            print(f"  recorded to {args.record}")
+    return result.exit_code
+
+
+def _run_scenario(args) -> int:
+    scenarios = {ep.name: ep for ep in entry_points(group=SCENARIO_GROUP)}
+    key = f"{args.target}.{args.scenario}"
+    if key not in scenarios:
+        known = sorted(name.partition(".")[2] for name in scenarios
+                       if name.startswith(f"{args.target}."))
+        raise TargetError(
+            f"TARGET '{args.target}' has no scenario '{args.scenario}' "
+            f"(known: {', '.join(known) or 'none'})"
+        )
+    scenario = scenarios[key].load()
+    verdict = scenario(sim=args.sim, record=args.record, duration=args.duration,
+                       seed=args.seed, quiet=args.json)
+    if args.json:
+        print(json.dumps(verdict, indent=2, default=float))
+    else:
+        print(f"scenario {verdict['scenario']}: {'SUCCESS' if verdict['success'] else 'FAILURE'}"
+              f" in {verdict['duration_s']:.2f} s simulated")
+        for name, value in verdict["metrics"].items():
+            print(f"  {name}: {value}")
+        if verdict.get("reason"):
+            print(f"  reason: {verdict['reason']}")
+        print(f"  firings: {' '.join(verdict['firings'])}")
+    return 0 if verdict["success"] else 1
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("run", help="run a group (TARGET) on an executor")
+    parser.add_argument("target", help="registered name (e.g. example) or package.module:factory")
+    parser.add_argument("--duration", type=float, default=None, help="seconds of run time")
+    parser.add_argument("--cycles", type=int, default=None, help="stop after this many cycles")
+    parser.add_argument("--sim", action="store_true",
+                        help="simulated clock: lockstep, as fast as possible, deterministic")
+    parser.add_argument("--rate", default="1000",
+                        help="Hz for every container, or name=Hz,name=Hz per container")
+    parser.add_argument("--record", metavar="FILE.mcap", help="record all port traffic to MCAP")
+    parser.add_argument("--scenario", help="run a registered scenario of TARGET")
+    parser.add_argument("--seed", type=int, default=1, help="random seed of a scenario")
+    parser.add_argument("--strict", action="store_true", help="unconnected inputs are errors")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.set_defaults(func=_checked)
+
+
+def _checked(args) -> int:
+    if args.duration is None and args.cycles is None and not args.scenario:
+        print("mcaframe run: give --duration S or --cycles N", file=sys.stderr)
+        return 2
+    return run_target(args)
