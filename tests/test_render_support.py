@@ -155,8 +155,8 @@ EDGES = [
 ]
 
 
-@pytest.fixture
-def robot_structure() -> dict:
+def known_structure() -> dict:
+    """The structure dict of `build_robot()`, as the kernel describes it."""
     return build_robot().compile().structure()
 
 
