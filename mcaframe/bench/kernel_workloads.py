@@ -89,12 +89,11 @@ def hand_loop(order: list[tuple[Module, list[Module]]]):
         for k, source in enumerate(sources):
             copies.append((module.si[k * WIDTH:(k + 1) * WIDTH], source.so))
         steps.append((copies, module.sense))
-    copyto = np.copyto
 
     def cycle() -> None:
         for copies, sense in steps:
             for dst, src in copies:
-                copyto(dst, src)
+                dst[:] = src
             sense()
 
     return cycle
