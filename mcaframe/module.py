@@ -42,6 +42,9 @@ class Module:
     class attributes; keyword arguments to `__init__` set their initial values.
     """
 
+    safe_controller_outputs: dict[str, float] = {}
+    """Controller outputs written when the module's group is gated off (others hold)."""
+
     sensor_inputs: Iterable[str] = ()
     sensor_outputs: Iterable[str] = ()
     controller_inputs: Iterable[str] = ()

@@ -459,7 +459,10 @@ class Partition:
             if id(plan.unit_of(leaf)) in plan._failed_units:
                 failed.add(index)
         for index in sorted(inactive - self._inactive - failed):
-            plan.nodes[index].on_deactivate()
+            leaf = plan.nodes[index]
+            for element, value in leaf.safe_controller_outputs.items():
+                leaf.co[leaf.CO[element]] = value
+            leaf.on_deactivate()
         self._inactive = inactive
         links_by_dst: dict[tuple[int, str], list[Link]] = defaultdict(list)
         views: dict[str, list[Link]] = defaultdict(list)

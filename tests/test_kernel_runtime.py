@@ -85,19 +85,27 @@ def test_gate_holds_control_pass_and_switches_at_the_next_cycle():
         {"group": "robot/arm", "source": "robot/net", "element": "arm_active"}]
 
 
-def test_set_active_by_path():
+def test_set_active_by_path_and_declared_safe_outputs():
+    class Brake(Relay):
+        safe_controller_outputs = {"u": -9.0}
+
     root = Group("robot")
     arm = root.add(Group("arm"))
     relay = arm.add(Relay("relay"))
+    brake = arm.add(Brake("brake", inputs=("u",)))
+    arm.export("ci", brake)
     arm.export("ci", relay)
     plan = root.compile()
     arm.ci[0] = 1.0
+    plan.cycle()
+    assert brake.co[0] == 1.0
     plan.set_active("robot/arm", False)
     plan.cycle()
-    assert relay.co[0] == 0.0 and relay.si.size == 0
+    assert relay.co[0] == 1.0 and brake.co[0] == -9.0  # last value held / declared safe value
+    assert not plan.is_active("robot/arm")
     plan.set_active("robot/arm", True)
     plan.cycle()
-    assert relay.co[0] == 1.0
+    assert relay.co[0] == 1.0 and brake.co[0] == 1.0
 
 
 def test_containers_hand_over_latest_complete_value():
