@@ -164,20 +164,25 @@ class SimClock(Clock):
     executor selects the timeline before stepping a container (`use`). Sleeping to a deadline
     jumps the timeline forward. A cycle costs zero virtual time unless something in it calls
     `sleep(seconds)` (a module that models its computation time, or a test provoking overruns)
-    or a `cost_ns(container, cycle)` model is given. That makes overruns and latencies exact and
-    reproducible, which a measured wall-clock cost never is.
+    or a `cost_ns(container, cycle)` model is given. `wake_jitter_ns(container, wake_index)`
+    models the OS waking a sleeper late (it never reorders containers: the executor orders
+    them by intended time). Both make overruns and latencies exact and reproducible, which a
+    measured wall-clock cost never is.
     """
 
     simulated = True
 
-    def __init__(self, cost_ns=None):
+    def __init__(self, cost_ns=None, wake_jitter_ns=None):
         self._timelines: dict[str, int] = {}
+        self._wakes: dict[str, int] = {}
         self._current: str | None = None
         self.cost_ns = cost_ns
+        self.wake_jitter_ns = wake_jitter_ns
 
     def use(self, container: str, start_ns: int = 0) -> None:
         """Make `container` the timeline later calls act on (created at start_ns)."""
         self._timelines.setdefault(container, start_ns)
+        self._wakes.setdefault(container, 0)
         self._current = container
 
     def timeline_ns(self, container: str) -> int:
@@ -193,8 +198,12 @@ class SimClock(Clock):
 
     def sleep_until(self, deadline_ns: int) -> int:
         name = self._name()
-        if deadline_ns > self._timelines[name]:
-            self._timelines[name] = deadline_ns
+        if deadline_ns >= self._timelines[name]:  # on time (not late): a real wake-up
+            jitter = 0
+            if self.wake_jitter_ns is not None:
+                jitter = int(self.wake_jitter_ns(name, self._wakes[name]))
+                self._wakes[name] += 1
+            self._timelines[name] = deadline_ns + max(0, jitter)
         return self._timelines[name]
 
     def sleep(self, seconds: float) -> None:

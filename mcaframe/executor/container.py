@@ -91,7 +91,7 @@ class Container:
             observers.remove(observer)
         self.emit(
             f"warning: container '{self.name}': observer {type(observer).__name__} failed in "
-            f"on_cycle at cycle {self.stats.cycles - 1}: {type(error).__name__}: {error}; "
+            f"on_cycle at cycle {self.partition.time.cycle}: {type(error).__name__}: {error}; "
             "it gets no more cycles from this container"
         )
 
@@ -104,7 +104,7 @@ class Container:
             return
         self._warned_at_ns = end_ns
         self.emit(
-            f"warning: container '{self.name}' overran: cycle {self.stats.cycles - 1} ended "
+            f"warning: container '{self.name}' overran: cycle {self.partition.time.cycle} ended "
             f"{decision.late_by_ns / 1000:.1f} us after its deadline ({self.policy.describe()}); "
             f"{self._overruns_since_warning} overrun(s), {self._missed_since_warning} missed "
             f"slot(s) since the last warning, {self.stats.overruns} overrun(s) in total"

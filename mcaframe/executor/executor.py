@@ -186,8 +186,9 @@ class Executor:
         self._ran = True
         process = ProcessSetup(self.realtime)
         self._running = True
-        try:
-            with ShutdownSignals(self._on_signal, enabled=self.handle_signals):
+        # the handlers stay installed through the stop hooks: a second signal still exits
+        with ShutdownSignals(self._on_signal, enabled=self.handle_signals):
+            try:
                 if not any(leaf.state == "running" for leaf in self.plan.leaves):
                     self.plan.start()
                 for observer in self.observers:
@@ -197,10 +198,10 @@ class Executor:
                     self._run_simulated(duration, cycles)
                 else:
                     self._run_real(duration, cycles, process)
-        finally:
-            self._running = False
-            process.undo()
-            self._finish()
+            finally:
+                self._running = False
+                process.undo()
+                self._finish()
         if self._thread_failure is not None:
             raise self._thread_failure
         errors = [e for c in self.containers.values() for e in c.errors]
@@ -246,7 +247,7 @@ class Executor:
         if decision.escalate == "stop":
             container.stats.escalations += 1
             self._emit(f"error: container '{container.name}': {container.policy.describe()} "
-                       f"triggered at cycle {container.stats.cycles - 1}: stopping the run")
+                       f"triggered at cycle {container.partition.time.cycle}: stopping the run")
             self._failed = True
             self.stop(str(OverrunEscalation(
                 f"container '{container.name}': too many overruns ({container.policy.describe()})"
@@ -255,8 +256,8 @@ class Executor:
             container.stats.escalations += 1
             called = self._safe_state(container)
             self._emit(f"warning: container '{container.name}': {container.policy.describe()} "
-                       f"triggered at cycle {container.stats.cycles - 1}: safe_state() called on "
-                       f"{', '.join(called) or 'nothing'}")
+                       f"triggered at cycle {container.partition.time.cycle}: safe_state() "
+                       f"called on {', '.join(called) or 'nothing'}")
 
     def _report_module_error(self, container: Container, error: ModuleError) -> None:
         plan = self.plan

@@ -83,6 +83,7 @@ class ContainerStats:
         self.last_wake_ns: int | None = None
         self.t0_ns = 0
         self._wake_ns = 0
+        self.wakes = 0
         self.retired_modules: dict[str, dict] = {}
         self.vector = np.zeros(len(VECTOR_FIELDS), dtype=np.float64)
 
@@ -122,6 +123,7 @@ class ContainerStats:
             self.first_wake_ns = wake_ns
         self.last_wake_ns = wake_ns
         self._wake_ns = wake_ns
+        self.wakes += 1
         v = self.vector
         v[0] = self.cycles
         v[1] = (intended_ns - self.t0_ns) / 1e9
@@ -150,9 +152,9 @@ class ContainerStats:
 
     def achieved_rate_hz(self) -> float:
         """Executed cycles per second between the first and the last wake-up."""
-        if self.cycles < 2 or self.last_wake_ns == self.first_wake_ns:
+        if self.wakes < 2 or self.last_wake_ns == self.first_wake_ns:
             return float("nan")
-        return (self.cycles - 1) * 1e9 / (self.last_wake_ns - self.first_wake_ns)
+        return (self.wakes - 1) * 1e9 / (self.last_wake_ns - self.first_wake_ns)
 
     def summary(self) -> dict:
         """Percentiles over the ring window, counts over the run (JSON-able)."""

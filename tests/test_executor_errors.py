@@ -1,0 +1,113 @@
+"""Module failures, observers and the run's end: reported with path and cycle, others go on."""
+
+from mcaframe import Group, Module
+from mcaframe.executor import Executor
+
+
+class Count(Module):
+    sensor_outputs = ("n",)
+
+    def __init__(self, name, fail_at=None):
+        super().__init__(name)
+        self.fail_at = fail_at
+        self.cycles = 0
+        self.stopped = 0
+
+    def sense(self):
+        if self.time.cycle == self.fail_at:
+            raise RuntimeError("encoder lost")
+        self.cycles += 1
+
+    def stop(self):
+        self.stopped += 1
+
+
+def two_arms(fail_left_at=None, fail_right_at=None):
+    root = Group("robot")
+    left = root.add(Group("left"))
+    a = left.add(Count("a", fail_left_at))
+    right = root.add(Group("right"))
+    b = right.add(Count("b", fail_right_at))
+    return root.compile(), a, b
+
+
+def test_failed_group_is_reported_and_the_others_keep_running():
+    plan, a, b = two_arms(fail_left_at=5)
+    lines = []
+    result = Executor(plan, 100.0, log=lines.append).run(cycles=20)
+    # b runs every cycle but the failing one: the kernel cuts that cycle short for the whole
+    # partition (steps after the failing module are skipped once)
+    assert a.cycles == 5 and b.cycles in (19, 20)
+    assert a.stopped == 1 and b.stopped == 1  # a at failure, b at the end of the run
+    assert [(e.path, e.phase, e.cycle) for e in result.errors] == [("robot/left/a", "sense", 5)]
+    assert not result.failed and result.exit_code == 0
+    report = [line for line in lines if line.startswith("error:")]
+    assert len(report) == 1
+    assert "module 'robot/left/a' failed in sense() at cycle 5" in report[0]
+    assert "'robot/left' stopped, the other groups keep running" in report[0]
+
+
+def test_run_stops_when_nothing_is_left_running():
+    plan, a, b = two_arms(fail_left_at=3, fail_right_at=6)
+    lines = []
+    result = Executor(plan, 100.0, log=lines.append).run(cycles=50)
+    assert b.cycles in (5, 6)  # cycles 0..5, minus cycle 3 if the kernel cut it short
+    assert result.failed and result.exit_code == 1
+    assert "robot/right/b" in result.reason
+    assert any("nothing left running: stopping the run" in line for line in lines)
+
+
+def test_observers_see_every_cycle_and_are_closed_after_stop_hooks():
+    plan, a, b = two_arms()
+    events = []
+
+    class Observer:
+        def on_cycle(self, partition, t_intended):
+            events.append(("cycle", partition.name, round(t_intended, 9)))
+
+        def close(self):
+            events.append(("close", a.stopped, b.stopped))
+
+    Executor(plan, 50.0, observers=[Observer()], log=lambda line: None).run(cycles=3)
+    assert events == [("cycle", "main", 0.0), ("cycle", "main", 0.02), ("cycle", "main", 0.04),
+                      ("close", 1, 1)]
+
+
+def test_failing_observer_is_dropped_with_a_warning():
+    plan, a, b = two_arms()
+
+    class Broken:
+        calls = 0
+
+        def on_cycle(self, partition, t_intended):
+            Broken.calls += 1
+            raise OSError("disk full")
+
+    lines = []
+    Executor(plan, 50.0, observers=[Broken()], log=lines.append).run(cycles=5)
+    assert Broken.calls == 1 and a.cycles == 5
+    assert any("observer Broken failed in on_cycle at cycle 0: OSError: disk full" in line
+               for line in lines)
+
+
+def test_stop_from_inside_a_cycle_ends_at_the_boundary():
+    root = Group("robot")
+    executor = None
+
+    class Stopper(Module):
+        sensor_outputs = ("x",)
+
+        def sense(self):
+            if self.time.cycle == 4:
+                executor.stop("enough")
+
+    root.add(Stopper("s"))
+    seen = []
+
+    class Observer:
+        def on_cycle(self, partition, t_intended):
+            seen.append(partition.time.cycle)
+
+    executor = Executor(root.compile(), 10.0, observers=[Observer()], log=lambda line: None)
+    result = executor.run()
+    assert seen == [0, 1, 2, 3, 4] and result.reason == "enough" and result.exit_code == 0
