@@ -69,10 +69,19 @@ class Tracker(Module):
 
 
 class Coordinator(Module):
-    """Top of the graph: switches groups on and off."""
+    """Top of the graph: switches groups on and off (head at once, the arm from cycle 2 on)."""
 
     sensor_inputs = ("arm_done", "person_seen")
     controller_outputs = ("arm_active", "head_active")
+    ARM_FROM_CYCLE = 2
+
+    def start(self):
+        self.cycles = 0
+
+    def control(self):
+        self.co[self.CO.head_active] = 1.0
+        self.co[self.CO.arm_active] = 1.0 if self.cycles >= self.ARM_FROM_CYCLE else 0.0
+        self.cycles += 1
 
 
 def build_robot() -> Group:

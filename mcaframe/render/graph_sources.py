@@ -6,7 +6,7 @@ the net marking, so the drawing cannot depend on which one it came from.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -14,6 +14,7 @@ from typing import Any
 import graphviz
 
 from mcaframe.render.errors import RenderError
+from mcaframe.render.log_state import log_state
 
 LOG_SUFFIXES = (".mcap",)
 
@@ -25,19 +26,22 @@ class GraphSource:
     name: str
     structure: Mapping[str, Any]
     inactive: frozenset[str] = frozenset()
-    nets: list[tuple[Any, Any]] = field(default_factory=list)  # (Net, Marking or None)
     origin: str = ""
+    # (Net, Marking or None) pairs, loaded only when a net is drawn: a log's PNML is not parsed
+    # (and need not be parseable) to draw its structure
+    load_nets: Callable[[], list[tuple[Any, Any]]] = field(default=lambda: [])
 
     def net_graph(self) -> graphviz.Digraph:
         """The coordination net(s) with marking, drawn by mcaframe.petri.render."""
-        if not self.nets:
+        nets = self.load_nets()
+        if not nets:
             raise RenderError(f"{self.origin or self.name}: no coordination net to draw")
         draw_net = _petri_draw_net()
-        if len(self.nets) == 1:
-            net, marking = self.nets[0]
+        if len(nets) == 1:
+            net, marking = nets[0]
             return draw_net(net, marking)
         combined = graphviz.Digraph(name=f"{self.name}_nets", graph_attr={"compound": "true"})
-        for number, (net, marking) in enumerate(self.nets):
+        for number, (net, marking) in enumerate(nets):
             single = draw_net(net, marking)
             with combined.subgraph(name=f"cluster_net{number}") as cluster:
                 cluster.attr(label=getattr(net, "name", f"net {number}"))
@@ -66,7 +70,7 @@ def source_from_group(group: Any, *, origin: str = "") -> GraphSource:
     return GraphSource(
         name=structure["root"],
         structure=structure,
-        nets=_nets_of(group),
+        load_nets=lambda: _nets_of(group),
         origin=origin or structure["root"],
     )
 
@@ -96,25 +100,39 @@ def _nets_of(group: Any) -> list[tuple[Any, Any]]:
 def _from_log(path: Path, at: float | None) -> GraphSource:
     if not path.is_file():
         raise RenderError(f"no such log file: {path}")
-    import mcaframe.log as log
+    from mcaframe.log import open_log
 
-    if not hasattr(log, "read_structure"):
-        raise RenderError(
-            f"{path}: this installation cannot read logs (mcaframe.log.read_structure is missing)"
-        )
-    structure = log.read_structure(path)
-    source = GraphSource(name=structure["root"], structure=structure, origin=str(path))
-    state = _log_state(log, path, at)
-    source.inactive = state.get("inactive", frozenset())
-    source.nets = state.get("nets", [])
+    with open_log(str(path), warn=False) as log:
+        structure = log.structure
+        source = GraphSource(name=structure["root"], structure=structure, origin=str(path))
+        markings: dict[str, Any] = {}
+        if at is not None:
+            state = log_state(log, structure, at)
+            source.inactive = state.inactive
+            markings = state.markings
+        pnml = log.net_pnml
+    if pnml:
+        source.load_nets = lambda: _nets_from_pnml(pnml, markings, origin=str(path))
     return source
 
 
-def _log_state(log: Any, path: Path, at: float | None) -> dict[str, Any]:
-    """Inactive groups and net marking from the log at `at` seconds (none asked: nothing)."""
-    if at is None:
-        return {}
-    raise RenderError(f"{path}: --at is not supported by this installation's log reader")
+def _nets_from_pnml(pnml: str, markings: Mapping[str, Any], origin: str) -> list[tuple[Any, Any]]:
+    """The net stored in a log, with the marking logged for it (if --at asked for one)."""
+    try:
+        from mcaframe.petri.pnml import read_pnml
+    except ImportError:
+        raise RenderError(
+            f"{origin}: the log holds a net (PNML) but this installation cannot read PNML "
+            "(mcaframe.petri.pnml.read_pnml is missing)"
+        ) from None
+    net = read_pnml(pnml)
+    if not markings:
+        return [(net, None)]
+    if len(markings) > 1:
+        raise RenderError(f"{origin}: markings of several nets logged ({', '.join(markings)}); "
+                          "the log stores one net")
+    (logged,) = markings.values()
+    return [(net, net.marking(logged))]
 
 
 def _petri_draw_net():

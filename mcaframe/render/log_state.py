@@ -1,0 +1,85 @@
+"""The run state a log implies at a moment: which groups were switched off, the net marking.
+
+Group activity is not stored separately because it does not need to be: a gated group runs its
+control pass iff `source.co[element] > 0.5` (the gate in the structure), and that element is
+recorded every cycle like every other. So activity at T is read from the last recorded value of
+each gate's source element at or before T: the value that decided the next cycle. Activation set
+by hand with `plan.set_active` is not in the log and cannot be shown.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from mcaframe.render.errors import RenderError
+
+GATE_THRESHOLD = 0.5
+RECENT_S = 1.0  # read this much log before T first, not the whole log
+
+
+@dataclass
+class LogState:
+    time: float  # seconds from the log's first message
+    inactive: frozenset[str] = frozenset()
+    markings: dict[str, Any] = field(default_factory=dict)  # net path -> marking as logged
+
+
+def log_state(log: Any, structure: Mapping[str, Any], at: float) -> LogState:
+    """Inactive groups and net markings in the open log `log` at `at` s from its start."""
+    if at < 0:
+        raise RenderError(f"--at must be >= 0 s, got {at:g}")
+    start = log.start_ns / 1e9
+    duration = log.duration_s
+    if at > duration + 1e-9:
+        raise RenderError(f"{log.path}: --at {at:g} s is past the end of the log ({duration:g} s)")
+    t = start + at
+    state = LogState(time=at)
+    inactive = set()
+    for gate in structure.get("gates", []):
+        value = _element_at(log, structure, gate["source"], "co", gate["element"], t)
+        if value is not None and not value > GATE_THRESHOLD:
+            inactive.add(gate["group"])
+    state.inactive = frozenset(inactive)
+    for topic in sorted(log.topics):
+        if topic.endswith("/marking") and log.topics[topic].kind == "json":
+            entries = log.read_json(topic, end=t)
+            if entries:
+                state.markings[topic.strip("/").removesuffix("/marking")] = entries[-1][1].get(
+                    "marking"
+                )
+    return state
+
+
+def _element_at(
+    log: Any, structure: Mapping[str, Any], path: str, vector: str, element: str, t: float
+) -> float | None:
+    """Last recorded value of one element at or before log time t (None: not recorded yet)."""
+    slot = _buffer_slot(structure, path, vector, element)
+    from mcaframe.log.schema import topic_layouts
+
+    granularity = log.recording.get("granularity", "module")
+    for layout in topic_layouts(dict(structure), granularity):
+        if layout.topic not in log.topics:
+            continue
+        positions = (layout.indices == slot).nonzero()[0]
+        if positions.size == 0:
+            continue
+        data = log.read(layout.topic, start=max(0.0, t - RECENT_S), end=t)
+        if len(data) == 0:  # a slow topic: look further back
+            data = log.read(layout.topic, end=t)
+        if len(data) == 0:
+            return None
+        return float(data.values[-1, int(positions[0])])
+    return None
+
+
+def _buffer_slot(structure: Mapping[str, Any], path: str, vector: str, element: str) -> int:
+    for module in structure["modules"]:
+        if module["path"] == path:
+            names = module["vectors"][vector]
+            if element not in names:
+                break
+            return int(module["offsets"][vector]) + names.index(element)
+    raise RenderError(f"log structure has no element {path}.{vector}[{element}]")
