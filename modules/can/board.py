@@ -1,0 +1,369 @@
+"""Simulated joint controller boards: the embedded default when no CAN hardware is attached.
+
+A `SimulatedBoard` is one node's firmware: it answers each SETPOINT at once with the joint's
+STATE, watches the PC heartbeat while armed, runs its joints' loops every tick and reports
+latched faults in BOARD_STATUS frames. `SimulatedBoards` puts several boards on one python-can
+connection (like boards behind one bus segment; one connection keeps the virtual bus's per-
+receiver copy cost low) and drives them either
+
+* in simulated time: `boards.advance(dt)` handles every pending frame, then integrates `dt` in
+  ticks of `period`; deterministic, so tests and simulated runs are repeatable; or
+* in real time: `boards.start(rate_hz)` runs the same firmware in a thread that wakes on every
+  frame and ticks at `rate_hz` (1 kHz by default); `boards.stop()` ends it.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Sequence
+
+import can
+
+from . import protocol as p
+from .frames import new_frame
+from .joint_model import JointModel
+from .spec import JointSpec, check_layout
+
+SendFrame = Callable[[int, bytes], None]
+
+
+class SimulatedBoard:
+    """One controller board (CAN node) serving a few joints."""
+
+    def __init__(
+        self,
+        node: int,
+        joints: Sequence[JointSpec],
+        send: SendFrame,
+        *,
+        heartbeat_timeout: float = 0.05,
+        boot_time: float = 0.02,
+        status_period: float = 0.1,
+        now: float = 0.0,
+    ):
+        p.check_node(node)
+        self.node = node
+        self.joints = {spec.address: JointModel(spec) for spec in joints}
+        self.heartbeat_timeout = heartbeat_timeout
+        self.boot_time = boot_time
+        self.status_period = status_period
+        self.armed = False
+        self.silent = False  # a hung board: hears nothing, says nothing
+        self.booting_until: float | None = None
+        self.booted_at = now
+        self.last_heartbeat = now
+        self.last_status = now
+        self.last_error = 0
+        self.last_error_joint = 0
+        self.status_counter = 0
+        self.resets = 0
+        self.bad_frames = 0  # frames addressed to this board that it could not use
+        self._send = send
+        self.send_status(now)
+
+    # ---- frames in ----
+    def handle(self, arbitration_id: int, data: bytes | bytearray, now: float) -> None:
+        if self.silent or self.booting_until is not None:
+            return
+        if arbitration_id == p.HEARTBEAT_ID:
+            self.last_heartbeat = now
+            return
+        if arbitration_id == p.COMMAND_ID:
+            self._command(data, now)
+            return
+        joint = self.joints.get(arbitration_id - p.SETPOINT_BASE)
+        if joint is None:
+            return
+        try:
+            position, velocity, seq, enable = p.decode_setpoint(data)
+        except p.ProtocolError:
+            self.bad_frames += 1
+            return
+        joint.setpoint = position
+        joint.velocity_ff = velocity
+        joint.follow = self.armed and enable and joint.fault == p.JointStatus.OK
+        self._send(
+            p.STATE_BASE + joint.spec.address,
+            p.encode_state(joint.position, joint.velocity, joint.current, joint.status, seq),
+        )
+
+    def _command(self, data: bytes | bytearray, now: float) -> None:
+        try:
+            command, node = p.decode_command(data)
+        except p.ProtocolError:
+            self.bad_frames += 1
+            return
+        if node not in (0, self.node):
+            return
+        if command == p.Command.ENABLE:
+            for joint in self.joints.values():
+                joint.clear()
+            self.armed = True
+            self.last_heartbeat = now
+            self.last_error = self.last_error_joint = 0
+            self.send_status(now)
+        elif command == p.Command.DISABLE:
+            self.armed = False
+            for joint in self.joints.values():
+                joint.follow = False
+            self.send_status(now)
+        elif command == p.Command.RESET:
+            self.reset(now)
+        else:
+            self.bad_frames += 1
+
+    # ---- time ----
+    def tick(self, now: float, h: float) -> None:
+        """One firmware loop iteration ending at `now`, integrating `h` seconds."""
+        if self.silent:
+            return
+        if self.booting_until is not None:
+            if now >= self.booting_until:
+                self.booting_until = None
+                self.booted_at = now
+                self.send_status(now, state=p.BoardState.BOOT)
+            return
+        if self.armed and now - self.last_heartbeat > self.heartbeat_timeout:
+            self.armed = False
+            for joint in self.joints.values():
+                joint.latch(p.JointStatus.HEARTBEAT_LOST)
+            first = next(iter(self.joints))
+            self._record_fault(p.JointStatus.HEARTBEAT_LOST, first, now)
+        for address, joint in self.joints.items():
+            fault = joint.step(h)
+            if fault is not None:
+                self._record_fault(fault, address, now)
+        if now - self.last_status >= self.status_period:
+            self.send_status(now)
+
+    def _record_fault(self, fault: p.JointStatus, address: int, now: float) -> None:
+        self.last_error = int(fault)
+        self.last_error_joint = address
+        self.send_status(now)
+
+    def reset(self, now: float) -> None:
+        """Reboot: brake, forget arming and faults, stay silent for `boot_time`."""
+        self.resets += 1
+        self.armed = False
+        self.last_error = self.last_error_joint = 0
+        for joint in self.joints.values():
+            joint.follow = False
+            joint.clear()
+            joint.brake()
+        self.booting_until = now + self.boot_time
+
+    # ---- frames out ----
+    @property
+    def state(self) -> p.BoardState:
+        if self.booting_until is not None:
+            return p.BoardState.BOOT
+        if any(j.fault != p.JointStatus.OK for j in self.joints.values()):
+            return p.BoardState.FAULT
+        return p.BoardState.ENABLED if self.armed else p.BoardState.READY
+
+    def send_status(self, now: float, state: p.BoardState | None = None) -> None:
+        self.last_status = now
+        self.status_counter = (self.status_counter + 1) & 0xFF
+        status = p.BoardStatus(
+            state=int(self.state if state is None else state),
+            error=self.last_error,
+            joint=self.last_error_joint,
+            counter=self.status_counter,
+            uptime_ms=max(0, int((now - self.booted_at) * 1000)),
+        )
+        self._send(p.board_status_id(self.node), p.encode_board_status(status))
+
+
+class SimulatedBoards:
+    """The boards serving `joints` (grouped by JointSpec.board) on one python-can connection.
+
+    `interface`/`channel` follow python-can (`can.Bus(interface=..., channel=...)`); pass `bus`
+    to use an existing connection instead. The set owns and closes what it opened.
+    """
+
+    def __init__(
+        self,
+        joints: Sequence[JointSpec],
+        *,
+        interface: str = "virtual",
+        channel: str | None = None,
+        bus: can.BusABC | None = None,
+        period: float = 0.001,
+        heartbeat_timeout: float = 0.05,
+        boot_time: float = 0.02,
+        status_period: float = 0.1,
+        initial_positions: dict[str, float] | None = None,
+    ):
+        check_layout(joints)
+        if bus is None and channel is None:
+            raise p.ProtocolError("SimulatedBoards needs a channel (or a bus)")
+        if not period > 0:
+            raise p.ProtocolError(f"board period must be > 0, got {period}")
+        self.joints = list(joints)
+        self.period = period
+        self.now = 0.0
+        self._own_bus = bus is None
+        self.bus = bus if bus is not None else can.Bus(interface=interface, channel=channel)
+        self.send_errors = 0
+        self._lock = threading.RLock()
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._clock_origin = 0.0
+        nodes = sorted({j.board for j in joints})
+        self.boards: dict[int, SimulatedBoard] = {
+            node: SimulatedBoard(
+                node,
+                [j for j in joints if j.board == node],
+                self._send,
+                heartbeat_timeout=heartbeat_timeout,
+                boot_time=boot_time,
+                status_period=status_period,
+            )
+            for node in nodes
+        }
+        self._routes: dict[int, SimulatedBoard] = {
+            p.SETPOINT_BASE + j.address: self.boards[j.board] for j in joints
+        }
+        self._models: dict[str, JointModel] = {
+            j.name: self.boards[j.board].joints[j.address] for j in joints
+        }
+        for name, position in (initial_positions or {}).items():
+            model = self.joint(name)
+            model.position = model.setpoint = position
+
+    # ---- access for tests and fault injection ----
+    def joint(self, name: str) -> JointModel:
+        try:
+            return self._models[name]
+        except KeyError:
+            raise p.ProtocolError(
+                f"no simulated joint '{name}'; joints: {sorted(self._models)}"
+            ) from None
+
+    def board(self, node: int) -> SimulatedBoard:
+        try:
+            return self.boards[node]
+        except KeyError:
+            raise p.ProtocolError(f"no simulated board {node}; boards: {sorted(self.boards)}") \
+                from None
+
+    def board_of(self, joint_name: str) -> SimulatedBoard:
+        return self.boards[self.joint(joint_name).spec.board]
+
+    def reset_board(self, node: int) -> None:
+        """Power-cycle one board now (what a brown-out or a watchdog reset does)."""
+        with self._lock:
+            self.board(node).reset(self._clock())
+
+    def silence_board(self, node: int, silent: bool = True) -> None:
+        """Make one board hang (hear and say nothing) or recover."""
+        with self._lock:
+            self.board(node).silent = silent
+
+    # ---- simulated time ----
+    def advance(self, dt: float) -> None:
+        """Handle every pending frame at the current time, then integrate `dt` seconds."""
+        if self._thread is not None:
+            raise p.ProtocolError("advance() while the boards run in their own thread")
+        with self._lock:
+            self._poll(self.now)
+            steps = max(1, round(dt / self.period))
+            h = dt / steps
+            for _ in range(steps):
+                self.now += h
+                for board in self.boards.values():
+                    board.tick(self.now, h)
+
+    def _poll(self, now: float) -> None:
+        recv = self.bus.recv
+        while (message := recv(0.0)) is not None:
+            self._dispatch(message, now)
+
+    def _dispatch(self, message: can.Message, now: float) -> None:
+        if message.is_error_frame or message.is_remote_frame:
+            return
+        arbitration_id = message.arbitration_id
+        board = self._routes.get(arbitration_id)
+        if board is not None:
+            board.handle(arbitration_id, message.data, now)
+        elif arbitration_id in (p.COMMAND_ID, p.HEARTBEAT_ID):
+            for board in self.boards.values():
+                board.handle(arbitration_id, message.data, now)
+
+    def _send(self, arbitration_id: int, data: bytes) -> None:
+        try:
+            self.bus.send(new_frame(arbitration_id, data, self._clock()))
+        except can.CanError:
+            self.send_errors += 1
+
+    # ---- real time ----
+    def _clock(self) -> float:
+        if self._thread is None:
+            return self.now
+        return time.monotonic() - self._clock_origin
+
+    def start(self, rate_hz: float = 1000.0) -> None:
+        """Run the boards' loops in a daemon thread at `rate_hz`, answering frames as they come."""
+        if self._thread is not None:
+            return
+        if not rate_hz > 0:
+            raise p.ProtocolError(f"board rate must be > 0, got {rate_hz}")
+        self._stop.clear()
+        self._clock_origin = time.monotonic() - self.now  # board time continues from self.now
+        self._thread = threading.Thread(
+            target=self._run, args=(1.0 / rate_hz,), name="mcaframe-can-boards", daemon=True
+        )
+        self._thread.start()
+
+    def _run(self, tick_period: float) -> None:
+        recv = self.bus.recv
+        last_tick = self._clock()
+        next_tick = last_tick + tick_period
+        while not self._stop.is_set():
+            try:
+                message = recv(max(0.0, next_tick - self._clock()))
+            except can.CanError:
+                message = None
+            with self._lock:
+                while message is not None:
+                    self._dispatch(message, self._clock())
+                    try:
+                        message = recv(0.0)
+                    except can.CanError:
+                        message = None
+                now = self._clock()
+                if now >= next_tick:
+                    elapsed = min(now - last_tick, 100 * self.period)
+                    steps = max(1, round(elapsed / self.period))
+                    for _ in range(steps):
+                        for board in self.boards.values():
+                            board.tick(now, elapsed / steps)
+                    last_tick = now
+                    next_tick += tick_period
+                    if next_tick < now:  # overran: skip the missed ticks, keep the grid
+                        next_tick = now + tick_period
+                self.now = now
+
+    def stop(self) -> None:
+        if self._thread is None:
+            return
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self.now = self._clock()
+        self._thread = None
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None
+
+    def close(self) -> None:
+        self.stop()
+        if self._own_bus:
+            self.bus.shutdown()
+
+    def __enter__(self) -> SimulatedBoards:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,532 @@
+"""JointDriver: the execution-level module that talks CAN to the joint controller boards.
+
+One driver per subsystem bus (head, arm, torso, ...), as MCA2's CAN modules on ARMAR's embedded
+PCs. Each cycle the control pass sends one SETPOINT per joint and a HEARTBEAT; the next sense
+pass takes whatever replies have arrived (never waiting longer than `reply_wait`), so a missing
+board costs nothing but a stale flag. Problems are judged per joint and per board and surface
+three ways: per-joint `status_*`/`stale_*` elements, the driver-level `fault*` elements a
+coordination net reads as events, and `FaultEvent`s (`driver.events`, `fault_listeners`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time as _time
+from collections import deque
+from collections.abc import Callable, Sequence
+
+import can
+
+from mcaframe import Module, Parameter
+
+from . import protocol as p
+from .board import SimulatedBoards
+from .faults import CanDriverError, FaultEvent, FaultKind
+from .frames import FrameCallback, as_callback, new_frame
+from .spec import JointSpec, check_layout
+
+_KIND_OF_STATUS = {
+    p.JointStatus.POSITION_LIMIT: FaultKind.POSITION_LIMIT,
+    p.JointStatus.OVERCURRENT: FaultKind.OVERCURRENT,
+    p.JointStatus.HEARTBEAT_LOST: FaultKind.HEARTBEAT_LOST,
+}
+_channel_numbers = itertools.count(1)
+
+
+class DriverCounters:
+    """Running totals since start(); what a user looks at after a run on a flaky bus."""
+
+    __slots__ = ("tx", "rx", "tx_errors", "rx_errors", "error_frames", "missing", "late",
+                 "corrupt", "ignored")
+
+    def __init__(self) -> None:
+        for name in self.__slots__:
+            setattr(self, name, 0)
+
+    def as_dict(self) -> dict[str, int]:
+        return {name: getattr(self, name) for name in self.__slots__}
+
+
+class JointDriver(Module):
+    """Joint setpoints down to CAN joint controller boards, measured joint state back up.
+
+    Elements (n joints, in `joints` order; the robot groups rely on these names):
+      controller inputs  `q_<joint>` position setpoint (rad) per joint, then `enable`
+                         (> 0.5: arm the boards and follow setpoints; a rising edge also
+                         acknowledges a latched driver fault and clears the boards' faults)
+      sensor outputs     `q_<joint>` (rad), `dq_<joint>` (rad/s), `i_<joint>` (A) per joint, then
+                         `status_<joint>` (0 ok, else the board's JointStatus code: 1 disabled,
+                         2 position limit, 3 overcurrent, 4 heartbeat lost), then `stale_<joint>`
+                         (1 when this cycle's reply is missing, late or corrupt), then
+                         `fault` (1.0 while in the error state), `fault_joint` (index of the
+                         joint that caused it, -1 none), `fault_board` (its board node, -1 none),
+                         `fault_code` (a FaultKind)
+    Measurements lag one cycle: the replies read in cycle k answer the setpoints of cycle k-1.
+
+    The bus is configured like python-can's `can.Bus`: `interface`, `channel`, `bitrate` and
+    any further `bus_options`. The default is the `virtual` interface on a channel of its own
+    with simulated boards. On hardware only the configuration changes, e.g.
+
+        JointDriver("arm", joints, interface="socketcan", channel="can0", bitrate=1_000_000)
+
+    (bring the link up first: `ip link set can0 up type can bitrate 1000000`; with
+    interface=None python-can reads ~/.canrc or CAN_INTERFACE/CAN_CHANNEL). Pass `bus` to use
+    an open bus instead (a FaultyBus around one, in tests).
+
+    Simulated boards: `boards="auto"` (default) creates a SimulatedBoards set for `joints` when
+    the interface is virtual; pass a SimulatedBoards to share one, or None for none.
+    `board_timing="step"` advances them by `time.dt` inside sense() (simulated clock:
+    deterministic); `"thread"` runs their own 1 kHz loop from start() to stop() (real time).
+
+    Frames: every frame sent and received is passed to `frame_listeners` (callables or
+    python-can Listeners, e.g. a recorder topic or can.BLFWriter) with the cycle time as
+    timestamp (`frame_timestamps="bus"` keeps the interface's own); `log_file="run.blf"` writes
+    one through python-can's Logger (.blf, .asc, .log, .csv, ... by suffix).
+    """
+
+    stale_limit = Parameter(10, range=(1, 100_000),
+                            doc="consecutive cycles without a valid reply (or joint enable "
+                                "confirmation) before a joint puts the driver in error state")
+    reply_wait = Parameter(0.0, range=(0.0, 0.01),
+                           doc="seconds sense() may wait for replies still missing "
+                               "(0: take what has arrived; a cycle never blocks longer)")
+    disable_on_fault = Parameter(False,
+                                 doc="on entering the error state send DISABLE to every board "
+                                     "(default off: healthy joints keep running, the "
+                                     "coordination layer decides)")
+
+    def __init__(
+        self,
+        name: str,
+        joints: Sequence[JointSpec],
+        *,
+        interface: str | None = "virtual",
+        channel: str | int | None = None,
+        bitrate: int | None = 1_000_000,
+        bus_options: dict | None = None,
+        bus: can.BusABC | None = None,
+        boards: SimulatedBoards | str | None = "auto",
+        board_timing: str = "step",
+        board_rate_hz: float = 1000.0,
+        frame_listeners: Sequence[can.Listener | FrameCallback] = (),
+        frame_timestamps: str = "cycle",
+        log_file: str | None = None,
+        event_history: int = 1000,
+        **parameter_values,
+    ):
+        joints = list(joints)
+        try:
+            check_layout(joints)
+        except p.ProtocolError as error:
+            raise CanDriverError(f"JointDriver '{name}': {error}") from None
+        if board_timing not in ("step", "thread"):
+            raise CanDriverError(f"JointDriver '{name}': board_timing must be 'step' or "
+                                 f"'thread', got {board_timing!r}")
+        if frame_timestamps not in ("cycle", "bus"):
+            raise CanDriverError(f"JointDriver '{name}': frame_timestamps must be 'cycle' or "
+                                 f"'bus', got {frame_timestamps!r}")
+        names = [j.name for j in joints]
+        super().__init__(
+            name,
+            controller_inputs=[f"q_{n}" for n in names] + ["enable"],
+            sensor_outputs=(
+                [f"q_{n}" for n in names] + [f"dq_{n}" for n in names]
+                + [f"i_{n}" for n in names] + [f"status_{n}" for n in names]
+                + [f"stale_{n}" for n in names]
+                + ["fault", "fault_joint", "fault_board", "fault_code"]
+            ),
+            **parameter_values,
+        )
+        self.joints = joints
+        if interface == "virtual" and channel is None and bus is None:
+            channel = f"mcaframe-{name}-{next(_channel_numbers)}"
+        self.bus_config = {"interface": interface, "channel": channel, "bitrate": bitrate,
+                           **(bus_options or {})}
+        self._given_bus = bus
+        self._boards_option = boards
+        self.board_timing = board_timing
+        self.board_rate_hz = board_rate_hz
+        self.frame_listeners: list[FrameCallback] = [as_callback(x) for x in frame_listeners]
+        self.fault_listeners: list[Callable[[FaultEvent], None]] = []
+        self.frame_timestamps = frame_timestamps
+        self.log_file = log_file
+        self.events: deque[FaultEvent] = deque(maxlen=event_history)
+        self.counters = DriverCounters()
+        self.bus: can.BusABC | None = None
+        self.boards: SimulatedBoards | None = boards if isinstance(boards, SimulatedBoards) \
+            else None
+        self._own_bus = False
+        self._own_boards = False
+        self._logger: can.Listener | None = None
+        n = len(joints)
+        self._n = n
+        self._state_index = {p.STATE_BASE + j.address: k for k, j in enumerate(joints)}
+        self._setpoint_ids = [p.SETPOINT_BASE + j.address for j in joints]
+        self._board_of = [j.board for j in joints]
+        self._nodes = sorted(set(self._board_of))
+        self._first_joint_of = {node: self._board_of.index(node) for node in self._nodes}
+        self._init_state()
+
+    # ---- run-state ------------------------------------------------------------------------------
+    def _init_state(self) -> None:
+        n = self._n
+        self._seq = 0
+        self._heartbeat = 0
+        self._round_open = False  # a request round was sent and awaits replies
+        self._fresh = [False] * n
+        self._missing = [0] * n
+        self._problem = [FaultKind.STALE] * n
+        self._confirmed = [False] * n
+        self._armed = False
+        self._arm_cycle = 0
+        self._bus_error_cycles = 0
+        self._bus_error_now = 0
+        self._resend_enable: list[int] = []
+        self.in_error = False
+        self.fault_kind = FaultKind.NONE
+        self.fault_joint = -1
+        self.fault_board = -1
+        self._reported: set[tuple[FaultKind, int, int]] = set()
+        self.board_states: dict[int, p.BoardStatus] = {}
+
+    def _write_initial_outputs(self) -> None:
+        n = self._n
+        so = self.so
+        so[:] = 0.0
+        so[3 * n:4 * n] = float(p.JointStatus.DISABLED)
+        so[4 * n:5 * n] = 1.0  # nothing measured yet
+        so[5 * n + 1] = -1.0
+        so[5 * n + 2] = -1.0
+
+    # ---- lifecycle ----
+    def start(self) -> None:
+        """Open the bus (and simulated boards, logger); nothing is sent until the first cycle."""
+        if self._given_bus is not None:
+            self.bus = self._given_bus
+        else:
+            config = {k: v for k, v in self.bus_config.items() if v is not None}
+            try:
+                self.bus = can.Bus(**config)
+            except (can.CanError, OSError, ValueError, ImportError) as error:
+                raise CanDriverError(
+                    f"{self.path}: cannot open CAN bus {config}: {type(error).__name__}: {error}"
+                ) from error
+            self._own_bus = True
+        if self._boards_option == "auto" and self.boards is None \
+                and self.bus_config["interface"] == "virtual" and self._given_bus is None:
+            # the boards' heartbeat watchdog must outlast a few driver periods
+            self.boards = SimulatedBoards(self.joints, interface="virtual",
+                                          channel=self.bus_config["channel"],
+                                          heartbeat_timeout=max(0.05, 5 * self.time.period))
+            self._own_boards = True
+        if self.boards is not None and self.board_timing == "thread":
+            self.boards.start(self.board_rate_hz)
+        if self.log_file is not None:
+            self._logger = can.Logger(self.log_file)
+            self.frame_listeners.append(self._logger.on_message_received)
+        self.counters = DriverCounters()
+        self._init_state()
+        self._write_initial_outputs()
+
+    def stop(self) -> None:
+        """Brake every board, then close what start() opened."""
+        if self.bus is not None:
+            self._send_frame(p.COMMAND_ID, p.encode_command(p.Command.DISABLE, 0))
+        if self.boards is not None:
+            if self.board_timing == "thread":
+                self.boards.stop()
+            else:
+                self.boards.advance(0.0)  # let the boards hear the DISABLE
+            if self._own_boards:
+                self.boards.close()
+                self.boards = None
+                self._own_boards = False
+        if self._logger is not None:
+            if self._logger.on_message_received in self.frame_listeners:
+                self.frame_listeners.remove(self._logger.on_message_received)
+            self._logger.stop()
+            self._logger = None
+        if self.bus is not None and self._own_bus:
+            self.bus.shutdown()
+        self.bus = None
+        self._own_bus = False
+
+    def reset(self) -> None:
+        self._init_state()
+        self._write_initial_outputs()
+
+    def safe_state(self) -> None:
+        if self.bus is not None:
+            self._send_frame(p.COMMAND_ID, p.encode_command(p.Command.DISABLE, 0))
+
+    # ---- sense: replies in ----
+    def sense(self) -> None:
+        boards = self.boards
+        if boards is not None and self.board_timing == "step":
+            boards.advance(self.time.dt)
+        n = self._n
+        fresh = self._fresh
+        for k in range(n):
+            fresh[k] = False
+        self._bus_error_now = 0
+        self._drain()
+        if self.reply_wait > 0.0 and self._round_open and not all(fresh):
+            deadline = _time.monotonic() + self.reply_wait
+            while not all(fresh):
+                remaining = deadline - _time.monotonic()
+                if remaining <= 0.0 or not self._receive_one(remaining):
+                    break
+                self._drain()
+        so = self.so
+        if self._round_open:
+            missing = self._missing
+            limit = self.stale_limit
+            for k in range(n):
+                if fresh[k]:
+                    missing[k] = 0
+                    so[4 * n + k] = 0.0
+                    continue
+                so[4 * n + k] = 1.0
+                missing[k] += 1
+                self.counters.missing += 1
+                if missing[k] == 1:
+                    self._event(self._problem[k], "warning", k,
+                                "no valid reply this cycle")
+                if missing[k] >= limit:
+                    self._enter_error(self._problem[k], k,
+                                      f"no valid reply for {missing[k]} cycles")
+        if self._bus_error_now:
+            self._bus_error_cycles += 1
+            if self._bus_error_cycles >= self.stale_limit:
+                self._enter_error(FaultKind.BUS_ERROR, -1,
+                                  f"bus errors in {self._bus_error_cycles} consecutive cycles")
+        else:
+            self._bus_error_cycles = 0
+        if self._armed:
+            self._check_enabling()
+
+    def _drain(self) -> None:
+        recv = self.bus.recv
+        handle = self._handle
+        for _ in range(4 * self._n + 64):  # bounded: a babbling bus cannot hold the cycle
+            try:
+                message = recv(0.0)
+            except can.CanError as error:
+                self._bus_error(f"receive failed: {error}")
+                return
+            if message is None:
+                return
+            handle(message)
+
+    def _receive_one(self, timeout: float) -> bool:
+        try:
+            message = self.bus.recv(timeout)
+        except can.CanError as error:
+            self._bus_error(f"receive failed: {error}")
+            return False
+        if message is None:
+            return False
+        self._handle(message)
+        return True
+
+    def _handle(self, message: can.Message) -> None:
+        self.counters.rx += 1
+        if self.frame_listeners:
+            if self.frame_timestamps == "cycle":
+                message.timestamp = self.time.now
+            for listener in self.frame_listeners:
+                listener(message)
+        if message.is_error_frame:
+            self.counters.error_frames += 1
+            self._bus_error("CAN error frame received")
+            return
+        arbitration_id = message.arbitration_id
+        k = self._state_index.get(arbitration_id)
+        if k is None:
+            node = arbitration_id - p.BOARD_STATUS_BASE
+            if node in self._first_joint_of:
+                self._board_status(node, message.data)
+            else:
+                self.counters.ignored += 1
+            return
+        data = message.data
+        if len(data) != 8:
+            self._corrupt(k, f"STATE frame with {len(data)} bytes")
+            return
+        position, velocity, current, status, seq = p.decode_state(data)
+        if status not in p.KNOWN_STATUS or not self.joints[k].plausible(
+                position, velocity, current):
+            self._corrupt(k, f"implausible STATE q={position:.6f} dq={velocity:.3f} "
+                             f"i={current:.3f} status={status}")
+            return
+        if seq != (self._seq & 0x0F) or self._fresh[k]:
+            self.counters.late += 1
+            self._problem[k] = FaultKind.STALE
+            return
+        self._fresh[k] = True
+        self._problem[k] = FaultKind.STALE
+        n = self._n
+        so = self.so
+        so[k] = position
+        so[n + k] = velocity
+        so[2 * n + k] = current
+        so[3 * n + k] = status
+        if status == 0:
+            self._confirmed[k] = True
+        elif status != p.JointStatus.DISABLED:
+            self._enter_error(_KIND_OF_STATUS[p.JointStatus(status)], k,
+                              f"board reports {p.JointStatus(status).name}")
+        elif self._armed and self._confirmed[k]:
+            self._enter_error(FaultKind.BOARD_RESET, k,
+                              "joint reports DISABLED while armed (board lost its enable)")
+
+    def _board_status(self, node: int, data: bytes | bytearray) -> None:
+        try:
+            status = p.decode_board_status(data)
+        except p.ProtocolError as error:
+            self._event(FaultKind.CORRUPT_FRAME, "warning", -1, str(error), board=node)
+            return
+        self.board_states[node] = status
+        if status.state == p.BoardState.BOOT and self._round_open:
+            k = self._first_joint_of[node]
+            if self._armed:
+                self._enter_error(FaultKind.BOARD_RESET, k, "board sent a boot message",
+                                  board=node)
+            else:
+                self._event(FaultKind.BOARD_RESET, "warning", k, "board sent a boot message",
+                            board=node)
+
+    def _corrupt(self, k: int, detail: str) -> None:
+        self.counters.corrupt += 1
+        self._problem[k] = FaultKind.CORRUPT_FRAME
+        self._event(FaultKind.CORRUPT_FRAME, "warning", k, detail)
+
+    def _bus_error(self, detail: str) -> None:
+        self._bus_error_now += 1
+        self._event(FaultKind.BUS_ERROR, "warning", -1, detail)
+
+    def _check_enabling(self) -> None:
+        """After arming, joints must report OK within stale_limit cycles; resend ENABLE
+        to boards still disabled (an ENABLE frame can be lost like any other)."""
+        waited = self.time.cycle - self._arm_cycle
+        so = self.so
+        n = self._n
+        pending_nodes = set()
+        for k in range(n):
+            if not self._confirmed[k] and so[3 * n + k] == p.JointStatus.DISABLED:
+                if waited >= self.stale_limit:
+                    self._enter_error(FaultKind.ENABLE_TIMEOUT, k,
+                                      f"still DISABLED {waited} cycles after enable")
+                else:
+                    pending_nodes.add(self._board_of[k])
+        self._resend_enable = sorted(pending_nodes)
+
+    # ---- control: setpoints out ----
+    def control(self) -> None:
+        n = self._n
+        ci = self.ci
+        enable = bool(ci[n] > 0.5)
+        if enable and not self._armed:
+            self._arm()
+        elif not enable and self._armed:
+            self._armed = False
+            self._send_frame(p.COMMAND_ID, p.encode_command(p.Command.DISABLE, 0))
+        elif self._armed and self._resend_enable:
+            for node in self._resend_enable:
+                self._send_frame(p.COMMAND_ID, p.encode_command(p.Command.ENABLE, node))
+        self._resend_enable = []
+        self._heartbeat = (self._heartbeat + 1) & 0xFFFF
+        self._send_frame(p.HEARTBEAT_ID, p.encode_heartbeat(self._heartbeat))
+        self._seq = seq = (self._seq + 1) & 0xFF
+        so = self.so
+        encode = p.encode_setpoint
+        send = self._send_setpoint
+        ids = self._setpoint_ids
+        isfinite = math.isfinite
+        for k in range(n):
+            q = ci[k]
+            if not isfinite(q):
+                q = so[k]
+                self._event(FaultKind.BAD_SETPOINT, "warning", k,
+                            f"non-finite setpoint {ci[k]!r}; holding measured position")
+            send(k, ids[k], encode(q, 0.0, seq, enable))
+        self._round_open = True
+
+    def _arm(self) -> None:
+        self._armed = True
+        self._arm_cycle = self.time.cycle
+        self._confirmed = [False] * self._n
+        if self.in_error:
+            self._event(self.fault_kind, "info", self.fault_joint,
+                        "error state acknowledged by enable", board=self.fault_board)
+        self.in_error = False
+        self.fault_kind = FaultKind.NONE
+        self.fault_joint = self.fault_board = -1
+        self._reported.clear()
+        so = self.so
+        n = self._n
+        so[5 * n] = 0.0
+        so[5 * n + 1] = -1.0
+        so[5 * n + 2] = -1.0
+        so[5 * n + 3] = 0.0
+        self._send_frame(p.COMMAND_ID, p.encode_command(p.Command.ENABLE, 0))
+
+    def _send_setpoint(self, k: int, arbitration_id: int, data: bytes) -> None:
+        if not self._send_frame(arbitration_id, data):
+            self._problem[k] = FaultKind.BUS_ERROR
+
+    def _send_frame(self, arbitration_id: int, data: bytes) -> bool:
+        frame = new_frame(arbitration_id, data, self.time.now)
+        try:
+            self.bus.send(frame)
+        except can.CanError as error:
+            self.counters.tx_errors += 1
+            self._bus_error(f"send of 0x{arbitration_id:03x} failed: {error}")
+            return False
+        self.counters.tx += 1
+        if self.frame_listeners:
+            for listener in self.frame_listeners:
+                listener(frame)
+        return True
+
+    # ---- reporting ----
+    def _enter_error(self, kind: FaultKind, k: int, detail: str, board: int | None = None) -> None:
+        board = (self._board_of[k] if k >= 0 else -1) if board is None else board
+        key = (kind, k, board)
+        if key in self._reported:
+            return
+        self._reported.add(key)
+        self._event(kind, "error", k, detail, board=board)
+        if self.in_error:
+            return
+        self.in_error = True
+        self.fault_kind = kind
+        self.fault_joint = k
+        self.fault_board = board
+        so = self.so
+        n = self._n
+        so[5 * n] = 1.0
+        so[5 * n + 1] = float(k)
+        so[5 * n + 2] = float(board)
+        so[5 * n + 3] = float(kind)
+        if self.disable_on_fault:
+            self._armed = False
+            self._send_frame(p.COMMAND_ID, p.encode_command(p.Command.DISABLE, 0))
+
+    def _event(self, kind: FaultKind, severity: str, k: int, detail: str,
+               board: int | None = None) -> None:
+        if board is None:
+            board = self._board_of[k] if k >= 0 else -1
+        event = FaultEvent(
+            cycle=self.time.cycle, time=self.time.now, kind=kind, severity=severity,
+            joint=self.joints[k].name if k >= 0 else None, joint_index=k, board=board,
+            detail=detail,
+        )
+        self.events.append(event)
+        for listener in self.fault_listeners:
+            listener(event)
+
+    def errors(self) -> list[FaultEvent]:
+        """The error events kept in `events` (warnings left out)."""
+        return [e for e in self.events if e.severity == "error"]

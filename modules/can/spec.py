@@ -1,0 +1,113 @@
+"""What the PC and the simulated boards both need to know about one joint.
+
+One immutable description serves both sides (pinocchio's Model/Data split): the driver uses the
+address, board and limits to route frames and judge replies as plausible; the simulated board
+uses the same limits and the dynamic parameters to integrate the joint.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from .protocol import ProtocolError, check_address, check_node
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    """One joint: CAN routing, limits, and the simulated board's joint model.
+
+    Units: rad, rad/s, Nm, A, kg m^2. `current_limit` is the continuous current the board
+    tolerates for `overcurrent_time` seconds before it brakes (peak current is
+    torque_limit / torque_constant); None means half the peak.
+    """
+
+    name: str
+    address: int
+    board: int
+    lower: float = -2.5
+    upper: float = 2.5
+    velocity_limit: float = 1.5
+    torque_limit: float = 30.0
+    torque_constant: float = 3.0
+    current_limit: float | None = None
+    overcurrent_time: float = 0.05
+    inertia: float = 0.02
+    viscous: float = 0.2
+    coulomb: float = 0.5
+    position_gain: float = 30.0  # board's position loop, 1/s
+    velocity_gain: float = 300.0  # board's velocity loop, 1/s
+
+    def __post_init__(self) -> None:
+        if not self.name.isidentifier() or self.name != self.name.lower():
+            raise ProtocolError(f"joint name {self.name!r} must be a lowercase identifier")
+        check_address(self.address)
+        check_node(self.board)
+        if not self.lower < self.upper:
+            raise ProtocolError(f"joint '{self.name}': lower {self.lower} >= upper {self.upper}")
+        for attribute in ("velocity_limit", "torque_limit", "torque_constant", "inertia"):
+            if not getattr(self, attribute) > 0:
+                raise ProtocolError(f"joint '{self.name}': {attribute} must be > 0")
+
+    @property
+    def peak_current(self) -> float:
+        return self.torque_limit / self.torque_constant
+
+    @property
+    def continuous_current(self) -> float:
+        return 0.5 * self.peak_current if self.current_limit is None else self.current_limit
+
+    def plausible(self, position: float, velocity: float, current: float) -> bool:
+        """False for values no healthy board reports for this joint (corruption, wrong frame)."""
+        margin = 0.2 + 0.05 * (self.upper - self.lower)
+        return (
+            self.lower - margin <= position <= self.upper + margin
+            and abs(velocity) <= 1.5 * self.velocity_limit + 0.1
+            and abs(current) <= 1.5 * self.peak_current + 0.1
+        )
+
+
+def joint_layout(
+    names: Sequence[str],
+    joints_per_board: int = 3,
+    *,
+    first_address: int = 1,
+    first_board: int = 1,
+    **limits,
+) -> list[JointSpec]:
+    """JointSpecs for `names` with consecutive addresses, `joints_per_board` joints per board.
+
+    `limits` are JointSpec fields applied to every joint; adjust single joints afterwards with
+    dataclasses.replace.
+    """
+    if joints_per_board < 1:
+        raise ProtocolError("joints_per_board must be >= 1")
+    if len(set(names)) != len(names):
+        raise ProtocolError(f"duplicate joint names in {list(names)}")
+    return [
+        JointSpec(
+            name=name,
+            address=first_address + index,
+            board=first_board + index // joints_per_board,
+            **limits,
+        )
+        for index, name in enumerate(names)
+    ]
+
+
+def check_layout(joints: Sequence[JointSpec]) -> None:
+    """Names and addresses must be unique on one bus."""
+    seen_names: set[str] = set()
+    seen_addresses: dict[int, str] = {}
+    for joint in joints:
+        if joint.name in seen_names:
+            raise ProtocolError(f"joint name '{joint.name}' used twice on one bus")
+        if joint.address in seen_addresses:
+            raise ProtocolError(
+                f"joints '{seen_addresses[joint.address]}' and '{joint.name}' share CAN address "
+                f"{joint.address}"
+            )
+        seen_names.add(joint.name)
+        seen_addresses[joint.address] = joint.name
+    if not joints:
+        raise ProtocolError("a bus needs at least one joint")
