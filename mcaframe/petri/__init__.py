@@ -1,1 +1,33 @@
-"""Package marker; see the files beside it."""
+"""Condition/event and place/transition Petri nets: engine, analysis, PNML, drawing.
+
+    from mcaframe.petri import NetBuilder, RandomPolicy, analyse
+    net = (NetBuilder("arm")
+           .place("ready", initial=1).place("active", group="arm")
+           .transition("go", ["ready"], ["active"], event="person_detected")
+           .transition("done", ["active"], ["ready"], event="grasp_done")
+           .build())
+    state = net.new_state()          # mutable marking; the Net never changes
+    state.post_event("person_detected")
+    report = analyse(net)            # reachability, deadlocks, liveness, invariants, ...
+"""
+
+from mcaframe.petri.analysis import NetReport, analyse
+from mcaframe.petri.errors import (
+    GuardError,
+    NetStructureError,
+    NotEnabledError,
+    PetriError,
+    PNMLError,
+    StateSpaceTooLarge,
+)
+from mcaframe.petri.guards import Guard
+from mcaframe.petri.marking import OMEGA, Marking
+from mcaframe.petri.net import Net, NetBuilder, Place, Transition
+from mcaframe.petri.policy import Policy, PriorityPolicy, RandomPolicy
+from mcaframe.petri.state import Firing, NetState
+
+__all__ = [
+    "Firing", "Guard", "GuardError", "Marking", "Net", "NetBuilder", "NetReport", "NetState",
+    "NetStructureError", "NotEnabledError", "OMEGA", "PNMLError", "PetriError", "Place", "Policy",
+    "PriorityPolicy", "RandomPolicy", "StateSpaceTooLarge", "Transition", "analyse",
+]

@@ -1,0 +1,88 @@
+"""`mcaframe bench net`: coordination-net engine speed and analysis scaling.
+
+Firings per second of the paper's Table 2 net under the seeded random policy, on the bit-set
+fast path (`NetState.run`) and, side by side, through the general one-call-per-firing
+`NetState.step`; then the time to build and fully analyse the n-subsystem generalisation of
+Table 2 (2n places, n + 2^n - 1 transitions) for n = 8, 10, 12. Targets: >= 1,000,000
+firings/s; n = 12 in < 1 s. Best of ``--repeat`` runs, since the machines are shared.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+from mcaframe.petri import RandomPolicy, analyse
+
+TARGET_FIRINGS_PER_S = 1_000_000
+TARGET_N12_SECONDS = 1.0
+
+
+def measure_firings(firings: int, repeat: int, seed: int = 0) -> dict:
+    from mcaframe.nets.table2 import table2_net  # nets/ is outside the kernel
+    net = table2_net(events=False)
+    best_run = best_step = 0.0
+    for r in range(repeat):
+        state = net.new_state(policy=RandomPolicy(seed + r))
+        state.run(1000)  # warm the per-marking memo
+        began = time.perf_counter()
+        fired = state.run(firings)
+        best_run = max(best_run, fired / (time.perf_counter() - began))
+        state = net.new_state(policy=RandomPolicy(seed + r))
+        steps = max(1, firings // 20)
+        began = time.perf_counter()
+        for _ in range(steps):
+            state.step()
+        best_step = max(best_step, steps / (time.perf_counter() - began))
+    return {"firings_per_s": round(best_run), "firings_per_s_step": round(best_step),
+            "fast_path_ratio": round(best_run / best_step, 2)}
+
+
+def measure_analysis(sizes: list[int], repeat: int) -> list[dict]:
+    from mcaframe.nets.table2 import generalised_table2
+    rows = []
+    for n in sizes:
+        best = None
+        for _ in range(repeat):
+            began = time.perf_counter()
+            net = generalised_table2(n)
+            report = analyse(net)
+            seconds = time.perf_counter() - began
+            if best is None or seconds < best["seconds"]:
+                best = {"n": n, "places": len(net.places), "transitions": len(net.transitions),
+                        "states": report.states, "edges": report.graph.n_edges,
+                        "live": report.live, "safe": report.safe,
+                        "reversible": report.reversible, "seconds": round(seconds, 4)}
+        rows.append(best)
+    return rows
+
+
+def run(args) -> int:
+    result = measure_firings(args.firings, args.repeat)
+    result["analysis"] = measure_analysis(sorted(args.n), args.repeat)
+    result["targets"] = {"firings_per_s": TARGET_FIRINGS_PER_S,
+                         "n12_seconds": TARGET_N12_SECONDS}
+    if args.json:
+        json.dump(result, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    print(f"Table 2 net, random policy: {result['firings_per_s']:,} firings/s (run, fast path), "
+          f"{result['firings_per_s_step']:,} firings/s (step), ratio "
+          f"{result['fast_path_ratio']}x; target >= {TARGET_FIRINGS_PER_S:,}")
+    print("n-subsystem generalisation, build + full analysis:")
+    for row in result["analysis"]:
+        print(f"  n={row['n']:>2}: {row['places']} places, {row['transitions']} transitions, "
+              f"{row['states']} states, {row['edges']} edges: {row['seconds'] * 1e3:.1f} ms")
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("net", help="Petri net firing rate and analysis scaling")
+    parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    parser.add_argument("--firings", type=int, default=2_000_000,
+                        help="firings per fast-path measurement")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per case (best is kept)")
+    parser.add_argument("--n", type=int, nargs="+", default=[8, 10, 12],
+                        help="subsystem counts of the Table 2 generalisation")
+    parser.set_defaults(func=run)

@@ -1,0 +1,89 @@
+"""`mcaframe net check|show FILE_OR_NAME`: analyse or draw a coordination net.
+
+FILE_OR_NAME is a PNML file, or the name of a shipped net (`mcaframe.nets.available_nets()`).
+`check` exits 1 when the net has a deadlock, or is a C/E net with an unsafe place (a contact),
+so it can gate a build.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from mcaframe.petri import Net, analyse
+from mcaframe.petri.pnml import read_pnml
+from mcaframe.petri.reachability import DEFAULT_MAX_STATES
+
+
+def resolve_net(file_or_name: str) -> Net:
+    """A PNML file path, or the name of a net shipped in mcaframe.nets."""
+    path = Path(file_or_name)
+    if path.suffix.lower() in (".pnml", ".xml") or path.is_file():
+        return read_pnml(path)
+    from mcaframe.nets import load_net  # the registry lives outside the kernel; load on demand
+    return load_net(file_or_name)
+
+
+def _prepare(args) -> Net:
+    net = resolve_net(args.net)
+    if getattr(args, "rule", None):
+        net = net.with_rule(args.rule)
+    return net
+
+
+def check(args) -> int:
+    net = _prepare(args)
+    report = analyse(net, max_states=args.max_states)
+    if args.json:
+        json.dump(report.to_dict(), sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        print(report.format_text())
+    return 0 if report.ok else 1
+
+
+def show(args) -> int:
+    from mcaframe.petri.render import draw_net
+    net = _prepare(args)
+    marking = net.marking(args.marked.split(",")) if args.marked else None
+    graph = draw_net(net, marking)
+    out = Path(args.out) if args.out else Path(f"{net.name}.svg")
+    if out.suffix == ".dot":
+        out.write_text(graph.source)
+        print(f"wrote {out}")
+        return 0
+    try:
+        written = graph.render(out.with_suffix(""), format=out.suffix.lstrip(".") or "svg",
+                               cleanup=True)
+    except Exception as error:  # graphviz.ExecutableNotFound and friends
+        dot = out.with_suffix(".dot")
+        dot.write_text(graph.source)
+        print(f"could not run graphviz 'dot' ({error}); wrote {dot} instead "
+              "(install graphviz: apt-get install graphviz)")
+        return 0
+    print(f"wrote {written}")
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("net", help="analyse or draw a coordination Petri net")
+    inner = parser.add_subparsers(dest="net_command", metavar="ACTION")
+    for name, func, help_text in (
+            ("check", check, "reachability, deadlocks, liveness, safeness, invariants"),
+            ("show", show, "draw the net (places, tokens, transitions) with graphviz")):
+        sub = inner.add_parser(name, help=help_text)
+        sub.add_argument("net", metavar="FILE_OR_NAME",
+                         help="a .pnml file or a shipped net name (e.g. table2)")
+        sub.add_argument("--rule", choices=("side-condition", "literal"),
+                         help="C/E enabling rule to use instead of the net's own")
+        sub.set_defaults(func=func)
+        if name == "check":
+            sub.add_argument("--json", action="store_true", help="print the report as JSON")
+            sub.add_argument("--max-states", type=int, default=DEFAULT_MAX_STATES,
+                             help="stop exploring beyond this many markings")
+        else:
+            sub.add_argument("-o", "--out", help="output file (.svg, .png, .pdf or .dot)")
+            sub.add_argument("--marked", help="comma-separated marked places to draw instead "
+                                              "of m0 (C/E nets)")
+    parser.set_defaults(func=lambda args: parser.print_help() or 2)
