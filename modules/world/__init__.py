@@ -1,1 +1,23 @@
-"""Package marker; see the files beside it."""
+"""The simulated world of the scenarios: a person, a table, obstacles, a dumbbell, and the
+robot's simulated senses of it (stereo-camera detections, microphone direction of arrival,
+grasp contact and wrist load). Each piece is a Module, so the world runs in the same plan, on
+the same clock and into the same log as the robot it surrounds.
+"""
+
+from .bottle import Bottle
+from .dumbbell import Dumbbell
+from .errors import WorldError
+from .microphones import StereoMicrophones
+from .obstacles import ObstacleField
+from .person import Person
+from .person_script import Step
+from .robot_body import RobotBody
+from .scene import Box, Circle, Scene, dumbbell_scene, fetch_scene, open_scene
+from .stereo_camera import StereoCamera
+from .table import Table
+
+__all__ = [
+    "Bottle", "Box", "Circle", "Dumbbell", "ObstacleField", "Person", "RobotBody", "Scene",
+    "Step", "StereoCamera", "StereoMicrophones", "Table", "WorldError", "dumbbell_scene",
+    "fetch_scene", "open_scene",
+]

@@ -1,0 +1,68 @@
+"""The bottle a person hands over, as a Module on top of the grasp model.
+
+Inputs are the person's right hand (where the bottle is while the person holds it), the robot's
+tool centre point and its gripper command; outputs are the bottle's pose, who holds it, and the
+load the robot's wrist force/torque sensor would measure (its weight while held), which is how
+the robot can tell a real grasp from a gripper that closed on air.
+"""
+
+from __future__ import annotations
+
+from mcaframe import Module, Parameter
+
+from .grasp import GRAVITY, GraspableObject
+from .scene import Box
+
+
+class Bottle(Module):
+    """A bottle held by a person until the robot's gripper captures it; released on a table."""
+
+    sensor_inputs = ("person_x", "person_y", "person_z", "tcp_x", "tcp_y", "tcp_z", "grip")
+    sensor_outputs = ("x", "y", "z", "held_by_person", "held_by_robot", "on_support",
+                      "on_floor", "wrist_load", "tcp_distance", "attempts", "failed_attempts")
+
+    capture_radius = Parameter(0.04, range=(0.001, 0.2),
+                               doc="a closing gripper captures the bottle within this distance (m)")
+    drop_tolerance = Parameter(0.05, range=(0.0, 0.5),
+                               doc="released this close above a support, the bottle stands on it")
+    slips = Parameter(0, range=(0, 100),
+                      doc="this many first grasp closures slip (fault injection for retries)")
+    mass = Parameter(0.5, range=(0.01, 5.0), doc="kg; what the wrist sensor feels while held")
+
+    def __init__(self, name: str, supports: tuple[Box, ...], *, start_holder: str = "person",
+                 start: tuple[float, float, float] = (0.0, 0.0, 0.0), **parameters):
+        super().__init__(name, **parameters)
+        self.supports = tuple(supports)
+        self.object = GraspableObject(name, start, mass=self.mass, half_height=0.1,
+                                      holder=start_holder)
+        self._grip = False
+        self._slipped = 0
+
+    def reset(self) -> None:
+        self.object.reset()
+        self._grip = False
+        self._slipped = 0
+
+    def sense(self) -> None:
+        si = self.si
+        obj = self.object
+        tcp = (float(si[3]), float(si[4]), float(si[5]))
+        grip = bool(si[6] > 0.5)
+        if obj.holder == "person":
+            obj.position = [float(si[0]), float(si[1]), float(si[2])]
+        if grip and not self._grip:
+            slip = self._slipped < self.slips
+            if obj.holder != "robot" and not obj.try_grasp(tcp, self.capture_radius, slip) \
+                    and slip:
+                self._slipped += 1
+        elif not grip and self._grip and obj.holder == "robot":
+            obj.release(self.supports, self.drop_tolerance)
+        self._grip = grip
+        if obj.holder == "robot":
+            obj.follow(tcp)
+        x, y, z = obj.position
+        distance = ((tcp[0] - x) ** 2 + (tcp[1] - y) ** 2 + (tcp[2] - z) ** 2) ** 0.5
+        self.so[:] = (x, y, z, obj.holder == "person", obj.holder == "robot",
+                      obj.holder == "support", obj.holder == "floor",
+                      self.mass * GRAVITY if obj.holder == "robot" else 0.0, distance,
+                      obj.attempts, obj.failed_attempts)
