@@ -210,8 +210,10 @@ _TOKEN = re.compile(
 def _tokens(text: str) -> list[tuple[str, str]]:
     out: list[tuple[str, str]] = []
     pos = 0
-    while pos < len(text):
-        if text[pos:].strip() == "":
+    space = re.compile(r"\s*")
+    while True:
+        pos = space.match(text, pos).end()
+        if pos == len(text):
             break
         match = _TOKEN.match(text, pos)
         if not match:
@@ -361,3 +363,53 @@ def test_reader_reads_nesting_html_labels_and_edges():
 def test_reader_rejects_what_it_does_not_understand():
     with pytest.raises(ValueError):
         parse_dot("digraph g { a -> }")
+
+
+# --- a large robot: several hundred modules in three levels of groups ---------------------------
+
+
+class JointDriver(Module):
+    """One joint's driver."""
+
+    sensor_outputs = ("q",)
+    controller_inputs = ("cmd",)
+
+
+class JointServo(Module):
+    """One joint's position loop."""
+
+    sensor_inputs = ("q",)
+    sensor_outputs = ("q_f",)
+    controller_inputs = ("q_ref",)
+    controller_outputs = ("cmd",)
+
+
+def build_large_robot(subsystems: int = 16, joints: int = 8) -> Group:
+    """big{coord, s0..{kinematics, j0..{driver, servo, monitor}}}: 1 + subsystems*(1 + 3*joints)."""
+    robot = Group("big")
+    coord = robot.add(Module("coord", sensor_inputs=[f"s{i}_ok" for i in range(subsystems)],
+                             controller_outputs=[f"s{i}_on" for i in range(subsystems)]))
+    for s in range(subsystems):
+        sub = robot.add(Group(f"s{s}"), container="fast" if s % 4 == 0 else None)
+        names = [f"j{j}" for j in range(joints)]
+        kin = sub.add(Module("kinematics", sensor_inputs=[f"{n}_q" for n in names],
+                             sensor_outputs=["ok"], controller_inputs=["target"],
+                             controller_outputs=[f"{n}_ref" for n in names]))
+        for n in names:
+            joint = sub.add(Group(n))
+            driver = joint.add(JointDriver("driver"))
+            servo = joint.add(JointServo("servo"))
+            monitor = joint.add(Module("monitor", sensor_inputs=["q"]))
+            joint.sensor_edge(driver, servo)
+            joint.sensor_edge(driver, monitor)
+            joint.control_edge(servo, driver)
+            joint.export("so", servo, rename={"q_f": f"{n}_q"})
+            joint.export("ci", servo, rename={"q_ref": f"{n}_ref"})
+            sub.sensor_edge(joint, kin)
+            sub.control_edge(kin, joint)
+        sub.export("so", kin)
+        sub.export("ci", kin)
+        robot.sensor_edge(sub, coord, {"ok": f"s{s}_ok"})
+        robot.delay_edge(coord, "co", sub, "ci", {f"s{s}_on": "target"})
+        robot.gate(sub, coord, f"s{s}_on")
+    return robot

@@ -9,10 +9,12 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any
 
-from mcaframe.render import structure_graph, write_graph
+from mcaframe.render import auto_depth, structure_graph, write_graph
 from mcaframe.render.graph_sources import GraphSource, load_source
+from mcaframe.render.style import AUTO_DEPTH_NODE_LIMIT
+
+AUTO = object()  # --depth not given (not a string: argparse would convert it)
 
 
 def register(subparsers) -> None:
@@ -36,8 +38,10 @@ def register(subparsers) -> None:
         "(default: ROOT.svg, ROOT-net.svg with --net)",
     )
     parser.add_argument(
-        "--depth", type=_depth, default=None, metavar="N",
-        help="open N levels of groups as clusters; deeper groups are drawn as one node",
+        "--depth", type=_depth, default=AUTO, metavar="N|all",
+        help="open N levels of groups as clusters, deeper groups are drawn as one node "
+        f"(default: all levels, or as many as keep the drawing under {AUTO_DEPTH_NODE_LIMIT} "
+        "nodes)",
     )
     parser.add_argument("--group", metavar="PATH", help="draw only this subtree")
     parser.add_argument(
@@ -59,9 +63,18 @@ def run(args: argparse.Namespace) -> int:
         graph = source.net_graph()
         default_name = f"{source.name}-net.svg"
     else:
+        depth = args.depth
+        if depth is AUTO:
+            depth = auto_depth(source.structure, group=args.group)
+            if depth is not None:
+                print(
+                    f"mcaframe: {source.name} is large; drawing {depth} level(s) of groups "
+                    "(--depth all opens every group)",
+                    file=sys.stderr,
+                )
         graph = structure_graph(
             source.structure,
-            depth=args.depth,
+            depth=depth,
             group=args.group,
             ports=args.ports,
             inactive=source.inactive,
@@ -80,19 +93,30 @@ def run(args: argparse.Namespace) -> int:
 def _summary(source: GraphSource, args: argparse.Namespace) -> str:
     if args.net:
         return "coordination net" + (f" at t={args.at:g} s" if args.at is not None else "")
-    modules: list[dict[str, Any]] = source.structure["modules"]
-    leaves = sum(1 for m in modules if m.get("kind") != "group")
-    text = f"{leaves} modules, {len(source.structure['edges'])} edges"
+    structure = source.structure
+    root = structure["root"]
+    top = args.group or root
+    if top != root and not top.startswith(root + "/"):
+        top = f"{root}/{top.strip('/')}"
+    inside = {m["path"] for m in structure["modules"]
+              if m["path"] == top or m["path"].startswith(top + "/")}
+    leaves = sum(1 for m in structure["modules"] if m["path"] in inside and m["kind"] != "group")
+    edges = sum(1 for e in structure["edges"] if e["src"] in inside and e["dst"] in inside)
+    text = f"{leaves} modules, {edges} edges"
     if args.at is not None:
         text += f", at t={args.at:g} s"
     return text
 
 
-def _depth(text: str) -> int:
+def _depth(text: str) -> int | None:
+    if text == "all":
+        return None
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--depth wants a whole number, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"--depth wants a whole number or 'all', got {text!r}"
+        ) from None
     if value < 0:
         raise argparse.ArgumentTypeError(f"--depth must be >= 0, got {value}")
     return value

@@ -5,7 +5,7 @@
 """
 
 from mcaframe.render.errors import DotFailedError, DotNotFoundError, RenderError
-from mcaframe.render.structure_graph import structure_graph
+from mcaframe.render.structure_graph import auto_depth, structure_graph
 from mcaframe.render.svg import group_svg, repr_svg
 from mcaframe.render.writer import find_dot, write_graph
 
@@ -13,6 +13,7 @@ __all__ = [
     "DotFailedError",
     "DotNotFoundError",
     "RenderError",
+    "auto_depth",
     "find_dot",
     "group_svg",
     "repr_svg",

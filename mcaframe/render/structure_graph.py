@@ -62,6 +62,40 @@ def structure_graph(
     return _GraphBuilder(view, depth, group, ports, inactive, edge_labels).build()
 
 
+def auto_depth(
+    structure: Mapping[str, Any], *, group: str | None = None, limit: int | None = None
+) -> int | None:
+    """The deepest `depth` whose drawing has at most `limit` nodes (None: everything fits).
+
+    An overview a reader can take in beats a complete drawing nobody can: several hundred
+    modules side by side make a picture tens of thousands of points wide.
+    """
+    limit = style.AUTO_DEPTH_NODE_LIMIT if limit is None else limit
+    view = StructureView(structure)
+    top = view.resolve_group(group) if group else view.root
+    levels = {top: 0}
+    for path in view.subtree(top):
+        if path != top:
+            levels[path] = levels[view.modules[path].parent] + 1
+    deepest = max(levels.values())
+
+    def nodes(depth: int | None) -> int:
+        def opened(path: str) -> bool:
+            return view.modules[path].is_group and (depth is None or levels[path] < depth)
+
+        return sum(
+            1 for path in levels
+            if not opened(path) and (path == top or opened(view.modules[path].parent))
+        )
+
+    if nodes(None) <= limit:
+        return None
+    for depth in range(deepest, 0, -1):
+        if nodes(depth) <= limit:
+            return depth
+    return 1
+
+
 @dataclass
 class _End:
     node: str
@@ -242,9 +276,8 @@ class _GraphBuilder:
             text += f" [{info.container}]"
         if info.path in self.inactive:
             text += " (inactive)"
-        for source in self.gated_by.get(info.path, ()):
-            text += f"\ngated by {source}"
-        return text
+        lines = [text] + [f"gated by {source}" for source in self.gated_by.get(info.path, ())]
+        return "".join(_dot_escape(line) + "\\l" for line in lines)  # \l: left-justified line
 
     # --- edges ----------------------------------------------------------------------------------
 
@@ -396,6 +429,11 @@ def _ports(attrs: dict[str, str], tail: str | None, head: str | None) -> None:
         attrs["tailport"] = tail
     if head:
         attrs["headport"] = head
+
+
+def _dot_escape(text: str) -> str:
+    """Escape a plain text for a DOT escString label (where backslash sequences are live)."""
+    return text.replace("\\", "\\\\")
 
 
 def _cluster_id(path: str) -> str:

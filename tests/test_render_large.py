@@ -1,0 +1,62 @@
+"""Several hundred modules: dot copes, and the command opens only a readable number of levels."""
+
+from __future__ import annotations
+
+import shutil
+import xml.etree.ElementTree as ET
+
+import pytest
+from test_render_support import build_large_robot, parse_dot
+
+from mcaframe.cli import main
+from mcaframe.render import auto_depth, group_svg, structure_graph
+
+SVG = "{http://www.w3.org/2000/svg}"
+LARGE = "test_render_support:build_large_robot"
+
+
+@pytest.fixture(scope="module")
+def large_structure() -> dict:
+    return build_large_robot().compile().structure()
+
+
+def test_the_large_robot_is_several_hundred_modules(large_structure):
+    leaves = [m for m in large_structure["modules"] if m["kind"] != "group"]
+    assert len(leaves) == 1 + 16 * (1 + 3 * 8) == 401
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="needs graphviz 'dot'")
+def test_dot_lays_out_every_module_of_the_large_robot(large_structure):
+    root = ET.fromstring(group_svg(large_structure))
+    titles = {t.text for t in root.iter(f"{SVG}title")}
+    leaves = {m["path"] for m in large_structure["modules"] if m["kind"] != "group"}
+    assert leaves <= titles
+    assert sum(1 for t in titles if t.startswith("cluster_")) == 1 + 16 + 16 * 8
+
+
+def test_auto_depth_keeps_the_overview_small(large_structure):
+    # depth 3 opens every joint (>400 nodes); depth 2 draws coord, 16 kinematics, 128 joints
+    assert auto_depth(large_structure, limit=150) == 2
+    assert auto_depth(large_structure, limit=100) == 1
+    assert auto_depth(large_structure, group="s3", limit=150) is None  # 25 modules fit
+    graph = parse_dot(structure_graph(large_structure, depth=2).source)
+    assert len(graph.nodes) <= 150 + 2 * 17  # plus interface nodes of the open groups
+    assert "big/s3/j0" in graph.nodes and "big/s3/j0/servo" not in graph.nodes
+
+
+def test_large_graphs_drop_element_labels_but_keep_markings(large_structure):
+    graph = parse_dot(structure_graph(large_structure).source)
+    labelled = [e for e in graph.edges if "label" in e.attrs]
+    assert labelled and all("delay" in e.kinds or "cross-container" in e.kinds or
+                            "gate" in e.kinds for e in labelled)
+
+
+def test_the_command_says_when_it_opened_fewer_levels(tmp_path, capsys):
+    out = tmp_path / "big.dot"
+    assert main(["graph", LARGE, "-o", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert "drawing 2 level(s)" in captured.err and "--depth all" in captured.err
+    assert "big/s3/j0/servo" not in parse_dot(out.read_text()).nodes
+    assert main(["graph", LARGE, "-o", str(out), "--depth", "all"]) == 0
+    assert capsys.readouterr().err == ""
+    assert "big/s3/j0/servo" in parse_dot(out.read_text()).nodes
