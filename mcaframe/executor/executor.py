@@ -44,6 +44,7 @@ from mcaframe.executor.stats import VECTOR_FIELDS, ContainerStats, format_table
 SLEEP_CHUNK_NS = 50_000_000  # a sleeping container looks at stop requests at least this often
 START_DELAY_NS = 5_000_000  # t0 lies this far after set-up, so every first wake-up is on time
 JOIN_TIMEOUT_S = 5.0
+SAMPLES_PER_S = 50  # per-module timing samples per second and container (default sampling)
 
 
 def _stderr_line(line: str) -> None:
@@ -80,6 +81,9 @@ class Executor:
       and optionally on_start(executor) before the first cycle.
     log: where report lines go (default: stderr). Real-time threads never write themselves;
       the main thread forwards their lines, so a slow terminal cannot delay a cycle.
+    module_sample_every: time every module on every k-th cycle (Partition.cycle_timed); the
+      default k gives about 50 samples per second per container (1 kHz: every 20th cycle), as
+      timing every step costs a few hundred ns per module.
     """
 
     def __init__(self, plan, rates: dict[str, float] | float, clock: str | Clock = "sim", *,
@@ -87,7 +91,7 @@ class Executor:
                  realtime: RealtimeConfig | None = None, observers: Iterable = (),
                  log: Callable[[str], None] | None = None, handle_signals: bool = True,
                  print_table: bool = True, stats_capacity: int = 1 << 18,
-                 module_sample_every: int = 10):
+                 module_sample_every: int | None = None):
         partitions = getattr(plan, "partitions", None)
         if not partitions:
             raise ExecutorError(f"{plan!r} has no partitions: pass a compiled Plan")
@@ -113,9 +117,9 @@ class Executor:
         for index, (name, partition) in enumerate(partitions.items()):
             grid = Grid(rate_of[name])
             partition.time.period = grid.period_ns / NS_PER_S
+            every = module_sample_every or max(1, round(rate_of[name] / SAMPLES_PER_S))
             stats = ContainerStats(name, rate_of[name], tuple(partition.step_paths),
-                                   capacity=stats_capacity,
-                                   module_sample_every=module_sample_every)
+                                   capacity=stats_capacity, module_sample_every=every)
             self.containers[name] = Container(name, index, partition, grid, policy_of[name],
                                               stats, self.clock, self._emit)
 

@@ -4,8 +4,9 @@ Like ros2_control_node: a controller that silently runs SCHED_OTHER with swappab
 looks fine in the lab and jitters on the robot, so the outcome of each step is recorded and
 one summary line says what was obtained. Nothing here raises when the OS says no.
 
-Process-wide steps (once, on the thread that calls `Executor.run`): mlockall, the interpreter
-switch interval, gc.freeze() + gc.disable() after set-up. Per-thread steps (inside each
+Process-wide steps (once, on the thread that calls `Executor.run`): mlockall, the PM QoS
+wake-up latency request, the interpreter switch interval, gc.freeze() + gc.disable() after
+set-up. Per-thread steps (inside each
 container thread, because Linux applies them per task): SCHED_FIFO, CPU affinity, timer slack.
 """
 
@@ -36,6 +37,9 @@ class RealtimeConfig:
     timer_slack_ns: per-thread timer slack (Linux default 50 us); None: leave as is.
     switch_interval_s: sys.setswitchinterval while running; how long a slower container may hold
       the GIL against a faster one that woke up (default 5 ms would cost 1 kHz loops dearly).
+    cpu_dma_latency_us: hold /dev/cpu_dma_latency at this value while running (PM QoS: keeps
+      CPUs out of deep idle states whose exit latency shows up as wake-up latency; cyclictest
+      does the same). None: leave power management alone.
     """
 
     priority: int | None = 80
@@ -45,11 +49,12 @@ class RealtimeConfig:
     freeze_gc: bool = True
     timer_slack_ns: int | None = 1
     switch_interval_s: float | None = 0.0002
+    cpu_dma_latency_us: int | None = 0
 
     @classmethod
     def off(cls) -> RealtimeConfig:
         return cls(priority=None, cpus=None, lock_memory=False, freeze_gc=False,
-                   timer_slack_ns=None, switch_interval_s=None)
+                   timer_slack_ns=None, switch_interval_s=None, cpu_dma_latency_us=None)
 
     def priority_for(self, name: str, rank: int) -> int | None:
         if name in self.priorities:
@@ -94,11 +99,14 @@ class ProcessSetup:
         self._gc_frozen = False
         self._old_switch = sys.getswitchinterval()
         self._switch_changed = False
+        self._dma_fd: int | None = None
 
     def apply_before_start(self) -> None:
         config = self.config
         if config.lock_memory:
             self.results.append(self._mlockall())
+        if config.cpu_dma_latency_us is not None:
+            self.results.append(self._cpu_dma_latency(config.cpu_dma_latency_us))
         if config.switch_interval_s is not None:
             sys.setswitchinterval(config.switch_interval_s)
             self._switch_changed = True
@@ -115,6 +123,22 @@ class ProcessSetup:
             return StepResult("mlockall", False, f"mlockall unavailable: {error}")
         self._locked = True
         return StepResult("mlockall", True, "memory locked")
+
+    def _cpu_dma_latency(self, microseconds: int) -> StepResult:
+        """The request holds only while the file stays open (kernel PM QoS semantics)."""
+        try:
+            fd = os.open("/dev/cpu_dma_latency", os.O_WRONLY)
+        except OSError as error:
+            return StepResult("cpu_dma_latency", False,
+                              f"cpu_dma_latency refused: {_os_error_text(error.errno)}")
+        try:
+            os.write(fd, int(microseconds).to_bytes(4, sys.byteorder, signed=True))
+        except OSError as error:
+            os.close(fd)
+            return StepResult("cpu_dma_latency", False,
+                              f"cpu_dma_latency refused: {_os_error_text(error.errno)}")
+        self._dma_fd = fd
+        return StepResult("cpu_dma_latency", True, f"cpu_dma_latency {microseconds} us")
 
     def freeze_gc(self) -> None:
         """After all set-up allocations: move every object out of the collector's reach."""
@@ -133,6 +157,9 @@ class ProcessSetup:
             if self._gc_was_enabled:
                 gc.enable()
             self._gc_frozen = False
+        if self._dma_fd is not None:
+            os.close(self._dma_fd)
+            self._dma_fd = None
         if self._switch_changed:
             sys.setswitchinterval(self._old_switch)
             self._switch_changed = False
