@@ -48,7 +48,8 @@ def register(subparsers) -> None:
         "--ports", action="store_true", help="one port per element; edges attach element to element"
     )
     parser.add_argument(
-        "--net", action="store_true", help="draw the coordination net with its marking instead"
+        "--net", action="store_true",
+        help="draw the coordination net with its marking instead (with --group: the net inside)"
     )
     parser.add_argument(
         "--at", type=float, default=None, metavar="T",
@@ -60,7 +61,7 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     source = load_source(args.target, at=args.at)
     if args.net:
-        graph = source.net_graph()
+        graph = source.net_graph(args.group)
         default_name = f"{source.name}-net.svg"
     else:
         depth = args.depth

@@ -14,7 +14,7 @@ from typing import Any
 import graphviz
 
 from mcaframe.render.errors import RenderError
-from mcaframe.render.log_state import log_state
+from mcaframe.render.log_state import coordination_module, log_state, marking_at
 
 LOG_SUFFIXES = (".mcap",)
 
@@ -27,26 +27,28 @@ class GraphSource:
     structure: Mapping[str, Any]
     inactive: frozenset[str] = frozenset()
     origin: str = ""
-    # (Net, Marking or None) pairs, loaded only when a net is drawn: a log's PNML is not parsed
-    # (and need not be parseable) to draw its structure
-    load_nets: Callable[[], list[tuple[Any, Any]]] = field(default=lambda: [])
+    # (module path, Net, Marking or None), loaded only when a net is drawn: a log's PNML is not
+    # parsed (and need not be parseable) to draw its structure
+    load_nets: Callable[[], list[tuple[str, Any, Any]]] = field(default=lambda: [])
 
-    def net_graph(self) -> graphviz.Digraph:
-        """The coordination net(s) with marking, drawn by mcaframe.petri.render."""
+    def net_graph(self, group: str | None = None) -> graphviz.Digraph:
+        """The coordination net inside `group` (default: the whole target) with its marking."""
         nets = self.load_nets()
+        if group:
+            root = self.structure["root"]
+            prefix = group if group == root or group.startswith(root + "/") else (
+                f"{root}/{group.strip('/')}")
+            nets = [n for n in nets if n[0] == prefix or n[0].startswith(prefix + "/")]
+        where = f"{self.origin or self.name}" + (f" (group {group})" if group else "")
         if not nets:
-            raise RenderError(f"{self.origin or self.name}: no coordination net to draw")
-        draw_net = _petri_draw_net()
-        if len(nets) == 1:
-            net, marking = nets[0]
-            return draw_net(net, marking)
-        combined = graphviz.Digraph(name=f"{self.name}_nets", graph_attr={"compound": "true"})
-        for number, (net, marking) in enumerate(nets):
-            single = draw_net(net, marking)
-            with combined.subgraph(name=f"cluster_net{number}") as cluster:
-                cluster.attr(label=getattr(net, "name", f"net {number}"))
-                cluster.body.extend(single.body)
-        return combined
+            raise RenderError(f"{where}: no coordination net to draw")
+        if len(nets) > 1:
+            paths = ", ".join(path for path, _, _ in nets)
+            raise RenderError(
+                f"{where}: several coordination nets ({paths}); choose one with --group PATH"
+            )
+        _, net, marking = nets[0]
+        return _petri_draw_net()(net, marking)
 
 
 def is_log_target(target: str) -> bool:
@@ -81,19 +83,16 @@ def _resolve_target(target: str) -> Any:
     return resolve_target(target)
 
 
-def _nets_of(group: Any) -> list[tuple[Any, Any]]:
-    """Every coordination net inside the group, with its current marking when it has one."""
-    try:
-        from mcaframe.petri.net import Net
-    except ImportError:
-        return []
+def _nets_of(group: Any) -> list[tuple[str, Any, Any]]:
+    """Every coordination net inside the group, with its module's current marking."""
+    from mcaframe.petri import Marking, Net
+
     found = []
     for module in group.walk():
         net = getattr(module, "net", None)
         if isinstance(net, Net):
-            state = getattr(module, "state", None)
-            marking = getattr(state, "marking", None)
-            found.append((net, marking))
+            marking = getattr(module, "marking", None)
+            found.append((module.path, net, marking if isinstance(marking, Marking) else None))
     return found
 
 
@@ -105,34 +104,35 @@ def _from_log(path: Path, at: float | None) -> GraphSource:
     with open_log(str(path), warn=False) as log:
         structure = log.structure
         source = GraphSource(name=structure["root"], structure=structure, origin=str(path))
-        markings: dict[str, Any] = {}
         if at is not None:
-            state = log_state(log, structure, at)
-            source.inactive = state.inactive
-            markings = state.markings
+            source.inactive = log_state(log, structure, at).inactive
         pnml = log.net_pnml
     if pnml:
-        source.load_nets = lambda: _nets_from_pnml(pnml, markings, origin=str(path))
+        source.load_nets = lambda: [_net_from_log(path, pnml, structure, at)]
     return source
 
 
-def _nets_from_pnml(pnml: str, markings: Mapping[str, Any], origin: str) -> list[tuple[Any, Any]]:
-    """The net stored in a log, with the marking logged for it (if --at asked for one)."""
-    try:
-        from mcaframe.petri.pnml import read_pnml
-    except ImportError:
+def _net_from_log(
+    path: Path, pnml: str, structure: Mapping[str, Any], at: float | None
+) -> tuple[str, Any, Any]:
+    """The net stored in a log, in its initial marking or (with --at) the marking then."""
+    from mcaframe.log import open_log
+    from mcaframe.petri.pnml import read_pnml
+
+    net = read_pnml(pnml, source=f"{path} (net attachment)")
+    module = coordination_module(structure, net)
+    if at is None:
+        return module or "", net, None
+    if module is None:
         raise RenderError(
-            f"{origin}: the log holds a net (PNML) but this installation cannot read PNML "
-            "(mcaframe.petri.pnml.read_pnml is missing)"
-        ) from None
-    net = read_pnml(pnml)
-    if not markings:
-        return [(net, None)]
-    if len(markings) > 1:
-        raise RenderError(f"{origin}: markings of several nets logged ({', '.join(markings)}); "
-                          "the log stores one net")
-    (logged,) = markings.values()
-    return [(net, net.marking(logged))]
+            f"{path}: no coordination module recorded the marking of net '{net.name}' "
+            "(no module has an m_<place> sensor output for each of its places)"
+        )
+    with open_log(str(path), warn=False) as log:
+        tokens = marking_at(log, structure, module, net, at)
+    if tokens is None:
+        raise RenderError(f"{path}: the marking of net '{net.name}' is not recorded by {at:g} s")
+    return module, net, net.marking(tokens)
 
 
 def _petri_draw_net():

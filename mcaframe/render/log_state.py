@@ -1,16 +1,17 @@
 """The run state a log implies at a moment: which groups were switched off, the net marking.
 
-Group activity is not stored separately because it does not need to be: a gated group runs its
-control pass iff `source.co[element] > 0.5` (the gate in the structure), and that element is
-recorded every cycle like every other. So activity at T is read from the last recorded value of
-each gate's source element at or before T: the value that decided the next cycle. Activation set
-by hand with `plan.set_active` is not in the log and cannot be shown.
+Neither is stored separately, because neither needs to be: a gated group runs its control pass
+iff `source.co[element] > 0.5` (the gate in the structure), and a coordination module publishes
+its marking as elements `m_<place>` of its vectors; both are recorded every cycle like every
+other element. So the state at T is read from the last recorded values at or before T (for a
+gate: the value that decided the next cycle). Activation set by hand with `plan.set_active` is
+not in the log and cannot be shown.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from mcaframe.render.errors import RenderError
@@ -23,7 +24,6 @@ RECENT_S = 1.0  # read this much log before T first, not the whole log
 class LogState:
     time: float  # seconds from the log's first message
     inactive: frozenset[str] = frozenset()
-    markings: dict[str, Any] = field(default_factory=dict)  # net path -> marking as logged
 
 
 def log_state(log: Any, structure: Mapping[str, Any], at: float) -> LogState:
@@ -42,14 +42,35 @@ def log_state(log: Any, structure: Mapping[str, Any], at: float) -> LogState:
         if value is not None and not value > GATE_THRESHOLD:
             inactive.add(gate["group"])
     state.inactive = frozenset(inactive)
-    for topic in sorted(log.topics):
-        if topic.endswith("/marking") and log.topics[topic].kind == "json":
-            entries = log.read_json(topic, end=t)
-            if entries:
-                state.markings[topic.strip("/").removesuffix("/marking")] = entries[-1][1].get(
-                    "marking"
-                )
     return state
+
+
+def coordination_module(structure: Mapping[str, Any], net: Any) -> str | None:
+    """Path of the module running `net`: the one whose sensor outputs hold `m_<place>` for
+    every place of the net (how a coordination module publishes its marking)."""
+    from mcaframe.coordination import place_element
+
+    wanted = {place_element(p.name) for p in net.places}
+    for module in structure["modules"]:
+        if module["kind"] != "group" and wanted <= set(module["vectors"]["so"]):
+            return module["path"]
+    return None
+
+
+def marking_at(
+    log: Any, structure: Mapping[str, Any], module: str, net: Any, at: float
+) -> dict[str, int] | None:
+    """Tokens per place of `net` at `at` s, as `module` published them (None: not yet)."""
+    from mcaframe.coordination import place_element
+
+    t = log.start_ns / 1e9 + at
+    tokens = {}
+    for place in net.places:
+        value = _element_at(log, structure, module, "so", place_element(place.name), t)
+        if value is None:
+            return None
+        tokens[place.id] = int(round(value))
+    return tokens
 
 
 def _element_at(
