@@ -1,0 +1,147 @@
+"""What every scenario shares: running a plan to a verdict, the firing log, the stop rule.
+
+A scenario is a function `run(sim, record, duration, seed, quiet) -> dict`. It builds its world
+and robot as one group, compiles it, and hands the plan to `run_scenario`, which runs it on the
+simulated (lockstep, deterministic) or the real-time clock until the scenario's own `done`
+predicate says the task is over (or the duration runs out), optionally recording everything to
+MCAP, and collects the coordination nets' firings in order. The scenario then turns what its
+monitors measured into the verdict: `scenario`, `success`, `metrics`, `firings`, `duration_s`,
+`reason` (empty on success) — the keys `mcaframe run --scenario --json` prints.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+from mcaframe.coordination import CoordinationModule
+from mcaframe.executor import Executor, RunResult
+
+DEFAULT_RATE_HZ = 100.0
+
+
+@dataclass
+class Firing:
+    """One transition firing as the scenario saw it."""
+
+    t: float
+    net: str
+    transition: str
+    event: str | None
+
+
+@dataclass
+class Outcome:
+    """How a scenario run went, before the scenario judges it."""
+
+    result: RunResult
+    firings: list[Firing]
+    duration_s: float
+    wall_s: float
+    finished: bool
+    stop_reason: str
+    record: str | None = None
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def names(self) -> list[str]:
+        return [f.transition for f in self.firings]
+
+
+class _FiringLog:
+    """Listener on each coordination module: keeps every firing, and logs it when recording."""
+
+    def __init__(self, nets: Sequence[CoordinationModule], recorder=None):
+        self.firings: list[Firing] = []
+        self.recorder = recorder
+        for module in nets:
+            module.add_listener(self._listener(module))
+
+    def _listener(self, module: CoordinationModule):
+        def on_firing(firing) -> None:
+            t = module.time.now
+            self.firings.append(Firing(t, module.path, firing.name, firing.event))
+            if self.recorder is not None:
+                marking = {p.name: int(n) for p, n in zip(module.net.places,
+                                                          firing.marking.tokens, strict=True)}
+                self.recorder.log_firing(t, module.path, firing.name, firing.event, marking)
+
+        return on_firing
+
+
+class _StopWhen:
+    """Executor observer: stops the run at the first cycle boundary where `done()` holds."""
+
+    def __init__(self, done: Callable[[], bool | str], partition: str):
+        self.done = done
+        self.partition = partition
+        self.executor = None
+        self.t = 0.0
+        self.finished = False
+        self.reason = ""
+
+    def on_start(self, executor) -> None:
+        self.executor = executor
+
+    def on_cycle(self, partition, t_intended: float) -> None:
+        if partition.name != self.partition or self.finished:
+            return
+        self.t = t_intended + partition.time.period
+        verdict = self.done()
+        if verdict:
+            self.finished = True
+            self.reason = verdict if isinstance(verdict, str) else "scenario complete"
+            self.executor.stop(self.reason)
+
+
+def run_scenario(plan, *, nets: Sequence[CoordinationModule], done: Callable[[], bool | str],
+                 duration: float, sim: bool = True, record: str | None = None,
+                 rates: float | dict[str, float] = DEFAULT_RATE_HZ, quiet: bool = False,
+                 config: dict | None = None, net_pnml: str | None = None,
+                 partition: str | None = None) -> Outcome:
+    """Run `plan` until `done()` is true (a str return is the stop reason) or `duration`."""
+    observers = []
+    recorder = None
+    if record:
+        from mcaframe.log import Recorder
+
+        recorder = Recorder(record, plan, config=config, net_pnml=net_pnml)
+        observers.append(recorder)
+    firing_log = _FiringLog(nets, recorder)
+    stopper = _StopWhen(done, partition or next(iter(plan.partitions)))
+    observers.insert(0, stopper)
+    executor = Executor(plan, rates, "sim" if sim else "real", observers=observers,
+                        print_table=not quiet, log=(lambda line: None) if quiet else None)
+    started = time.perf_counter()
+    result = executor.run(duration=duration)
+    wall = time.perf_counter() - started
+    return Outcome(result=result, firings=firing_log.firings,
+                   duration_s=stopper.t, wall_s=wall, finished=stopper.finished,
+                   stop_reason=result.reason, record=record, stats=executor.stats())
+
+
+def verdict(scenario: str, outcome: Outcome, metrics: dict, failures: Sequence[str]) -> dict:
+    """The scenario's result dict; `failures` are the unmet criteria, in words."""
+    reasons = list(failures)
+    if outcome.result.errors:
+        reasons.append("module errors: " + "; ".join(str(e) for e in outcome.result.errors))
+    if not outcome.finished and not reasons:
+        reasons.append(f"the task did not finish within {outcome.duration_s:.1f} s")
+    return {
+        "scenario": scenario,
+        "success": not reasons,
+        "metrics": metrics,
+        "firings": outcome.names,
+        "duration_s": round(outcome.duration_s, 4),
+        "reason": "; ".join(reasons),
+    }
+
+
+def percentile(values: Sequence[float], q: float) -> float:
+    """The q-th percentile (0..100) of the values, nan for none (no samples to judge)."""
+    import numpy as np
+
+    if len(values) == 0:
+        return float("nan")
+    return float(np.percentile(np.asarray(values, dtype=float), q))

@@ -1,0 +1,65 @@
+"""Scenario table2: the paper's Table 2 net gating three task-executing subsystems."""
+
+from __future__ import annotations
+
+import pytest
+
+from mcaframe.groups import scenario_table2
+from mcaframe.groups.scenario_common import run_scenario
+from mcaframe.nets import load_net
+
+
+@pytest.fixture(scope="module")
+def verdict():
+    return scenario_table2.run(sim=True, seed=1, quiet=True)
+
+
+def test_every_transition_fires_and_no_group_runs_while_ready(verdict):
+    metrics = verdict["metrics"]
+    assert verdict["success"], verdict["reason"]
+    assert verdict["reason"] == ""
+    assert metrics["transitions_fired"] == 10
+    assert all(metrics["transition_counts"][str(n)] >= 1 for n in range(1, 11))
+    assert metrics["violations"] == 0
+    assert metrics["late_activations"] == 0  # activation effective at the next cycle boundary
+    assert metrics["judged_cycles"] == pytest.approx(verdict["duration_s"] * 100, abs=3)
+    assert metrics["missed_events"] == {}
+
+
+def test_firing_order_is_a_legal_run_of_the_net_and_matches_the_work_done(verdict):
+    state = load_net("table2").new_state()
+    for name in verdict["firings"]:
+        state.fire(name)  # raises if the scenario's order were impossible in the net
+    assert state.marking.tokens == load_net("table2").initial_marking.tokens  # all ready
+    counts = verdict["metrics"]["transition_counts"]
+    done = verdict["metrics"]["tasks_completed"]
+    # a task of A is started by 4, 7, 9, 10 and completed by 1
+    assert done["a"] == counts["1"] == counts["4"] + counts["7"] + counts["9"] + counts["10"]
+    assert done["b"] == counts["2"] == counts["5"] + counts["7"] + counts["8"] + counts["10"]
+    assert done["c"] == counts["3"] == counts["6"] + counts["8"] + counts["9"] + counts["10"]
+    assert 0.2 <= verdict["metrics"]["task_length_min_s"] <= verdict["metrics"][
+        "task_length_max_s"] <= 1.5
+
+
+def test_runs_are_deterministic_per_seed(verdict):
+    again = scenario_table2.run(sim=True, seed=1, quiet=True)
+    other = scenario_table2.run(sim=True, seed=2, quiet=True)
+    assert again["firings"] == verdict["firings"]
+    assert again["duration_s"] == verdict["duration_s"]
+    assert other["success"]
+    assert other["firings"] != verdict["firings"]
+
+
+def test_the_monitor_catches_groups_that_are_not_gated_by_the_net():
+    root, parts = scenario_table2.build(seed=1)
+    root.gates.clear()  # the subsystems now ignore the net
+    plan = root.compile()
+    run_scenario(plan, nets=[parts["coordination"]], done=lambda: False, duration=3.0,
+                 quiet=True)
+    assert parts["monitor"].violations > 0
+
+
+def test_a_too_short_run_is_reported_not_passed():
+    short = scenario_table2.run(sim=True, seed=1, duration=1.0, quiet=True)
+    assert short["success"] is False
+    assert "never fired" in short["reason"]
