@@ -214,3 +214,13 @@ def test_malformed_structures_are_refused_with_a_reason(robot_structure):
         structure_graph(broken)
     with pytest.raises(RenderError, match="depth"):
         structure_graph(robot_structure, depth=-1)
+
+
+def test_the_legend_names_only_the_edge_kinds_drawn(robot_structure):
+    full = parse_dot(structure_graph(robot_structure).source).attrs["label"]
+    for text in ("sensor data, flows up", "control, flows down", "controller input",
+                 "one-cycle delay", "gate", "crosses thread containers"):
+        assert text in full, text
+    top = parse_dot(structure_graph(robot_structure, depth=1).source).attrs["label"]
+    assert "flows up" in top and "delay" in top and "gate" in top
+    assert "flows down" not in top and "controller input" not in top and "containers" not in top

@@ -27,11 +27,17 @@ def test_the_large_robot_is_several_hundred_modules(large_structure):
 
 @pytest.mark.skipif(shutil.which("dot") is None, reason="needs graphviz 'dot'")
 def test_dot_lays_out_every_module_of_the_large_robot(large_structure):
-    root = ET.fromstring(group_svg(large_structure))
+    root = ET.fromstring(group_svg(large_structure, depth=None))
     titles = {t.text for t in root.iter(f"{SVG}title")}
     leaves = {m["path"] for m in large_structure["modules"] if m["kind"] != "group"}
     assert leaves <= titles
     assert sum(1 for t in titles if t.startswith("cluster_")) == 1 + 16 + 16 * 8
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="needs graphviz 'dot'")
+def test_inline_svg_of_a_large_group_is_an_overview(large_structure):
+    titles = {t.text for t in ET.fromstring(group_svg(large_structure)).iter(f"{SVG}title")}
+    assert "big/s3/j0" in titles and "big/s3/j0/servo" not in titles
 
 
 def test_auto_depth_keeps_the_overview_small(large_structure):

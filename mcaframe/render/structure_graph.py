@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from html import escape
 from typing import Any
 
 import graphviz
@@ -204,6 +205,9 @@ class _GraphBuilder:
             self._emit_node(graph, self.top)
         for dot_edge in edges:
             graph.edge(dot_edge.tail, dot_edge.head, **dot_edge.attrs)
+        present = {kind for e in edges for kind in e.attrs.get("class", "").split()}
+        if present:
+            graph.attr(label=_legend(present), labelloc="b", labeljust="l")
         return graph
 
     def _emit_group(self, graph: graphviz.Digraph, path: str) -> None:
@@ -415,6 +419,20 @@ class _GraphBuilder:
         if len(names) <= 2:
             return ", ".join(s if s == d else f"{s}→{d}" for s, d in names)
         return f"{len(names)} elements"
+
+
+def _legend(present: set[str], per_row: int = 3) -> str:
+    """An HTML graph label naming the edge kinds drawn (a label, not nodes: nothing to lay out)."""
+    cells = [
+        f'<TD ALIGN="LEFT"><FONT POINT-SIZE="9"><FONT COLOR="{color}">{escape(sample)}</FONT> '
+        f"{escape(text)}</FONT></TD>"
+        for kind, color, sample, text in style.LEGEND
+        if kind in present
+    ]
+    rows = "".join(
+        f"<TR>{''.join(cells[i:i + per_row])}</TR>" for i in range(0, len(cells), per_row)
+    )
+    return f'<<TABLE BORDER="0" CELLSPACING="2">{rows}</TABLE>>'
 
 
 def _reverse_arrow(attrs: dict[str, str]) -> None:

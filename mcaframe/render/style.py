@@ -60,3 +60,13 @@ def vector_fill(vector: str) -> str:
 
 def vector_color(vector: str) -> str:
     return SENSOR_COLOR if vector in ("si", "so") else CONTROL_COLOR
+
+# Legend entries, in this order, for the edge kinds (and markings) a drawing contains.
+LEGEND = (
+    ("sensor", SENSOR_COLOR, "──▶", "sensor data, flows up"),
+    ("control", CONTROL_COLOR, "╌╌▶", "control, flows down"),
+    ("cross", CROSS_COLOR, "──>", "sensor data into a controller input"),
+    ("delay", "#555555", "···▷", f"one-cycle delay ({DELAY_MARK})"),
+    ("gate", GATE_COLOR, "━━┫", "gate: group runs its control pass while > 0.5"),
+    ("cross-container", "#555555", "━━━", "thick: crosses thread containers"),
+)

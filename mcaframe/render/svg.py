@@ -6,15 +6,19 @@ from collections.abc import Mapping
 from typing import Any
 
 from mcaframe.render.errors import DotNotFoundError
-from mcaframe.render.structure_graph import structure_graph
+from mcaframe.render.structure_graph import auto_depth, structure_graph
 from mcaframe.render.writer import run_dot
 
 
 def group_svg(structure: Mapping[str, Any], **options: Any) -> str:
     """SVG text of a structure dict; options as for `structure_graph` (depth, group, ports...).
 
-    Raises DotNotFoundError when `dot` is missing (use `repr_svg` where None is the right answer).
+    Without `depth`, a large structure opens only as many group levels as stay readable inline
+    (`auto_depth`); pass depth=None to open all. Raises DotNotFoundError when `dot` is missing
+    (use `repr_svg` where None is the right answer).
     """
+    if "depth" not in options:
+        options["depth"] = auto_depth(structure, group=options.get("group"))
     graph = structure_graph(structure, **options)
     return run_dot(graph.source, "svg").decode("utf-8")
 
