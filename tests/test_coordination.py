@@ -214,3 +214,51 @@ def test_reset_returns_to_m0():
     plan.reset()
     assert coord.marking.marked == ("A2", "B2", "C2")
     assert coord.co[coord.CO.a_active] == 0.0 and coord.co[coord.CO.m_a2] == 1.0
+
+
+class SafeController(CountingController):
+    """Declares the value its command takes while its group is gated off."""
+
+    safe_controller_outputs = {"command": -1.0}
+
+
+def test_gated_off_group_takes_its_declared_safe_value():
+    net = load_net("table2")
+    robot = Group("robot")
+    source = robot.add(EventSource("events", net.events))
+    coord = robot.add(CoordinationModule("coord", net))
+    sub = robot.add(Group("sub_a"))
+    ctl = sub.add(SafeController("ctl"))
+    coord.bind(robot, "a", sub)
+    robot.sensor_edge(source, coord)
+    plan = robot.compile()
+    plan.start()
+    pulse_on(source, "start_a")
+    plan.cycle()
+    plan.cycle()
+    assert ctl.co[0] == 1.0
+    source.levels["start_a"] = 0.0
+    pulse_on(source, "a_done")
+    plan.cycle()
+    plan.cycle()
+    assert ctl.co[0] == -1.0
+
+
+def test_net_in_its_own_container_gates_a_group_in_another():
+    net = load_net("table2")
+    robot = Group("robot")
+    source = robot.add(EventSource("events", net.events), container="coord")
+    coord = robot.add(CoordinationModule("coord", net), container="coord")
+    sub = robot.add(Group("sub_a"))
+    ctl = sub.add(CountingController("ctl"))
+    coord.bind(robot, "a", sub)
+    robot.sensor_edge(source, coord)
+    plan = robot.compile()
+    plan.start()
+    fast, slow = plan.partitions["main"], plan.partitions["coord"]
+    fast.cycle()
+    pulse_on(source, "start_a")
+    slow.cycle()  # the net's container fires transition 4
+    assert ctl.control_calls == 0
+    fast.cycle()  # the group's next cycle boundary sees the flag
+    assert ctl.control_calls == 1

@@ -8,8 +8,11 @@ marking, counters, listeners) lives in a `NetState`. Two firing modes:
   design.md §2 uses): t is enabled iff every place of pre(t) is marked and every place of
   post(t) \\ pre(t) is empty. Rule ``"literal"``: the paper's sentence read word for word, t is
   enabled iff pre(t) is marked and *all* of post(t) is empty. The literal rule blocks every
-  transition that keeps a token on a place it reads (the paper's own transitions 4-10, whose
-  post-sets keep B2/C2 or A2/C2), so it is offered only to show that, never as the default.
+  transition that keeps a token on a place it reads, since that place must then be marked and
+  empty at once: the paper's own transitions 4-9 (4 keeps B2 and C2, 7 keeps C2, ...) can never
+  fire. (Transition 10, whose post-set A1, B1, C1 shares nothing with its pre-set, is not
+  blocked: design.md's "blocks 4-10" is one too many.) It is offered to show this, never as
+  the default.
 - ``mode="pt"`` place/transition nets: arc weights, optional place capacities (strict rule:
   the marking after firing must respect the capacity), for users who need counting.
 """
@@ -218,6 +221,19 @@ class Net:
         object.__setattr__(self, "pre_matrix", pre)
         object.__setattr__(self, "post_matrix", post)
         object.__setattr__(self, "incidence", incidence)
+        # sparse arcs by place index, for the token-list engine: needs ((i, w), ...) and the
+        # net change ((i, delta), ...) of each transition
+        needs, changes = [], []
+        for t in self.transitions:
+            delta: dict[int, int] = {}
+            for place, w in t.inputs:
+                delta[pidx[place]] = delta.get(pidx[place], 0) - w
+            for place, w in t.outputs:
+                delta[pidx[place]] = delta.get(pidx[place], 0) + w
+            needs.append(tuple((pidx[place], w) for place, w in t.inputs))
+            changes.append(tuple((i, d) for i, d in delta.items() if d))
+        object.__setattr__(self, "input_arcs", tuple(needs))
+        object.__setattr__(self, "change_arcs", tuple(changes))
         object.__setattr__(self, "capacities", tuple(
             (1 if self.mode == "ce" else p.capacity) for p in self.places))
         ordinary = bool(np.all(pre <= 1) and np.all(post <= 1))

@@ -213,15 +213,7 @@ def _explore_bits_python(net: Net, max_states: int) -> ReachabilityGraph:
 
 
 def _explore_tokens(net: Net, max_states: int) -> ReachabilityGraph:
-    pidx = {p.id: i for i, p in enumerate(net.places)}
-    arcs = []
-    for t in net.transitions:
-        delta: dict[int, int] = {}
-        for place, w in t.inputs:
-            delta[pidx[place]] = delta.get(pidx[place], 0) - w
-        for place, w in t.outputs:
-            delta[pidx[place]] = delta.get(pidx[place], 0) + w
-        arcs.append((tuple((pidx[p], w) for p, w in t.inputs), tuple(delta.items())))
+    arcs = list(zip(net.input_arcs, net.change_arcs, strict=True))
     capacity = net.capacities
     m0 = tuple(p.initial for p in net.places)
     index, states, parent, parent_label = {m0: 0}, [m0], [-1], [-1]

@@ -115,19 +115,12 @@ class NetState:
             pre = net.pre_masks[j]
             return (self._bits & pre) == pre and not (self._bits & net.block_masks[j])
         tokens = self._tokens
-        t = net.transitions[j]
-        index = net.place_index
-        change: dict[int, int] = {}
-        for place, w in t.inputs:
-            i = index(place)
+        for i, w in net.input_arcs[j]:
             if tokens[i] < w:
                 return False
-            change[i] = change.get(i, 0) - w
-        for place, w in t.outputs:
-            i = index(place)
-            change[i] = change.get(i, 0) + w
-        for i, delta in change.items():
-            capacity = net.capacities[i]
+        capacities = net.capacities
+        for i, delta in net.change_arcs[j]:
+            capacity = capacities[i]
             if capacity is not None and tokens[i] + delta > capacity:
                 return False
         return True
@@ -167,12 +160,9 @@ class NetState:
         if net.bitmask:
             self._bits = (self._bits & ~net.pre_masks[j]) | net.post_masks[j]
         else:
-            index = net.place_index
-            t = net.transitions[j]
-            for place, w in t.inputs:
-                self._tokens[index(place)] -= w
-            for place, w in t.outputs:
-                self._tokens[index(place)] += w
+            tokens = self._tokens
+            for i, delta in net.change_arcs[j]:
+                tokens[i] += delta
         self.firings += 1
         self.last_fired = j
         if self._listeners:
