@@ -19,6 +19,7 @@ import math
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 
 import numpy as np
@@ -40,14 +41,19 @@ class SimDriver(Module):
         super().__init__(name, sensor_outputs=_names("q") + _names("dq"),
                          controller_inputs=_names("tau"))
         self.plant = np.zeros(2 * JOINTS)
+        self.q = self.plant[:JOINTS]
+        self.dq = self.plant[JOINTS:]
+        self.scratch = np.zeros(JOINTS)
 
     def sense(self):
-        self.so[:] = self.plant
+        np.copyto(self.so, self.plant)
 
-    def control(self):
+    def control(self):  # semi-implicit Euler with the true dt of this cycle
         dt = self.time.dt
-        self.plant[JOINTS:] += self.ci * dt
-        self.plant[:JOINTS] += self.plant[JOINTS:] * dt
+        np.multiply(self.ci, dt, out=self.scratch)
+        self.dq += self.scratch
+        np.multiply(self.dq, dt, out=self.scratch)
+        self.q += self.scratch
 
 
 class LowPass(Module):
@@ -70,10 +76,9 @@ class Differentiator(Module):
         self.previous = np.zeros(JOINTS)
 
     def sense(self):
-        dt = self.time.dt or 1e-3
         np.subtract(self.si, self.previous, out=self.so)
-        self.so /= dt
-        self.previous[:] = self.si
+        self.so *= 1.0 / (self.time.dt or 1e-3)
+        np.copyto(self.previous, self.si)
 
 
 def _clip(values: np.ndarray, limit: float, out: np.ndarray) -> None:
@@ -109,7 +114,7 @@ class Energy(Module):
         super().__init__(name, sensor_inputs=_names("v"), sensor_outputs=["energy"])
 
     def sense(self):
-        self.so[0] = 0.5 * float(self.si @ self.si)
+        self.so[0] = 0.5 * np.dot(self.si, self.si)
 
 
 class Monitor(Module):
@@ -132,11 +137,12 @@ class Trajectory(Module):
         self.phase = np.linspace(0.0, 1.0, JOINTS)
 
     def control(self):
-        np.sin(self.time.now + self.phase, out=self.co)
+        np.add(self.phase, self.time.now, out=self.co)
+        np.sin(self.co, out=self.co)
 
 
 class PD(Module):
-    """Joint PD controller: targets from the control chain, state from the sensor chain."""
+    """Joint PD controller as one gain matrix: u = Kp (qd - q) - Kd v, for all joints at once."""
 
     kp = Parameter(20.0, range=(0.0, 1000.0), doc="stiffness")
     kd = Parameter(2.0, range=(0.0, 100.0), doc="damping")
@@ -144,10 +150,15 @@ class PD(Module):
     def __init__(self, name):
         super().__init__(name, controller_inputs=_names("qd") + _names("ql") + _names("v"),
                          controller_outputs=_names("u"))
+        self.gains = np.zeros((JOINTS, 3 * JOINTS))
+        self.parameters_changed("kp")
+
+    def parameters_changed(self, name):
+        eye = np.eye(JOINTS)
+        self.gains = np.hstack([self.kp * eye, -self.kp * eye, -self.kd * eye])
 
     def control(self):
-        ci = self.ci
-        self.co[:] = self.kp * (ci[:JOINTS] - ci[JOINTS:2 * JOINTS]) - self.kd * ci[2 * JOINTS:]
+        np.dot(self.gains, self.ci, out=self.co)
 
 
 class Scale(Module):
@@ -286,9 +297,13 @@ def run(args) -> int:
     realtime = RealtimeConfig(priority=args.priority, cpus=cpus)
     clock = RealClock(spin_margin_s=args.spin_margin_us * 1e-6)
     lines: list[str] = []
-    log = lines.append if args.json else None
+
+    def log(line: str) -> None:  # warnings go to stderr also with --json (stdout stays JSON)
+        lines.append(line)
+        print(f"mcaframe: {line}", file=sys.stderr, flush=True)
+
     executor = Executor(plan, args.rate, clock, realtime=realtime, log=log,
-                        print_table=not args.json)
+                        print_table=not args.json, module_sample_every=args.sample_every)
     with tempfile.TemporaryDirectory(prefix="mcaframe-bench-rt-") as tmp:
         json_path = os.path.join(tmp, "cyclictest.json")
         cyclictest = None
@@ -372,6 +387,8 @@ def register(subparsers) -> None:
     parser.add_argument("--cpus", default=None, help="CPU affinity of the executor, e.g. 1")
     parser.add_argument("--spin-margin-us", type=float, default=0.0,
                         help="wake this early and busy-wait to the deadline")
+    parser.add_argument("--sample-every", type=int, default=None,
+                        help="time every module on every k-th cycle (default: ~10 per second)")
     parser.add_argument("--sequential", action="store_true",
                         help="run cyclictest after the executor rather than at the same time")
     parser.add_argument("--no-cyclictest", action="store_true", help="skip the cyclictest run")

@@ -44,7 +44,7 @@ from mcaframe.executor.stats import VECTOR_FIELDS, ContainerStats, format_table
 SLEEP_CHUNK_NS = 50_000_000  # a sleeping container looks at stop requests at least this often
 START_DELAY_NS = 5_000_000  # t0 lies this far after set-up, so every first wake-up is on time
 JOIN_TIMEOUT_S = 5.0
-SAMPLES_PER_S = 50  # per-module timing samples per second and container (default sampling)
+SAMPLES_PER_S = 10  # per-module timing samples per second and container (default sampling)
 
 
 def _stderr_line(line: str) -> None:
@@ -82,7 +82,7 @@ class Executor:
     log: where report lines go (default: stderr). Real-time threads never write themselves;
       the main thread forwards their lines, so a slow terminal cannot delay a cycle.
     module_sample_every: time every module on every k-th cycle (Partition.cycle_timed); the
-      default k gives about 50 samples per second per container (1 kHz: every 20th cycle), as
+      default k gives about 10 samples per second per container (1 kHz: every 100th cycle), as
       timing every step costs a few hundred ns per module.
     """
 
