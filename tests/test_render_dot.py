@@ -17,6 +17,7 @@ from test_render_support import (
     parse_dot,
 )
 
+from mcaframe import Group
 from mcaframe.render import RenderError, structure_graph
 
 
@@ -196,13 +197,9 @@ def test_gated_groups_name_their_gate(robot_structure):
     assert gates["cluster_robot/arm"].attrs["headport"] == "co:s"
 
 
-def test_a_module_only_group_and_a_leaf_alone():
-    robot = build_robot()
-    arm_only = robot.child("arm")
-    structure = robot.compile().structure()
-    graph = parse_dot(structure_graph(structure, group="robot/arm/driver").source)
-    assert set(graph.nodes) == {"robot/arm/driver"} and not graph.edges
-    assert arm_only.path == "robot/arm"
+def test_a_leaf_alone_is_one_node(robot_structure):
+    graph = parse_dot(structure_graph(robot_structure, group="robot/arm/driver").source)
+    assert set(graph.nodes) == {"robot/arm/driver"} and not graph.edges and not graph.subgraphs
 
 
 def test_malformed_structures_are_refused_with_a_reason(robot_structure):
@@ -224,3 +221,11 @@ def test_the_legend_names_only_the_edge_kinds_drawn(robot_structure):
     top = parse_dot(structure_graph(robot_structure, depth=1).source).attrs["label"]
     assert "flows up" in top and "delay" in top and "gate" in top
     assert "flows down" not in top and "controller input" not in top and "containers" not in top
+
+
+def test_an_empty_group_is_a_node_not_an_invisible_cluster():
+    robot = build_robot()
+    robot.add(Group("spare"))
+    graph = parse_dot(structure_graph(robot.compile().structure()).source)
+    assert graph.node_graph["robot/spare"] == "cluster_robot"
+    assert "cluster_robot/spare" not in graph.subgraphs

@@ -61,6 +61,19 @@ def test_dot_reads_the_same_cluster_nesting(robot_structure):
         assert index in clusters[cluster]["nodes"], (node, cluster)
 
 
+@pytest.mark.parametrize(
+    "options",
+    [{}, {"ports": True}, {"depth": 1}, {"depth": 2, "ports": True}, {"group": "arm"},
+     {"inactive": ["robot/head"]}],
+)
+def test_dot_accepts_every_variant_without_a_warning(robot_structure, options):
+    """A port name dot cannot find, or an ltail outside its cluster, is only a warning."""
+    source = structure_graph(robot_structure, **options).source
+    result = subprocess.run(["dot", "-Tsvg"], input=source.encode(), capture_output=True,
+                            check=True)
+    assert result.stderr == b"", result.stderr.decode()
+
+
 @pytest.mark.parametrize(("suffix", "magic"), [(".png", b"\x89PNG"), (".pdf", b"%PDF")])
 def test_png_and_pdf(robot_structure, tmp_path, suffix, magic):
     out = write_graph(structure_graph(robot_structure, ports=True), tmp_path / f"r{suffix}")

@@ -82,7 +82,8 @@ def auto_depth(
 
     def nodes(depth: int | None) -> int:
         def opened(path: str) -> bool:
-            return view.modules[path].is_group and (depth is None or levels[path] < depth)
+            info = view.modules[path]
+            return info.is_group and bool(info.children) and (depth is None or levels[path] < depth)
 
         return sum(
             1 for path in levels
@@ -142,7 +143,8 @@ class _GraphBuilder:
     # --- which paths are clusters, nodes or hidden -------------------------------------------
 
     def _expanded(self, path: str) -> bool:
-        if not self.view.modules[path].is_group:
+        info = self.view.modules[path]
+        if not info.is_group or not info.children:  # an empty cluster would not be drawn at all
             return False
         return self.depth is None or self.level[path] < self.depth
 
