@@ -1,0 +1,81 @@
+"""The scenario nets: shipped as PNML and Python, the same net, deadlock-free, safe, live."""
+
+from __future__ import annotations
+
+import importlib
+
+import pytest
+
+from mcaframe.nets import available_nets, load_net
+from mcaframe.petri import analyse
+
+SCENARIO_NETS = ("fetch_and_place", "dual_arm", "person_tracking")
+
+
+def _shape(net):
+    return (net.mode, net.rule,
+            [(p.id, p.initial, p.group) for p in net.places],
+            [(t.id, t.name, t.event, sorted(t.inputs), sorted(t.outputs))
+             for t in net.transitions])
+
+
+@pytest.mark.parametrize("name", SCENARIO_NETS)
+def test_pnml_file_and_python_are_the_same_net(name):
+    assert name in available_nets()
+    from_file = load_net(name)  # the registry prefers the .pnml file
+    from_python = importlib.import_module(f"mcaframe.nets.{name}").build()
+    assert _shape(from_file) == _shape(from_python)
+
+
+@pytest.mark.parametrize("name, states", [("fetch_and_place", 7), ("dual_arm", 18),
+                                          ("person_tracking", 4)])
+def test_scenario_nets_are_deadlock_free_safe_live_and_reversible(name, states):
+    report = analyse(load_net(name)).to_dict()
+    assert report["deadlocks"] == []
+    assert report["safe"] is True
+    assert report["live"] is True
+    assert report["reversible"] is True
+    assert report["dead_transitions"] == []
+    assert report["states"] == states
+
+
+def test_fetch_and_place_has_one_retry_then_reports_the_failed_grasp():
+    state = load_net("fetch_and_place").new_state()
+    assert state.post_event("person_detected") == "t1"
+    assert state.post_event("grasp_failed") is not None  # retry
+    assert state.is_marked("regrasping") and state.is_marked("right_arm_active")
+    state.post_event("grasp_failed")  # give up
+    assert state.is_marked("aborted")
+    assert all(state.is_marked(f"{g}_ready") for g in ("right_arm", "platform", "head"))
+
+
+def test_fetch_and_place_fault_while_grasping_gates_every_subsystem_off():
+    state = load_net("fetch_and_place").new_state()
+    state.post_event("person_detected")
+    state.post_event("fault")
+    assert state.is_marked("aborted")
+    assert not any(state.is_marked(f"{g}_active") for g in ("right_arm", "platform", "head"))
+
+
+def test_dual_arm_net_waits_for_both_arms_at_each_synchronisation_point():
+    state = load_net("dual_arm").new_state()
+    state.post_event("go")
+    assert state.is_marked("seg_approach")
+    state.post_event("left_sync")
+    assert state.step() is None  # left is at its point, right is not: nothing may start
+    assert state.is_marked("left_arm_ready") and state.is_marked("right_arm_active")
+    assert state.post_event("left_sync") is None  # the left arm cannot report twice
+    state.post_event("right_sync")
+    assert state.step() == "t_start_grasp"
+    assert state.is_marked("left_arm_active") and state.is_marked("right_arm_active")
+
+
+def test_person_tracking_voice_only_counts_while_lost():
+    state = load_net("person_tracking").new_state()
+    state.post_event("person_seen")
+    assert state.post_event("voice_heard") is None  # tracking: nothing to reorient
+    state.post_event("person_lost")
+    assert state.post_event("voice_heard") == "t6"
+    assert state.is_marked("platform_active") and not state.is_marked("head_active")
+    assert state.post_event("person_seen") == "t7"
+    assert state.is_marked("tracking") and state.is_marked("platform_ready")
