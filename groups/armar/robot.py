@@ -1,0 +1,68 @@
+"""The whole ARMAR-like robot: one group of the five subsystems, ready for a coordination net.
+
+    armar
+      head, left_arm, right_arm, torso, platform    (each a Group with a `task` subgroup)
+
+Sensor edges inside: the platform's base pose (base_x, base_y, base_theta) and the torso's
+joint angles feed the kinematics of head and arms, so their targets are world-frame points.
+The robot's own elements are the subsystems' task interfaces, prefixed with the subsystem
+name: `right_arm_target_x`, `head_gaze_mode`, `platform_goal_x`, `torso_move`, ... (inputs),
+`right_arm_status`, `head_camera_x`, `platform_base_x`, ... (outputs). A coordination net
+added to this group (or to a parent) gates `<subsystem>/task` groups: gating a task holds its
+commands while servo and CAN driver keep the boards alive (gating a whole subsystem would stop
+its heartbeat and the boards would brake).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from mcaframe import Group
+from mcaframe.modules.kinematics.robot_model import BASE_COORDINATES
+from mcaframe.modules.kinematics.wrist_ft import SurfaceContact
+from mcaframe.modules.platform.obstacle_map import ObstacleMap
+
+from .arm import build_arm
+from .head import build_head
+from .model import SUBSYSTEMS, TORSO_JOINTS, load_model
+from .platform import build_platform
+from .torso import build_torso
+
+TASK_GROUPS = {name: f"{name}/task" for name in SUBSYSTEMS}
+SHARED_INPUTS = tuple(f"q_{j}" for j in TORSO_JOINTS) + BASE_COORDINATES
+
+
+def build_robot(
+    *,
+    model_path: str | Path | None = None,
+    known_map: ObstacleMap | None = None,
+    world_map: ObstacleMap | None = None,
+    start: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    contacts: tuple[SurfaceContact, ...] = (),
+    driver_options: dict | None = None,
+    name: str = "armar",
+) -> Group:
+    """The robot group. `driver_options` go to every JointDriver (e.g. board_timing="thread"
+    for real time, or interface/channel for hardware: one bus per subsystem)."""
+    robot = load_model(model_path)
+    root = Group(name, doc="ARMAR-like humanoid: head, two arms, torso, mobile platform")
+    options = dict(driver_options or {})
+    head = root.add(build_head(robot, driver_options=options))
+    left = root.add(build_arm("left", robot, contacts=contacts, driver_options=options))
+    right = root.add(build_arm("right", robot, contacts=contacts, driver_options=options))
+    torso = root.add(build_torso(robot, driver_options=options))
+    platform = root.add(build_platform(robot, known_map=known_map, world_map=world_map,
+                                       start=start, driver_options=options))
+    base = {n: n for n in BASE_COORDINATES}
+    torso_q = {f"q_{j}": f"q_{j}" for j in TORSO_JOINTS}
+    for group in (head, left, right):
+        root.sensor_edge(platform, group, base)
+        root.sensor_edge(torso, group, torso_q)
+    for group in (head, left, right, torso, platform):
+        for vector in ("ci", "so"):
+            names = list(group.element_names(vector))
+            root.export(vector, group, names, rename={n: f"{group.name}_{n}" for n in names})
+        outside = [n for n in group.element_names("si") if n not in SHARED_INPUTS]
+        if outside:
+            root.export("si", group, outside, rename={n: f"{group.name}_{n}" for n in outside})
+    return root

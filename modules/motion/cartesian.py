@@ -1,0 +1,51 @@
+"""Cartesian hand trajectories: straight-line position and shortest-arc orientation.
+
+Both follow the same minimum-jerk time law s(t), so the hand moves along a straight line and
+turns about one fixed axis, arriving everywhere at once: what a person expects to see a hand do.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .min_jerk import PEAK_ACCELERATION, PEAK_VELOCITY, MinJerkSegment
+
+
+class CartesianSegment:
+    """Pose trajectory from `start` to `goal` (pinocchio SE3) within linear/angular limits."""
+
+    def __init__(
+        self,
+        start: pin.SE3,
+        goal: pin.SE3,
+        *,
+        v_max: float = 0.3,
+        a_max: float = 0.6,
+        w_max: float = 1.0,
+        dw_max: float = 2.0,
+        min_duration: float = 0.0,
+    ):
+        self.start = pin.SE3(start)
+        self.goal = pin.SE3(goal)
+        self.delta_p = goal.translation - start.translation
+        self.rot_axis_angle = pin.log3(start.rotation.T @ goal.rotation)  # in the start frame
+        distance = float(np.linalg.norm(self.delta_p))
+        angle = float(np.linalg.norm(self.rot_axis_angle))
+        duration = max(
+            PEAK_VELOCITY * distance / v_max,
+            np.sqrt(PEAK_ACCELERATION * distance / a_max),
+            PEAK_VELOCITY * angle / w_max,
+            np.sqrt(PEAK_ACCELERATION * angle / dw_max),
+            min_duration,
+            1e-3,
+        )
+        self.duration = float(duration)
+        self._s = MinJerkSegment([0.0], [1.0], self.duration)
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """Position, rotation matrix and path parameter s in [0, 1] at time t."""
+        s = float(self._s.sample(t)[0][0])
+        p = self.start.translation + s * self.delta_p
+        rot = self.start.rotation @ pin.exp3(s * self.rot_axis_angle)
+        return p, rot, s

@@ -1,0 +1,43 @@
+"""Simulated planar laser scanner (Sick-like): ranges from ray casting the world's obstacles.
+
+The scanner is mounted on the platform at a pose (x, y, yaw) in the base frame. Noise is
+Gaussian with a fixed seed, so simulated runs repeat exactly.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .obstacle_map import ObstacleMap
+
+
+class LaserScanner:
+    def __init__(
+        self,
+        world: ObstacleMap,
+        mount: tuple[float, float, float] = (0.3, 0.0, 0.0),
+        *,
+        fov: float = math.pi,
+        beams: int = 37,
+        max_range: float = 8.0,
+        noise: float = 0.0,
+        seed: int = 0,
+    ):
+        self.world = world
+        self.mount = tuple(float(m) for m in mount)
+        self.beam_angles = np.linspace(-0.5 * fov, 0.5 * fov, beams)  # in the scanner frame
+        self.max_range = float(max_range)
+        self.noise = float(noise)
+        self._rng = np.random.default_rng(seed)
+
+    def scan(self, x: float, y: float, theta: float) -> np.ndarray:
+        """Ranges (m) of every beam for the base pose (x, y, theta) in the world."""
+        mx, my, myaw = self.mount
+        c, s = math.cos(theta), math.sin(theta)
+        origin = (x + c * mx - s * my, y + s * mx + c * my)
+        ranges = self.world.raycast(origin, self.beam_angles + theta + myaw, self.max_range)
+        if self.noise > 0.0:
+            ranges = ranges + self.noise * self._rng.standard_normal(ranges.size)
+        return np.clip(ranges, 0.0, self.max_range)

@@ -1,0 +1,160 @@
+"""A 2D map of known obstacles: circles and convex polygons (boxes, walls) in the world plane.
+
+One geometric description serves three users: the planner (clearance of a footprint), the path
+checker (is a straight segment clear) and the simulated laser scanner (ray casting). All queries
+are vectorised over points/rays and over every obstacle edge at once.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+from mcaframe.errors import MCAFrameError
+
+
+class MapError(MCAFrameError):
+    """An obstacle map is malformed (degenerate polygon, negative radius, empty bounds)."""
+
+
+class ObstacleMap:
+    """Known obstacles plus the rectangular area the robot may use (`bounds`)."""
+
+    def __init__(self, bounds: tuple[float, float, float, float] = (-5.0, -5.0, 5.0, 5.0)):
+        x0, y0, x1, y1 = (float(b) for b in bounds)
+        if x1 <= x0 or y1 <= y0:
+            raise MapError(f"map bounds {bounds} are empty (need xmin < xmax, ymin < ymax)")
+        self.bounds = (x0, y0, x1, y1)
+        self.circles: list[tuple[float, float, float]] = []
+        self.polygons: list[np.ndarray] = []
+        self._compiled = False
+
+    # building ----------------------------------------------------------------------------
+    def add_circle(self, x: float, y: float, radius: float) -> ObstacleMap:
+        if radius <= 0:
+            raise MapError(f"circle obstacle at ({x}, {y}) has radius {radius} <= 0")
+        self.circles.append((float(x), float(y), float(radius)))
+        self._compiled = False
+        return self
+
+    def add_polygon(self, vertices: Sequence[Sequence[float]]) -> ObstacleMap:
+        """A convex polygon, vertices in either winding order."""
+        v = np.asarray(vertices, dtype=float)
+        if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3:
+            raise MapError(f"polygon obstacle needs >= 3 (x, y) vertices, got {v.tolist()}")
+        area = 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+        if abs(area) < 1e-12:
+            raise MapError(f"polygon obstacle {v.tolist()} has no area")
+        if area < 0:
+            v = v[::-1].copy()
+        self.polygons.append(v)
+        self._compiled = False
+        return self
+
+    def add_box(self, cx: float, cy: float, length: float, width: float, yaw: float = 0.0):
+        """A rectangle centred at (cx, cy), `length` along its yaw direction."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        hl, hw = 0.5 * length, 0.5 * width
+        corners = [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw)]
+        return self.add_polygon([(cx + c * a - s * b, cy + s * a + c * b) for a, b in corners])
+
+    def add_walls(self, thickness: float = 0.1) -> ObstacleMap:
+        """Walls just inside the bounds, so the laser sees a closed room."""
+        x0, y0, x1, y1 = self.bounds
+        t = thickness
+        self.add_box(0.5 * (x0 + x1), y0 + t / 2, x1 - x0, t)
+        self.add_box(0.5 * (x0 + x1), y1 - t / 2, x1 - x0, t)
+        self.add_box(x0 + t / 2, 0.5 * (y0 + y1), t, y1 - y0)
+        self.add_box(x1 - t / 2, 0.5 * (y0 + y1), t, y1 - y0)
+        return self
+
+    def copy(self) -> ObstacleMap:
+        other = ObstacleMap(self.bounds)
+        other.circles = list(self.circles)
+        other.polygons = [p.copy() for p in self.polygons]
+        return other
+
+    def _compile(self) -> None:
+        starts, ends, owner = [], [], []
+        for k, poly in enumerate(self.polygons):
+            starts.append(poly)
+            ends.append(np.roll(poly, -1, axis=0))
+            owner.extend([k] * len(poly))
+        self._a = np.concatenate(starts) if starts else np.zeros((0, 2))
+        self._b = np.concatenate(ends) if ends else np.zeros((0, 2))
+        self._owner = np.array(owner, dtype=np.intp)
+        self._c = np.array(self.circles, dtype=float).reshape(-1, 3)
+        self._compiled = True
+
+    # queries -----------------------------------------------------------------------------
+    def distance(self, points: Iterable) -> np.ndarray:
+        """Distance from each point to the nearest obstacle surface; 0 inside an obstacle.
+
+        Leaving the map bounds counts as touching an obstacle, too.
+        """
+        if not self._compiled:
+            self._compile()
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        x0, y0, x1, y1 = self.bounds
+        best = np.minimum.reduce(
+            [p[:, 0] - x0, x1 - p[:, 0], p[:, 1] - y0, y1 - p[:, 1]]
+        )
+        best = np.maximum(best, 0.0)
+        if len(self._c):
+            d = np.hypot(p[:, None, 0] - self._c[None, :, 0], p[:, None, 1] - self._c[None, :, 1])
+            best = np.minimum(best, np.maximum(d - self._c[None, :, 2], 0.0).min(axis=1))
+        if len(self._a):
+            ab = self._b - self._a  # E x 2
+            ap = p[:, None, :] - self._a[None, :, :]  # N x E x 2
+            t = np.clip(np.einsum("nei,ei->ne", ap, ab) / np.einsum("ei,ei->e", ab, ab), 0, 1)
+            closest = ap - t[..., None] * ab[None]
+            d = np.hypot(closest[..., 0], closest[..., 1])
+            # inside a convex polygon (counter-clockwise): left of every one of its edges
+            cross = ab[None, :, 0] * ap[..., 1] - ab[None, :, 1] * ap[..., 0]
+            outside_edge = cross < 0.0
+            inside = np.ones((len(p), len(self.polygons)), dtype=bool)
+            for k in range(len(self.polygons)):
+                inside[:, k] = ~outside_edge[:, self._owner == k].any(axis=1)
+            d = np.where(inside[:, self._owner], 0.0, d)
+            best = np.minimum(best, d.min(axis=1))
+        return best
+
+    def segment_clear(self, p, q, clearance: float, step: float = 0.02) -> bool:
+        """True if every point of segment p-q keeps more than `clearance` from every obstacle."""
+        p = np.asarray(p, dtype=float)
+        q = np.asarray(q, dtype=float)
+        n = max(2, int(math.ceil(float(np.linalg.norm(q - p)) / step)) + 1)
+        s = np.linspace(0.0, 1.0, n)[:, None]
+        return bool(np.all(self.distance(p + s * (q - p)) > clearance))
+
+    def raycast(self, origin, angles: np.ndarray, max_range: float) -> np.ndarray:
+        """Range along each ray from `origin` to the first obstacle surface (or max_range)."""
+        if not self._compiled:
+            self._compile()
+        o = np.asarray(origin, dtype=float)
+        d = np.stack((np.cos(angles), np.sin(angles)), axis=1)  # R x 2
+        best = np.full(len(angles), float(max_range))
+        if len(self._a):
+            e = self._b - self._a  # E x 2
+            ao = self._a - o  # E x 2
+            denom = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]  # R x E
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (ao[None, :, 0] * e[None, :, 1] - ao[None, :, 1] * e[None, :, 0]) / denom
+                u = (ao[None, :, 0] * d[:, None, 1] - ao[None, :, 1] * d[:, None, 0]) / denom
+            hit = (np.abs(denom) > 1e-12) & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
+            best = np.minimum(best, np.where(hit, t, np.inf).min(axis=1))
+        if len(self._c):
+            oc = o[None, :] - self._c[:, :2]  # C x 2
+            b = d @ oc.T  # R x C
+            c = np.einsum("ci,ci->c", oc, oc) - self._c[:, 2] ** 2
+            disc = b * b - c[None, :]
+            with np.errstate(invalid="ignore"):
+                root = np.sqrt(disc)
+            t1 = -b - root
+            t2 = -b + root
+            t = np.where(t1 >= 0.0, t1, np.where(c[None, :] < 0.0, 0.0, np.inf))
+            t = np.where((disc >= 0.0) & (t2 >= 0.0), t, np.inf)
+            best = np.minimum(best, t.min(axis=1))
+        return best

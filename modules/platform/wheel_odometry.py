@@ -1,0 +1,83 @@
+"""WheelOdometry: the platform pose from the driven wheels' measured rates.
+
+Integrates the reported wheel velocities (trapezoidal rule) rather than differencing encoder
+angles, because continuous wheels leave the position range a CAN STATE frame carries (+-8.39
+rad at 1 µrad resolution) after about one and a third turns. Also reports the passive support
+wheels' rolling angles (they roll with the forward motion), so that all 23 joints of the model
+have a value.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from mcaframe import Module, Parameter
+
+from .diff_drive import DiffDrive, wrap_angle
+
+POSE_ELEMENTS = ("base_x", "base_y", "base_theta", "base_v", "base_omega")
+
+
+class WheelOdometry(Module):
+    x0 = Parameter(0.0, doc="initial x of the base in the world, m")
+    y0 = Parameter(0.0, doc="initial y of the base in the world, m")
+    theta0 = Parameter(0.0, range=(-math.pi, math.pi), doc="initial heading, rad")
+
+    def __init__(
+        self,
+        name: str,
+        drive: DiffDrive,
+        left_wheel: str,
+        right_wheel: str,
+        passive_wheels: Sequence[tuple[str, float]] = (),
+        **parameter_values,
+    ):
+        """`passive_wheels`: (joint name, wheel radius) of unactuated wheels rolling along."""
+        self.drive = drive
+        self.passive = tuple(passive_wheels)
+        super().__init__(
+            name,
+            sensor_inputs=(f"dq_{left_wheel}", f"dq_{right_wheel}", f"stale_{left_wheel}",
+                           f"stale_{right_wheel}"),
+            sensor_outputs=POSE_ELEMENTS + tuple(f"q_{n}" for n, _ in self.passive),
+            **parameter_values,
+        )
+        self._init_run_state()
+
+    def _init_run_state(self) -> None:
+        self.x, self.y, self.theta = self.x0, self.y0, self.theta0
+        self.distance = 0.0
+        self._last: tuple[float, float] | None = None
+
+    def start(self) -> None:
+        self._init_run_state()
+
+    def reset(self) -> None:
+        self._init_run_state()
+
+    def sense(self) -> None:
+        si = self.si
+        so = self.so
+        left, right = float(si[0]), float(si[1])
+        if si[2] > 0.5 or si[3] > 0.5:  # no fresh measurement: dead-reckon with the last rates
+            left, right = self._last or (0.0, 0.0)
+        v, omega = self.drive.body_rates(left, right)
+        if self._last is not None:
+            v0, w0 = self.drive.body_rates(*self._last)
+            dt = self.time.dt
+            ds = 0.5 * (v + v0) * dt
+            dth = 0.5 * (omega + w0) * dt
+            mid = self.theta + 0.5 * dth
+            self.x += ds * math.cos(mid)
+            self.y += ds * math.sin(mid)
+            self.theta = wrap_angle(self.theta + dth)
+            self.distance += ds
+        self._last = (left, right)
+        so[0] = self.x
+        so[1] = self.y
+        so[2] = self.theta
+        so[3] = v
+        so[4] = omega
+        for k, (_, radius) in enumerate(self.passive):
+            so[5 + k] = wrap_angle(self.distance / radius)
