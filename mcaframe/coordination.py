@@ -76,16 +76,14 @@ class CoordinationModule(Module):
             controller_inputs=(),
             controller_outputs=flags + ("last_fired",) + self._place_elements,
             **parameters)
-        self._event_slots = np.array([self.SI[e] for e in self._events], dtype=np.int64)
         self._condition_slots = tuple((c, self.SI[c]) for c in net.conditions)
-        self._previous_high = np.zeros(len(self._events), dtype=bool)
+        self._previous = [0.0] * len(self.SI)  # inputs start low: a high input is an event
         self._flag_places = np.array([net.place_index(p) for p in bound.values()],
                                      dtype=np.int64)
         self._n_places = len(net.places)
         self._shifts = np.arange(self._n_places, dtype=np.int64)
         self._has_controllable = any(t.controllable for t in net.transitions)
-        self._published = (-1, -1)
-        self._publish(force=True)
+        self._publish()
 
     # ---------------------------------------------------------------- wiring
     def activation_element(self, group: str) -> str:
@@ -126,32 +124,30 @@ class CoordinationModule(Module):
 
     # ---------------------------------------------------------------- cycle
     def sense(self) -> None:
+        # Inputs rarely change between cycles: one list comparison decides whether any edge
+        # or level needs looking at (small numpy operations cost more than this whole path).
         state = self.net_state
-        if self._condition_slots:
-            si = self.si
+        values = self.si.tolist()
+        if values != self._previous:
+            previous = self._previous
+            self._previous = values
             conditions = state.conditions
             for name, slot in self._condition_slots:
-                conditions[name] = float(si[slot])
-        if self._event_slots.size:
-            high = self.si[self._event_slots] > 0.5
-            rising = high & ~self._previous_high
-            self._previous_high = high
-            if rising.any():
-                for k in np.flatnonzero(rising).tolist():
-                    state.post_event(self._events[k])
+                conditions[name] = values[slot]
+            for k, event in enumerate(self._events):
+                if values[k] > 0.5 and not previous[k] > 0.5:
+                    state.post_event(event)
         if self._has_controllable:
             limit = self.max_firings_per_cycle
             fired = 0
             while fired < limit and state.step() is not None:
                 fired += 1
-        self._publish()
+        if state.firings != self._published[0] or state.missed_total != self._published[1]:
+            self._publish()
 
-    def _publish(self, *, force: bool = False) -> None:
+    def _publish(self) -> None:
         state = self.net_state
-        missed = sum(state.missed_events.values()) if state.missed_events else 0
-        if not force and (state.firings, missed) == self._published:
-            return
-        self._published = (state.firings, missed)
+        self._published = (state.firings, state.missed_total)
         tokens = self._tokens()
         n = self._n_places
         n_flags = self._flag_places.size
@@ -163,7 +159,7 @@ class CoordinationModule(Module):
         so[:n] = tokens
         so[n] = state.last_fired
         so[n + 1] = state.firings
-        so[n + 2] = missed
+        so[n + 2] = state.missed_total
 
     def _tokens(self) -> np.ndarray:
         state = self.net_state
@@ -173,9 +169,9 @@ class CoordinationModule(Module):
 
     # ---------------------------------------------------------------- hooks
     def start(self) -> None:
-        self._publish(force=True)  # m0's flags are in place before the first gate check
+        self._publish()  # m0's flags are in place before the first gate check
 
     def reset(self) -> None:
         self.net_state.reset()
-        self._previous_high[:] = False
-        self._publish(force=True)
+        self._previous = [0.0] * len(self.SI)
+        self._publish()

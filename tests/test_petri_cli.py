@@ -80,3 +80,12 @@ def test_bench_net_json_keys(capsys):
     assert [row["n"] for row in result["analysis"]] == [3, 4]
     assert [row["states"] for row in result["analysis"]] == [8, 16]
     assert all(set(row) >= {"n", "states", "seconds"} for row in result["analysis"])
+
+
+def test_mode_option_reads_a_foreign_file_as_ce(tmp_path, capsys):
+    net = (NetBuilder("loop", mode="pt").place("a", initial=1).place("b")
+           .transition("go", ["a"], ["b"]).transition("back", ["b"], ["a"]).build())
+    path = tmp_path / "loop.pnml"
+    write_pnml(net, path)
+    code, report = run_json(capsys, ["net", "check", str(path), "--mode", "ce", "--json"])
+    assert code == 0 and report["mode"] == "ce" and report["live"] is True

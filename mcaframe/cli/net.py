@@ -16,17 +16,20 @@ from mcaframe.petri.pnml import read_pnml
 from mcaframe.petri.reachability import DEFAULT_MAX_STATES
 
 
-def resolve_net(file_or_name: str) -> Net:
+def resolve_net(file_or_name: str, *, mode: str | None = None) -> Net:
     """A PNML file path, or the name of a net shipped in mcaframe.nets."""
     path = Path(file_or_name)
     if path.suffix.lower() in (".pnml", ".xml") or path.is_file():
-        return read_pnml(path)
+        return read_pnml(path, mode=mode)
     from mcaframe.nets import load_net  # the registry lives outside the kernel; load on demand
-    return load_net(file_or_name)
+    net = load_net(file_or_name)
+    if mode and mode != net.mode:
+        net = Net(net.name, net.places, net.transitions, mode=mode, doc=net.doc)
+    return net
 
 
 def _prepare(args) -> Net:
-    net = resolve_net(args.net)
+    net = resolve_net(args.net, mode=getattr(args, "mode", None))
     if getattr(args, "rule", None):
         net = net.with_rule(args.rule)
     return net
@@ -75,6 +78,9 @@ def register(subparsers) -> None:
         sub = inner.add_parser(name, help=help_text)
         sub.add_argument("net", metavar="FILE_OR_NAME",
                          help="a .pnml file or a shipped net name (e.g. table2)")
+        sub.add_argument("--mode", choices=("ce", "pt"),
+                         help="read the net as C/E or P/T (files from other tools default to "
+                              "P/T)")
         sub.add_argument("--rule", choices=("side-condition", "literal"),
                          help="C/E enabling rule to use instead of the net's own")
         sub.set_defaults(func=func)

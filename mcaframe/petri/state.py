@@ -68,6 +68,7 @@ class NetState:
         self.firings = 0
         self.last_fired = -1
         self.missed_events: Counter[str] = Counter()
+        self.missed_total = 0
         self.set_marking(self._initial if self._initial is not None
                          else self.net.initial_marking)
 
@@ -274,6 +275,7 @@ class NetState:
                 self._fire(j, event)
                 return self.net.transitions[j].id
         self.missed_events[event] += 1
+        self.missed_total += 1
         logger.warning("net '%s': event '%s' arrived while none of its transitions (%s) is "
                        "enabled in %r; dropped (%d so far)", self.net.name, event,
                        ", ".join(self.net.transitions[j].name for j in bound), self.marking,
