@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import shutil
+import subprocess
 import xml.etree.ElementTree as ET
 
 import pytest
@@ -38,6 +40,16 @@ def test_dot_lays_out_every_module_of_the_large_robot(large_structure):
 def test_inline_svg_of_a_large_group_is_an_overview(large_structure):
     titles = {t.text for t in ET.fromstring(group_svg(large_structure)).iter(f"{SVG}title")}
     assert "big/s3/j0" in titles and "big/s3/j0/servo" not in titles
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="needs graphviz 'dot'")
+def test_sibling_groups_keep_their_declaration_order(large_structure):
+    source = structure_graph(large_structure, depth=2).source
+    result = subprocess.run(["dot", "-Tjson"], input=source.encode(), capture_output=True,
+                            check=True)
+    lefts = {o["name"]: float(o["bb"].split(",")[0]) for o in json.loads(result.stdout)["objects"]
+             if o["name"].startswith("cluster_big/s")}
+    assert sorted(lefts, key=lefts.get) == [f"cluster_big/s{i}" for i in range(16)]
 
 
 def test_auto_depth_keeps_the_overview_small(large_structure):

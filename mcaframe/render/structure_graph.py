@@ -19,7 +19,9 @@ head -> tail exactly when `dir=back`.
 Large graphs: `newrank=true` ranks all clusters together (the old ranker lays clusters out one by
 one and fails on edges between deep clusters); groups deeper than `depth` collapse into one node;
 above `style.AUTO_LABEL_NODE_LIMIT` nodes element labels are dropped (each dot edge label is an
-extra node), while delay and container markings are always kept.
+extra node), while delay and container markings are always kept, and crossing minimisation is cut
+short (`mclimit`): the many sibling groups then keep their declaration order left to right, which
+a reader can search, instead of an order that saves a few crossings, and dot is faster.
 """
 
 from __future__ import annotations
@@ -195,9 +197,12 @@ class _GraphBuilder:
         for gate in self.view.gates:
             edges.extend(self._gate_edge(gate))
         info = self.view.modules[self.top]
+        graph_attr = dict(style.GRAPH_ATTR)
+        if self.node_count > style.AUTO_LABEL_NODE_LIMIT:
+            graph_attr.update(style.LARGE_GRAPH_ATTR)
         graph = graphviz.Digraph(
             name=info.name,
-            graph_attr=dict(style.GRAPH_ATTR),
+            graph_attr=graph_attr,
             node_attr=dict(style.NODE_ATTR),
             edge_attr=dict(style.EDGE_ATTR),
         )
@@ -240,7 +245,8 @@ class _GraphBuilder:
                         tooltip=f"{info.path}: the group's own "
                         + ("ci, so" if side == "top" else "co, si"),
                     )
-            for child in info.children:
+            # dot's initial order of siblings is the reverse of their statements here (BT)
+            for child in reversed(info.children):
                 if self._expanded(child):
                     self._emit_group(cluster, child)
                 else:

@@ -48,6 +48,7 @@ EDGE_ATTR = {"fontname": FONT, "fontsize": "8", "arrowsize": "0.7"}
 # Above this many drawn nodes, per-edge element labels are left out: dot places every edge label
 # as an extra node, which triples layout time on big graphs and buries the structure in text.
 AUTO_LABEL_NODE_LIMIT = 120
+LARGE_GRAPH_ATTR = {"mclimit": "0.2"}  # see structure_graph's docstring
 # `mcaframe graph` without --depth opens only as many group levels as keep this many nodes.
 AUTO_DEPTH_NODE_LIMIT = 150
 # Without ports, a vector cell lists at most this many element names.
