@@ -104,7 +104,12 @@ class Executor:
         self.handle_signals = handle_signals
         self.print_table = print_table
         self._pending: deque[str] = deque()
+        # the main thread sleeps on this (lines to print, a stop, a container ended) rather than
+        # polling: each poll would take the GIL from a container, and a SCHED_OTHER main
+        # thread preempted while holding the GIL stalls the real-time threads behind it
+        self._attention = threading.Event()
         self._stop = threading.Event()
+        self._ended: list[str] = []
         self._stop_reason: str | None = None
         self._failed = False
         self._signal: int | None = None
@@ -161,6 +166,7 @@ class Executor:
         if self._stop_reason is None:
             self._stop_reason = reason
         self._stop.set()
+        self._attention.set()
 
     def stats_vector(self, container: str) -> np.ndarray:
         """The container's live statistics vector (element names: `stats_fields`)."""
@@ -221,6 +227,7 @@ class Executor:
 
     def _emit(self, line: str) -> None:
         self._pending.append(line)
+        self._attention.set()
 
     def _flush(self) -> None:
         while self._pending:
@@ -392,8 +399,9 @@ class Executor:
         timing["end_ns"] = self._end_ns(t0, duration, cycles)
         go.set()
         try:
-            while any(t.is_alive() for t in threads):
-                self._stop.wait(0.1)
+            while len(self._ended) < len(threads):
+                self._attention.wait(1.0)
+                self._attention.clear()
                 self._flush()
                 if self._stop.is_set():
                     break
@@ -412,11 +420,12 @@ class Executor:
     def _thread_main(self, container: Container, rank: int, ready: threading.Event,
                      go: threading.Event, results: dict, timing: dict) -> None:
         try:
-            results[container.name] = apply_thread_setup(self.realtime, container.name, rank)
-        finally:
-            ready.set()
-        go.wait()
-        try:
+            try:
+                results[container.name] = apply_thread_setup(self.realtime, container.name,
+                                                             rank)
+            finally:
+                ready.set()
+            go.wait()
             self._real_loop(container, timing["end_ns"])
         except BaseException as error:  # noqa: BLE001 - handed to the main thread
             self._thread_failure = error
@@ -424,6 +433,9 @@ class Executor:
             self._emit(f"error: container '{container.name}' failed: "
                        f"{type(error).__name__}: {error}")
             self.stop(f"internal error in container '{container.name}'")
+        finally:
+            self._ended.append(container.name)  # list.append: atomic under the GIL
+            self._attention.set()
 
     def _real_loop(self, container: Container, end_ns: int | None) -> None:
         clock = self.clock
