@@ -75,25 +75,13 @@ def auto_depth(
     """
     limit = style.AUTO_DEPTH_NODE_LIMIT if limit is None else limit
     view = StructureView(structure)
-    top = view.resolve_group(group) if group else view.root
-    levels = {top: 0}
-    for path in view.subtree(top):
-        if path != top:
-            levels[path] = levels[view.modules[path].parent] + 1
-    deepest = max(levels.values())
 
     def nodes(depth: int | None) -> int:
-        def opened(path: str) -> bool:
-            info = view.modules[path]
-            return info.is_group and bool(info.children) and (depth is None or levels[path] < depth)
-
-        return sum(
-            1 for path in levels
-            if not opened(path) and (path == top or opened(view.modules[path].parent))
-        )
+        return _GraphBuilder(view, depth, group, False, (), None).node_count
 
     if nodes(None) <= limit:
         return None
+    deepest = max(_GraphBuilder(view, None, group, False, (), None).level.values())
     for depth in range(deepest, 0, -1):
         if nodes(depth) <= limit:
             return depth
