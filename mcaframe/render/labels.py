@@ -56,9 +56,9 @@ def interface_label(info: ModuleInfo, side: str, *, ports: bool, inactive: bool)
     """The inside view of a drawn group's own vectors: `top` holds ci/so, `bottom` co/si."""
     vectors = TOP if side == "top" else BOTTOM
     line = style.INACTIVE_COLOR if inactive else "#666666"
-    caption = (
-        f'<TR><TD COLSPAN="2" BORDER="0"><FONT POINT-SIZE="8"><I>{escape(info.name)} '
-        f"{'exports' if side == 'top' else 'imports'}</I></FONT></TD></TR>"
+    caption = (  # the cells say which vectors; the caption says whose (the group's own)
+        f'<TR><TD COLSPAN="2" BORDER="0"><FONT POINT-SIZE="8"><I>{escape(info.name)}'
+        "</I></FONT></TD></TR>"
     )
     body = _vector_row(info, vectors, ports=ports, inactive=inactive)
     rows = body + caption if side == "top" else caption + body
