@@ -20,9 +20,12 @@ def test_table2_is_the_intended_net():
     assert report.live_transitions == [str(n) for n in range(1, 11)]
     assert report.safe and report.bounded and report.reversible
     assert report.p_invariants == [{"A1": 1, "A2": 1}, {"B1": 1, "B2": 1}, {"C1": 1, "C2": 1}]
-    assert report.t_invariants == [
+    # each start transition and the "done" transitions of the subsystems it starts
+    expected = [
         {"1": 1, "4": 1}, {"2": 1, "5": 1}, {"3": 1, "6": 1}, {"1": 1, "2": 1, "7": 1},
         {"2": 1, "3": 1, "8": 1}, {"1": 1, "3": 1, "9": 1}, {"1": 1, "2": 1, "3": 1, "10": 1}]
+    assert sorted(map(sorted, (v.items() for v in report.t_invariants))) == \
+        sorted(map(sorted, (v.items() for v in expected)))
     assert report.ok
 
 
@@ -171,6 +174,16 @@ def test_integer_nullspace_is_exact():
             x[k] = v
         assert not (a @ x).any()
     assert basis[0] == {0: 2, 1: 1}
+
+
+def test_invariant_basis_prefers_semi_positive_vectors():
+    # elimination alone gives "lock1 - p_idle - q_idle - q_has2"; the lock invariants say
+    # "a lock is free or held by the process that took it (and kept it when done)"
+    report = analyse(two_locks())
+    assert report.p_invariants == [
+        {"p_idle": 1, "p_has1": 1, "p_done": 1}, {"q_idle": 1, "q_has2": 1, "q_done": 1},
+        {"p_has1": 1, "p_done": 1, "q_done": 1, "lock1": 1},
+        {"p_done": 1, "q_has2": 1, "q_done": 1, "lock2": 1}]
 
 
 def test_python_bitset_path_for_nets_beyond_64_places():

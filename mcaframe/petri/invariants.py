@@ -4,7 +4,10 @@ A P-invariant y (y^T C = 0) is a weighted token count no firing changes (A1 + A2
 "subsystem A is active or ready, never both"); a T-invariant x (C x = 0) is a firing count
 vector that reproduces a marking. The basis comes from fraction-free Gauss-Jordan elimination
 in exact integer arithmetic (numpy int64 with a growth check, Python ints beyond), each vector
-divided by its gcd and made non-negative where its sign allows.
+divided by its gcd. Because a mixed-sign vector ("lock1 - p_idle - q_idle ...") says little to
+a reader, the basis is built from the minimal semi-positive invariants (Farkas' algorithm,
+over an independent subset of C's columns) as far as they span the null space, and only
+completed with elimination vectors; Farkas is skipped when the net is too large for it.
 """
 
 from __future__ import annotations
@@ -29,21 +32,18 @@ def integer_nullspace(matrix: np.ndarray) -> list[dict[int, int]]:
     pivot_of_col = {c: r for r, c in pivots}
     basis = []
     free_cols = [c for c in range(n_cols) if c not in pivot_of_col]
-    nonzero_rows: dict[int, list[int]] = {}
-    if pivots and free_cols:
-        sub = reduced[[r for r, _ in pivots]][:, free_cols]
-        cols_nz, rows_nz = np.nonzero(sub.T)
-        for c, k in zip(cols_nz.tolist(), rows_nz.tolist(), strict=True):
-            nonzero_rows.setdefault(free_cols[c], []).append(k)
     pivot_values = [int(reduced[r, c]) for r, c in pivots]
-    for f in free_cols:
-        entries = nonzero_rows.get(f, [])
-        values = [int(reduced[pivots[k][0], f]) for k in entries]
+    if pivots and free_cols:
+        columns = reduced[[r for r, _ in pivots]][:, free_cols].T.tolist()
+    else:
+        columns = [[] for _ in free_cols]
+    for f, column in zip(free_cols, columns, strict=True):
+        entries = [(k, int(v)) for k, v in enumerate(column) if v]
         scale = 1
-        for k in entries:
+        for k, _ in entries:
             scale = lcm(scale, abs(pivot_values[k]))
         vector = {f: scale}
-        for k, value in zip(entries, values, strict=True):
+        for k, value in entries:
             vector[pivots[k][1]] = -value * scale // pivot_values[k]
         divisor = 0
         for value in vector.values():
@@ -100,13 +100,104 @@ def _row_gcd(row) -> int:
     return g
 
 
+_FARKAS_MAX_ROWS = 400
+_FARKAS_MAX_SIZE = 64
+
+
+def semipositive_invariants(matrix: np.ndarray, *, max_rows: int = _FARKAS_MAX_ROWS
+                            ) -> list[dict[int, int]] | None:
+    """Minimal-support y >= 0 with y^T matrix = 0 (Farkas' algorithm), or None if the
+    intermediate rows exceed ``max_rows``."""
+    a = np.array(matrix, dtype=np.int64)
+    n = a.shape[0]
+    if n == 0:
+        return []
+    try:
+        columns = _independent(a)  # the same null space, from at most n columns
+    except OverflowError:
+        return None
+    rows = np.hstack([a[:, columns], np.eye(n, dtype=np.int64)])
+    width = len(columns)
+    for j in range(width):
+        col = rows[:, j]
+        pos, neg = np.nonzero(col > 0)[0], np.nonzero(col < 0)[0]
+        keep = rows[col == 0]
+        if pos.size and neg.size:
+            p_rows, q_rows = rows[pos], rows[neg]
+            combined = ((-col[neg])[None, :, None] * p_rows[:, None, :]
+                        + col[pos][:, None, None] * q_rows[None, :, :]).reshape(-1, rows.shape[1])
+            if np.abs(combined).max(initial=0) >= _LIMIT:
+                return None
+            divisors = np.gcd.reduce(combined, axis=1)
+            divisors[divisors == 0] = 1
+            keep = np.vstack([keep, combined // divisors[:, None]])
+        rows = _minimal(keep, width)
+        if rows.shape[0] > max_rows:
+            return None
+    result = []
+    for row in rows:
+        result.append({i: int(v) for i, v in enumerate(row[width:].tolist()) if v})
+    return result
+
+
+def _independent(a: np.ndarray) -> list[int]:
+    """Indices of linearly independent columns of ``a`` spanning its column space."""
+    _, pivots = _reduce(a.copy())
+    return [c for _, c in pivots]
+
+
+def _minimal(rows: np.ndarray, width: int) -> np.ndarray:
+    """Drop rows whose support (identity part) contains another row's support."""
+    supports = []
+    for row in rows[:, width:]:
+        supports.append(sum(1 << i for i in np.flatnonzero(row).tolist()))
+    keep = []
+    for k, s in enumerate(supports):
+        if s == 0:
+            continue
+        dominated = False
+        for m, other in enumerate(supports):
+            if m != k and other and other & ~s == 0 and (other != s or m < k):
+                dominated = True
+                break
+        if not dominated:
+            keep.append(k)
+    return rows[keep] if keep else rows[:0]
+
+
+def _readable_basis(matrix_t: np.ndarray) -> list[dict[int, int]]:
+    """Basis of {y : y^T M = 0} (``matrix_t`` is M), preferring semi-positive vectors."""
+    elimination = integer_nullspace(matrix_t.T)
+    dim = len(elimination)
+    n = matrix_t.shape[0]
+    if dim == 0 or n > _FARKAS_MAX_SIZE:
+        return elimination
+    positive = semipositive_invariants(matrix_t) or []
+    positive.sort(key=lambda v: (len(v), sorted(v)))
+    chosen: list[dict[int, int]] = []
+    dense = np.zeros((0, n))
+    for vector in positive + elimination:
+        row = np.zeros(n)
+        for i, w in vector.items():
+            row[i] = w
+        candidate = np.vstack([dense, row])
+        if np.linalg.matrix_rank(candidate) > len(chosen):
+            chosen.append(vector)
+            dense = candidate
+            if len(chosen) == dim:
+                break
+    return chosen
+
+
 def p_invariants(net: Net) -> list[dict[str, int]]:
     """Integer basis of the P-invariants, each as {place name: weight}."""
     names = [p.name for p in net.places]
-    return [{names[i]: w for i, w in v.items()} for v in integer_nullspace(net.incidence.T)]
+    return [{names[i]: w for i, w in sorted(v.items())}
+            for v in _readable_basis(net.incidence)]
 
 
 def t_invariants(net: Net) -> list[dict[str, int]]:
     """Integer basis of the T-invariants, each as {transition name: count}."""
     names = [t.name for t in net.transitions]
-    return [{names[j]: w for j, w in v.items()} for v in integer_nullspace(net.incidence)]
+    return [{names[j]: w for j, w in sorted(v.items())}
+            for v in _readable_basis(net.incidence.T)]
