@@ -62,3 +62,11 @@ def test_at_greys_the_groups_their_gate_held_off(robot_log, tmp_path):
 def test_at_outside_the_log_is_an_error(robot_log, capsys):
     assert main(["graph", str(robot_log), "-o", "-", "--at", "5"]) == 1
     assert "past the end of the log" in capsys.readouterr().err
+
+
+def test_a_log_without_the_mcap_suffix_is_still_a_log(robot_log, tmp_path):
+    renamed = tmp_path / "recording"
+    renamed.write_bytes(robot_log.read_bytes())
+    out = tmp_path / "renamed.dot"
+    assert main(["graph", str(renamed), "-o", str(out)]) == 0
+    assert out.read_text() == structure_graph(build_robot().compile().structure()).source

@@ -17,6 +17,7 @@ from mcaframe.render.errors import RenderError
 from mcaframe.render.log_state import coordination_module, log_state, marking_at
 
 LOG_SUFFIXES = (".mcap",)
+MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
 @dataclass
@@ -52,8 +53,15 @@ class GraphSource:
 
 
 def is_log_target(target: str) -> bool:
+    """A .mcap name, or any existing file that starts like an MCAP file (not a target name)."""
     path = Path(target)
-    return path.suffix.lower() in LOG_SUFFIXES or (":" not in target and path.is_file())
+    if path.suffix.lower() in LOG_SUFFIXES:
+        return True
+    try:
+        with path.open("rb") as file:
+            return file.read(len(MCAP_MAGIC)) == MCAP_MAGIC
+    except OSError:
+        return False
 
 
 def load_source(target: str, *, at: float | None = None) -> GraphSource:
