@@ -170,9 +170,10 @@ def test_every_frame_reaches_the_listeners_and_the_blf_log(tmp_path):
         r.close()
     tx = [f for f in capture.frames if not f.rx]
     rx = [f for f in capture.frames if f.rx]
-    setpoints = [f for f in tx if protocol.SETPOINT_BASE < f.arbitration_id]
-    assert len(setpoints) == 10 * len(NAMES)
-    assert sum(1 for f in rx if protocol.STATE_BASE < f.arbitration_id < 0x200) == 9 * len(NAMES)
+    boards = len(NAMES) // 2
+    setpoints = [f for f in tx if protocol.SETPOINT_BASE < f.arbitration_id < 0x700]
+    assert len(setpoints) == 10 * boards  # one SETPOINT per board and cycle
+    assert sum(1 for f in rx if protocol.STATE_BASE < f.arbitration_id < 0x200) == 9 * boards
     assert {f.timestamp for f in tx} >= {k * 0.01 for k in range(10)}  # cycle time stamps
     logged = list(can.BLFReader(str(path)))
     assert [(m.arbitration_id, bytes(m.data), m.is_rx) for m in logged] == [
@@ -195,7 +196,7 @@ def test_socketcan_is_chosen_by_configuration_alone():
 def test_parameters_are_validated():
     with pytest.raises(ParameterError, match="reply_wait"):
         JointDriver("drv", joint_layout(["a"]), reply_wait=1.0)
-    with pytest.raises(CanDriverError, match="share CAN address"):
+    with pytest.raises(CanDriverError, match="share slot 0 of board 1"):
         JointDriver("drv", [*joint_layout(["a"]), *joint_layout(["b"])])
 
 

@@ -1,10 +1,10 @@
 """Simulated joint controller boards: the embedded default when no CAN hardware is attached.
 
-A `SimulatedBoard` is one node's firmware: it answers each SETPOINT at once with the joint's
-STATE, watches the PC heartbeat while armed, runs its joints' loops every tick and reports
-latched faults in BOARD_STATUS frames. `SimulatedBoards` puts several boards on one python-can
-connection (like boards behind one bus segment; one connection keeps the virtual bus's per-
-receiver copy cost low) and drives them either
+A `SimulatedBoard` is one node's firmware: it answers each SETPOINT frame at once with the
+STATE frame of its joints, watches the PC heartbeat while armed, runs its joints' loops every
+tick and reports latched faults in BOARD_STATUS frames. `SimulatedBoards` puts several boards
+on one python-can connection (like boards behind one bus segment; one connection keeps the
+virtual bus's per-receiver copy cost low) and drives them either
 
 * in simulated time: `boards.advance(dt)` handles every pending frame, then integrates `dt` in
   ticks of `period`; deterministic, so tests and simulated runs are repeatable; or
@@ -44,7 +44,8 @@ class SimulatedBoard:
     ):
         p.check_node(node)
         self.node = node
-        self.joints = {spec.address: JointModel(spec) for spec in joints}
+        self.models = [JointModel(spec) for spec in sorted(joints, key=lambda j: j.slot)]
+        self.length = p.frame_length(len(self.models))
         self.heartbeat_timeout = heartbeat_timeout
         self.boot_time = boot_time
         self.status_period = status_period
@@ -55,12 +56,12 @@ class SimulatedBoard:
         self.last_heartbeat = now
         self.last_status = now
         self.last_error = 0
-        self.last_error_joint = 0
+        self.last_error_slot = -1
         self.status_counter = 0
         self.resets = 0
         self.bad_frames = 0  # frames addressed to this board that it could not use
         self._send = send
-        self.send_status(now)
+        self.send_status(now, state=p.BoardState.BOOT)  # power-up announcement
 
     # ---- frames in ----
     def handle(self, arbitration_id: int, data: bytes | bytearray, now: float) -> None:
@@ -72,21 +73,21 @@ class SimulatedBoard:
         if arbitration_id == p.COMMAND_ID:
             self._command(data, now)
             return
-        joint = self.joints.get(arbitration_id - p.SETPOINT_BASE)
-        if joint is None:
+        if arbitration_id != p.SETPOINT_BASE + self.node:
             return
         try:
-            position, velocity, seq, enable = p.decode_setpoint(data)
+            slots = p.decode_setpoints(data, len(self.models))
         except p.ProtocolError:
             self.bad_frames += 1
             return
-        joint.setpoint = position
-        joint.velocity_ff = velocity
-        joint.follow = self.armed and enable and joint.fault == p.JointStatus.OK
-        self._send(
-            p.STATE_BASE + joint.spec.address,
-            p.encode_state(joint.position, joint.velocity, joint.current, joint.status, seq),
-        )
+        armed = self.armed
+        reply = []
+        for joint, (position, velocity, seq, enable) in zip(self.models, slots, strict=True):
+            joint.setpoint = position
+            joint.velocity_ff = velocity
+            joint.follow = armed and enable and joint.fault == p.JointStatus.OK
+            reply.append((joint.position, joint.velocity, joint.current, joint.status, seq))
+        self._send(p.STATE_BASE + self.node, p.encode_states(reply))
 
     def _command(self, data: bytes | bytearray, now: float) -> None:
         try:
@@ -97,15 +98,15 @@ class SimulatedBoard:
         if node not in (0, self.node):
             return
         if command == p.Command.ENABLE:
-            for joint in self.joints.values():
+            for joint in self.models:
                 joint.clear()
             self.armed = True
             self.last_heartbeat = now
-            self.last_error = self.last_error_joint = 0
+            self.last_error, self.last_error_slot = 0, -1
             self.send_status(now)
         elif command == p.Command.DISABLE:
             self.armed = False
-            for joint in self.joints.values():
+            for joint in self.models:
                 joint.follow = False
             self.send_status(now)
         elif command == p.Command.RESET:
@@ -126,28 +127,27 @@ class SimulatedBoard:
             return
         if self.armed and now - self.last_heartbeat > self.heartbeat_timeout:
             self.armed = False
-            for joint in self.joints.values():
+            for joint in self.models:
                 joint.latch(p.JointStatus.HEARTBEAT_LOST)
-            first = next(iter(self.joints))
-            self._record_fault(p.JointStatus.HEARTBEAT_LOST, first, now)
-        for address, joint in self.joints.items():
+            self._record_fault(p.JointStatus.HEARTBEAT_LOST, 0, now)
+        for slot, joint in enumerate(self.models):
             fault = joint.step(h)
             if fault is not None:
-                self._record_fault(fault, address, now)
+                self._record_fault(fault, slot, now)
         if now - self.last_status >= self.status_period:
             self.send_status(now)
 
-    def _record_fault(self, fault: p.JointStatus, address: int, now: float) -> None:
+    def _record_fault(self, fault: p.JointStatus, slot: int, now: float) -> None:
         self.last_error = int(fault)
-        self.last_error_joint = address
+        self.last_error_slot = slot
         self.send_status(now)
 
     def reset(self, now: float) -> None:
         """Reboot: brake, forget arming and faults, stay silent for `boot_time`."""
         self.resets += 1
         self.armed = False
-        self.last_error = self.last_error_joint = 0
-        for joint in self.joints.values():
+        self.last_error, self.last_error_slot = 0, -1
+        for joint in self.models:
             joint.follow = False
             joint.clear()
             joint.brake()
@@ -158,7 +158,7 @@ class SimulatedBoard:
     def state(self) -> p.BoardState:
         if self.booting_until is not None:
             return p.BoardState.BOOT
-        if any(j.fault != p.JointStatus.OK for j in self.joints.values()):
+        if any(j.fault != p.JointStatus.OK for j in self.models):
             return p.BoardState.FAULT
         return p.BoardState.ENABLED if self.armed else p.BoardState.READY
 
@@ -168,7 +168,7 @@ class SimulatedBoard:
         status = p.BoardStatus(
             state=int(self.state if state is None else state),
             error=self.last_error,
-            joint=self.last_error_joint,
+            joint=self.last_error_slot + 1,
             counter=self.status_counter,
             uptime_ms=max(0, int((now - self.booted_at) * 1000)),
         )
@@ -223,10 +223,10 @@ class SimulatedBoards:
             for node in nodes
         }
         self._routes: dict[int, SimulatedBoard] = {
-            p.SETPOINT_BASE + j.address: self.boards[j.board] for j in joints
+            p.SETPOINT_BASE + node: board for node, board in self.boards.items()
         }
         self._models: dict[str, JointModel] = {
-            j.name: self.boards[j.board].joints[j.address] for j in joints
+            model.spec.name: model for board in self.boards.values() for model in board.models
         }
         for name, position in (initial_positions or {}).items():
             model = self.joint(name)
@@ -293,7 +293,7 @@ class SimulatedBoards:
 
     def _send(self, arbitration_id: int, data: bytes) -> None:
         try:
-            self.bus.send(new_frame(arbitration_id, data, self._clock()))
+            self.bus.send(new_frame(arbitration_id, data, self._clock(), fd=len(data) > 8))
         except can.CanError:
             self.send_errors += 1
 

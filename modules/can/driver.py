@@ -24,7 +24,7 @@ from . import protocol as p
 from .board import SimulatedBoards
 from .faults import CanDriverError, FaultEvent, FaultKind
 from .frames import FrameCallback, as_callback, new_frame
-from .spec import JointSpec, check_layout
+from .spec import JointSpec, board_joints, check_layout
 
 _KIND_OF_STATUS = {
     p.JointStatus.POSITION_LIMIT: FaultKind.POSITION_LIMIT,
@@ -32,6 +32,13 @@ _KIND_OF_STATUS = {
     p.JointStatus.HEARTBEAT_LOST: FaultKind.HEARTBEAT_LOST,
 }
 _channel_numbers = itertools.count(1)
+_KNOWN_STATUS = p.KNOWN_STATUS
+_DISABLED = int(p.JointStatus.DISABLED)
+_POSITION_SCALE = p.POSITION_SCALE
+_VELOCITY_SCALE = p.VELOCITY_SCALE
+_CURRENT_SCALE = p.CURRENT_SCALE
+_INT32_MIN, _INT32_MAX = -(1 << 31), (1 << 31) - 1
+_isfinite = math.isfinite
 
 
 class DriverCounters:
@@ -161,11 +168,18 @@ class JointDriver(Module):
         self._logger: can.Listener | None = None
         n = len(joints)
         self._n = n
-        self._state_index = {p.STATE_BASE + j.address: k for k, j in enumerate(joints)}
-        self._setpoint_ids = [p.SETPOINT_BASE + j.address for j in joints]
+        layout = board_joints(joints)  # node -> joint indices in slot order
         self._board_of = [j.board for j in joints]
-        self._nodes = sorted(set(self._board_of))
-        self._first_joint_of = {node: self._board_of.index(node) for node in self._nodes}
+        self._first_joint_of = {node: indices[0] for node, indices in layout.items()}
+        # per board: (SETPOINT id, joint indices, frame length); STATE id -> (indices, length)
+        self._setpoint_frames = [
+            (p.SETPOINT_BASE + node, tuple(indices), p.frame_length(len(indices)))
+            for node, indices in layout.items()
+        ]
+        self._state_frames = {
+            p.STATE_BASE + node: (tuple(indices), p.frame_length(len(indices)))
+            for node, indices in layout.items()
+        }
         self._init_state()
 
     # ---- run-state ------------------------------------------------------------------------------
@@ -179,6 +193,7 @@ class JointDriver(Module):
         self._problem = [FaultKind.STALE] * n
         self._confirmed = [False] * n
         self._armed = False
+        self._enable_input = False
         self._arm_cycle = 0
         self._bus_error_cycles = 0
         self._bus_error_now = 0
@@ -189,6 +204,7 @@ class JointDriver(Module):
         self.fault_board = -1
         self._reported: set[tuple[FaultKind, int, int]] = set()
         self.board_states: dict[int, p.BoardStatus] = {}
+        self._alive: set[int] = set()  # boards that answered since start()
 
     def _write_initial_outputs(self) -> None:
         n = self._n
@@ -342,44 +358,55 @@ class JointDriver(Module):
             self._bus_error("CAN error frame received")
             return
         arbitration_id = message.arbitration_id
-        k = self._state_index.get(arbitration_id)
-        if k is None:
+        board = self._state_frames.get(arbitration_id)
+        if board is None:
             node = arbitration_id - p.BOARD_STATUS_BASE
             if node in self._first_joint_of:
                 self._board_status(node, message.data)
             else:
                 self.counters.ignored += 1
             return
+        indices, length = board
+        self._alive.add(arbitration_id - p.STATE_BASE)
         data = message.data
-        if len(data) != 8:
-            self._corrupt(k, f"STATE frame with {len(data)} bytes")
+        if len(data) != length:
+            for k in indices:
+                self._corrupt(k, f"STATE frame with {len(data)} bytes, expected {length}")
             return
-        position, velocity, current, status, seq = p.decode_state(data)
-        if status not in p.KNOWN_STATUS or not self.joints[k].plausible(
-                position, velocity, current):
-            self._corrupt(k, f"implausible STATE q={position:.6f} dq={velocity:.3f} "
-                             f"i={current:.3f} status={status}")
-            return
-        if seq != (self._seq & 0x0F) or self._fresh[k]:
-            self.counters.late += 1
-            self._problem[k] = FaultKind.STALE
-            return
-        self._fresh[k] = True
-        self._problem[k] = FaultKind.STALE
-        n = self._n
+        raw = p.unpack_states(data, len(indices))
+        expected_seq = self._seq & 0x0F
+        fresh = self._fresh
+        joints = self.joints
         so = self.so
-        so[k] = position
-        so[n + k] = velocity
-        so[2 * n + k] = current
-        so[3 * n + k] = status
-        if status == 0:
-            self._confirmed[k] = True
-        elif status != p.JointStatus.DISABLED:
-            self._enter_error(_KIND_OF_STATUS[p.JointStatus(status)], k,
-                              f"board reports {p.JointStatus(status).name}")
-        elif self._armed and self._confirmed[k]:
-            self._enter_error(FaultKind.BOARD_RESET, k,
-                              "joint reports DISABLED while armed (board lost its enable)")
+        n = self._n
+        for slot, k in enumerate(indices):
+            base = 5 * slot
+            position = ((raw[base + 1] << 16) | raw[base]) * _POSITION_SCALE
+            velocity = raw[base + 2] * _VELOCITY_SCALE
+            current = raw[base + 3] * _CURRENT_SCALE
+            status = raw[base + 4] & 0x0F
+            if status not in _KNOWN_STATUS or not joints[k].plausible(position, velocity, current):
+                self._corrupt(k, f"implausible STATE q={position:.6f} dq={velocity:.3f} "
+                                 f"i={current:.3f} status={status}")
+                continue
+            if raw[base + 4] >> 4 != expected_seq or fresh[k]:
+                self.counters.late += 1
+                self._problem[k] = FaultKind.STALE
+                continue
+            fresh[k] = True
+            self._problem[k] = FaultKind.STALE
+            so[k] = position
+            so[n + k] = velocity
+            so[2 * n + k] = current
+            so[3 * n + k] = status
+            if status == 0:
+                self._confirmed[k] = True
+            elif status != _DISABLED:
+                self._enter_error(_KIND_OF_STATUS[p.JointStatus(status)], k,
+                                  f"board reports {p.JointStatus(status).name}")
+            elif self._armed and self._confirmed[k]:
+                self._enter_error(FaultKind.BOARD_RESET, k,
+                                  "joint reports DISABLED while armed (board lost its enable)")
 
     def _board_status(self, node: int, data: bytes | bytearray) -> None:
         try:
@@ -388,7 +415,8 @@ class JointDriver(Module):
             self._event(FaultKind.CORRUPT_FRAME, "warning", -1, str(error), board=node)
             return
         self.board_states[node] = status
-        if status.state == p.BoardState.BOOT and self._round_open:
+        if status.state == p.BoardState.BOOT and node in self._alive:  # not its power-up
+            self._alive.discard(node)
             k = self._first_joint_of[node]
             if self._armed:
                 self._enter_error(FaultKind.BOARD_RESET, k, "board sent a boot message",
@@ -427,9 +455,12 @@ class JointDriver(Module):
         n = self._n
         ci = self.ci
         enable = bool(ci[n] > 0.5)
-        if enable and not self._armed:
+        rising = enable and not self._enable_input
+        falling = self._enable_input and not enable
+        self._enable_input = enable
+        if rising:
             self._arm()
-        elif not enable and self._armed:
+        elif falling and self._armed:
             self._armed = False
             self._send_frame(p.COMMAND_ID, p.encode_command(p.Command.DISABLE, 0))
         elif self._armed and self._resend_enable:
@@ -439,18 +470,27 @@ class JointDriver(Module):
         self._heartbeat = (self._heartbeat + 1) & 0xFFFF
         self._send_frame(p.HEARTBEAT_ID, p.encode_heartbeat(self._heartbeat))
         self._seq = seq = (self._seq + 1) & 0xFF
-        so = self.so
-        encode = p.encode_setpoint
-        send = self._send_setpoint
-        ids = self._setpoint_ids
-        isfinite = math.isfinite
-        for k in range(n):
-            q = ci[k]
-            if not isfinite(q):
-                q = so[k]
-                self._event(FaultKind.BAD_SETPOINT, "warning", k,
-                            f"non-finite setpoint {ci[k]!r}; holding measured position")
-            send(k, ids[k], encode(q, 0.0, seq, enable))
+        flags = p.ENABLE_FLAG if self._armed else 0
+        setpoints = ci.tolist()
+        measured = self.so
+        pack = p.pack_setpoints
+        send = self._send_frame
+        for arbitration_id, indices, _length in self._setpoint_frames:
+            raw: list[int] = []
+            for k in indices:
+                q = setpoints[k]
+                if not _isfinite(q):
+                    q = float(measured[k])
+                    self._event(FaultKind.BAD_SETPOINT, "warning", k,
+                                f"non-finite setpoint {setpoints[k]!r}; holding measured "
+                                f"position")
+                raw_q = round(q / _POSITION_SCALE)
+                raw_q = _INT32_MIN if raw_q < _INT32_MIN else _INT32_MAX if raw_q > _INT32_MAX \
+                    else raw_q
+                raw += (raw_q, 0, seq, flags)
+            if not send(arbitration_id, pack(len(indices), raw), True):
+                for k in indices:
+                    self._problem[k] = FaultKind.BUS_ERROR
         self._round_open = True
 
     def _arm(self) -> None:
@@ -472,12 +512,8 @@ class JointDriver(Module):
         so[5 * n + 3] = 0.0
         self._send_frame(p.COMMAND_ID, p.encode_command(p.Command.ENABLE, 0))
 
-    def _send_setpoint(self, k: int, arbitration_id: int, data: bytes) -> None:
-        if not self._send_frame(arbitration_id, data):
-            self._problem[k] = FaultKind.BUS_ERROR
-
-    def _send_frame(self, arbitration_id: int, data: bytes) -> bool:
-        frame = new_frame(arbitration_id, data, self.time.now)
+    def _send_frame(self, arbitration_id: int, data: bytes, fd: bool = False) -> bool:
+        frame = new_frame(arbitration_id, data, self.time.now, fd)
         try:
             self.bus.send(frame)
         except can.CanError as error:

@@ -33,10 +33,11 @@ class FaultyBus(can.BusABC):
         self.inner = bus
         self.loss = loss
         self._random = random.Random(seed)
-        self._board_of = {j.address: j.board for j in joints}
+        self._slots_of = {node: sum(1 for j in joints if j.board == node)
+                          for node in {j.board for j in joints}}
         self._silent_boards: set[int] = set()
         self._blocked_ids: set[int] = set()
-        self._corrupt: list[tuple[str, int | None, int]] = []  # (kind, address or None, count)
+        self._corrupt: list[list] = []  # [kind, board or None, slot, count]
         self._failing_sends = 0
         self._failing_receives = 0
         self._error_frames = 0
@@ -59,16 +60,16 @@ class FaultyBus(can.BusABC):
         """Reboot a board through the bus (COMMAND RESET), as a watchdog or brown-out would."""
         self.inner.send(new_frame(p.COMMAND_ID, p.encode_command(p.Command.RESET, node)))
 
-    def corrupt(self, kind: str, count: int = 1, address: int | None = None) -> None:
-        """Corrupt the next `count` received STATE frames (of joint `address`, or any).
+    def corrupt(self, kind: str, count: int = 1, board: int | None = None, slot: int = 0) -> None:
+        """Corrupt the next `count` received STATE frames (of `board`, or of any board).
 
-        kind "length": the frame arrives with 1..7 bytes; kind "range": position, velocity or
-        status is set to a value no healthy board sends (full-scale position or velocity,
-        unknown status code).
+        kind "length": the frame arrives with a wrong number of bytes; kind "range": in `slot`
+        the position, velocity or status becomes a value no healthy board sends (full-scale
+        position or velocity, an unknown status code).
         """
         if kind not in ("length", "range"):
             raise ValueError(f"corruption kind must be 'length' or 'range', got {kind!r}")
-        self._corrupt.append((kind, address, count))
+        self._corrupt.append([kind, board, slot, count])
 
     def fail_sends(self, count: int) -> None:
         """The next `count` send() calls raise can.CanOperationError (bus-off, full TX queue)."""
@@ -115,12 +116,12 @@ class FaultyBus(can.BusABC):
             return message, False
 
     def _dropped(self, message: can.Message) -> bool:
-        if message.arbitration_id in self._blocked_ids:
+        arbitration_id = message.arbitration_id
+        if arbitration_id in self._blocked_ids:
             return True
         if self._silent_boards:
-            arbitration_id = message.arbitration_id
-            if p.STATE_BASE < arbitration_id <= p.STATE_BASE + p.MAX_JOINT_ADDRESS:
-                if self._board_of.get(arbitration_id - p.STATE_BASE) in self._silent_boards:
+            if p.STATE_BASE < arbitration_id <= p.STATE_BASE + p.MAX_NODE:
+                if arbitration_id - p.STATE_BASE in self._silent_boards:
                     return True
             elif p.BOARD_STATUS_BASE < arbitration_id <= p.BOARD_STATUS_BASE + p.MAX_NODE:
                 if arbitration_id - p.BOARD_STATUS_BASE in self._silent_boards:
@@ -130,30 +131,33 @@ class FaultyBus(can.BusABC):
     def _maybe_corrupt(self, message: can.Message) -> None:
         if not self._corrupt:
             return
-        address = message.arbitration_id - p.STATE_BASE
-        if not 1 <= address <= p.MAX_JOINT_ADDRESS:
+        node = message.arbitration_id - p.STATE_BASE
+        if not 1 <= node <= p.MAX_NODE:
             return
-        for index, (kind, wanted, count) in enumerate(self._corrupt):
-            if wanted is not None and wanted != address:
+        for index, entry in enumerate(self._corrupt):
+            kind, wanted, slot, count = entry
+            if wanted is not None and wanted != node:
                 continue
+            data = message.data
             if kind == "length":
-                length = self._random.randint(1, 7)
-                message.data = message.data[:length]
+                wrong = [n for n in range(1, 65) if n != len(data)]
+                length = self._random.choice(wrong)
+                message.data = (data + bytes(64))[:length]
                 message.dlc = length
             else:
+                at = 8 * slot
                 field = self._random.choice(("position", "velocity", "status"))
-                data = message.data
                 if field == "position":
-                    data[0:3] = b"\xff\xff\x7f"  # +8.388607 rad, full scale
+                    data[at:at + 3] = b"\xff\xff\x7f"  # +8.388607 rad, full scale
                 elif field == "velocity":
-                    data[3:5] = b"\xff\x7f"  # +32.767 rad/s, full scale
+                    data[at + 3:at + 5] = b"\xff\x7f"  # +32.767 rad/s, full scale
                 else:
-                    data[7] = (data[7] & 0xF0) | 0x0F  # status 15: no such code
+                    data[at + 7] = (data[at + 7] & 0xF0) | 0x0F  # status 15: no such code
             self.corrupted += 1
             if count <= 1:
                 del self._corrupt[index]
             else:
-                self._corrupt[index] = (kind, wanted, count - 1)
+                entry[3] = count - 1
             return
 
     def shutdown(self) -> None:

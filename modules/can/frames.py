@@ -16,7 +16,7 @@ import can
 
 
 class Frame(can.Message):
-    """A classic 11-bit data frame with a fast copy."""
+    """An 11-bit data frame (classic or FD) with a fast copy."""
 
     __slots__ = ()
 
@@ -37,8 +37,9 @@ class Frame(can.Message):
         return copy
 
 
-def new_frame(arbitration_id: int, data: bytes, timestamp: float = 0.0) -> Frame:
-    """A transmit frame without Message.__init__'s generic argument handling."""
+def new_frame(arbitration_id: int, data: bytes, timestamp: float = 0.0, fd: bool = False) -> Frame:
+    """A transmit frame without Message.__init__'s generic argument handling; `fd` marks a
+    CAN FD frame (sent with bit-rate switch, as FD boards expect)."""
     frame = object.__new__(Frame)
     frame.timestamp = timestamp
     frame.arbitration_id = arbitration_id
@@ -48,9 +49,9 @@ def new_frame(arbitration_id: int, data: bytes, timestamp: float = 0.0) -> Frame
     frame.channel = None
     frame.dlc = len(data)
     frame.data = bytearray(data)
-    frame.is_fd = False
+    frame.is_fd = fd
     frame.is_rx = False
-    frame.bitrate_switch = False
+    frame.bitrate_switch = fd
     frame.error_state_indicator = False
     return frame
 

@@ -2,20 +2,25 @@
 
 The layout is written down in `joint_boards.dbc` (beside this file) for tools such as cantools;
 this module encodes and decodes the same frames with precompiled `struct` formats because the
-driver does it 50 times per cycle and cantools costs ~20x more per frame. A test decodes captured
-frames with cantools against the DBC and compares them with this codec.
+driver runs it every cycle and cantools costs ~20x more. A test decodes captured frames with
+cantools against the DBC and compares them with this codec.
 
-Frame identifiers (11-bit, CANopen-like: function code | address, lower id wins arbitration):
+Frame identifiers (11-bit, CANopen-like: function code + node, lower id wins arbitration):
 
-    0x000             COMMAND       PC -> boards   command (ENABLE/DISABLE/RESET), node (0 = all)
-    0x080             HEARTBEAT     PC -> boards   16-bit counter, sent every driver cycle
-    0x180 + address   STATE         board -> PC    position, velocity, current, status, seq
-    0x200 + address   SETPOINT      PC -> board    position, velocity feed-forward, seq, enable
-    0x700 + node      BOARD_STATUS  board -> PC    board state, error, faulty joint, uptime
+    0x000          COMMAND       PC -> boards  classic  command (ENABLE/DISABLE/RESET), node (0 all)
+    0x080          HEARTBEAT     PC -> boards  classic  16-bit counter, once per driver cycle
+    0x180 + node   STATE         board -> PC   CAN FD   one 8-byte slot per joint of the board
+    0x200 + node   SETPOINT      PC -> board   CAN FD   one 8-byte slot per joint of the board
+    0x700 + node   BOARD_STATUS  board -> PC   classic  state, error, faulty slot, uptime
 
-Joint addresses are 1..32 and board nodes 1..16 on one bus (one bus per subsystem, as on ARMAR).
-Bus load: a joint costs two 8-byte frames per cycle (~250 bit), so a 1 Mbit/s bus carries about
-4000 joint-cycles per second (7 joints at 500 Hz); the virtual bus has no such limit.
+Boards are nodes 1..16 with up to 8 joints each (slots 0..7). STATE and SETPOINT carry all
+joints of a board in one CAN FD frame of `frame_length(joints)` bytes (8 per joint, rounded up
+to a valid FD length); the DBC describes the full 8-slot, 64-byte layout. Why FD and per board:
+a 23-joint cycle as classic per-joint frames is 47 frames (~6 Mbit/s at 1 kHz: more than a
+1 Mbit/s bus carries) and, on python-can's virtual bus, ~0.5 ms of frame handling alone; per
+board it is 17 frames. SETPOINT slot: int32 position (1 urad), int16 velocity feed-forward
+(1 mrad/s), uint8 seq, uint8 flags (bit 0 enable). STATE slot: int24 position (1 urad), int16
+velocity (1 mrad/s), int16 current (1 mA), status:4 | seq:4 (seq mod 16 of the answered SETPOINT).
 """
 
 from __future__ import annotations
@@ -32,8 +37,10 @@ STATE_BASE = 0x180
 SETPOINT_BASE = 0x200
 BOARD_STATUS_BASE = 0x700
 
-MAX_JOINT_ADDRESS = 32
 MAX_NODE = 16
+MAX_SLOTS = 8
+SLOT_BYTES = 8
+FD_LENGTHS = (8, 12, 16, 20, 24, 32, 48, 64)
 
 POSITION_SCALE = 1e-6  # rad per bit
 VELOCITY_SCALE = 1e-3  # rad/s per bit
@@ -88,21 +95,16 @@ class BoardState(IntEnum):
     FAULT = 3  # at least one joint has a latched fault
 
 
-def setpoint_id(address: int) -> int:
-    return SETPOINT_BASE + address
+def setpoint_id(node: int) -> int:
+    return SETPOINT_BASE + node
 
 
-def state_id(address: int) -> int:
-    return STATE_BASE + address
+def state_id(node: int) -> int:
+    return STATE_BASE + node
 
 
 def board_status_id(node: int) -> int:
     return BOARD_STATUS_BASE + node
-
-
-def check_address(address: int) -> None:
-    if not 1 <= address <= MAX_JOINT_ADDRESS:
-        raise ProtocolError(f"joint address {address} outside 1..{MAX_JOINT_ADDRESS}")
 
 
 def check_node(node: int) -> None:
@@ -110,18 +112,35 @@ def check_node(node: int) -> None:
         raise ProtocolError(f"board node {node} outside 1..{MAX_NODE}")
 
 
+def check_slot(slot: int) -> None:
+    if not 0 <= slot < MAX_SLOTS:
+        raise ProtocolError(f"joint slot {slot} outside 0..{MAX_SLOTS - 1}")
+
+
+def frame_length(joints: int) -> int:
+    """Bytes of a STATE/SETPOINT frame for a board with `joints` joints (valid FD length)."""
+    if not 1 <= joints <= MAX_SLOTS:
+        raise ProtocolError(f"a board serves 1..{MAX_SLOTS} joints, not {joints}")
+    needed = joints * SLOT_BYTES
+    return next(length for length in FD_LENGTHS if length >= needed)
+
+
 def _clamp(value: int, bounds: tuple[int, int]) -> int:
     low, high = bounds
     return low if value < low else high if value > high else value
 
 
-# ---- SETPOINT: int32 position, int16 velocity feed-forward, uint8 seq, uint8 flags -------------
-_SETPOINT = struct.Struct("<ihBB")
+# ---- SETPOINT slot: int32 position, int16 velocity feed-forward, uint8 seq, uint8 flags ---------
+_SETPOINT_FRAMES = {
+    n: struct.Struct("<" + "ihBB" * n + "x" * (frame_length(n) - SLOT_BYTES * n))
+    for n in range(1, MAX_SLOTS + 1)
+}
 
 
-def encode_setpoint(position: float, velocity: float, seq: int, enable: bool) -> bytes:
-    """Saturates values the frame cannot carry instead of raising: a cycle must not fail."""
-    return _SETPOINT.pack(
+def setpoint_raw(position: float, velocity: float, seq: int, enable: bool) -> tuple:
+    """One slot as the integers on the wire; saturates what the frame cannot carry (a cycle
+    must not fail on an absurd setpoint)."""
+    return (
         _clamp(round(position / POSITION_SCALE), _INT32),
         _clamp(round(velocity / VELOCITY_SCALE), _INT16),
         seq & 0xFF,
@@ -129,21 +148,42 @@ def encode_setpoint(position: float, velocity: float, seq: int, enable: bool) ->
     )
 
 
-def decode_setpoint(data: bytes | bytearray) -> tuple[float, float, int, bool]:
-    """-> (position rad, velocity rad/s, seq, enable)."""
-    if len(data) != 8:
-        raise ProtocolError(f"SETPOINT frame has {len(data)} bytes, expected 8")
-    raw_q, raw_v, seq, flags = _SETPOINT.unpack(data)
-    return raw_q * POSITION_SCALE, raw_v * VELOCITY_SCALE, seq, bool(flags & ENABLE_FLAG)
+def encode_setpoints(slots: list[tuple[float, float, int, bool]]) -> bytes:
+    """A SETPOINT frame from (position, velocity, seq, enable) per slot, padded to FD length."""
+    raw: list[int] = []
+    for slot in slots:
+        raw.extend(setpoint_raw(*slot))
+    return pack_setpoints(len(slots), raw)
 
 
-# ---- STATE: int24 position, int16 velocity, int16 current, status:4 | seq:4 ---------------------
-_STATE = struct.Struct("<HbhhB")  # int24 split into low uint16 + high int8
+def pack_setpoints(joints: int, raw: list[int]) -> bytes:
+    """The driver's fast path: `raw` holds 4 integers per slot (see setpoint_raw)."""
+    return _SETPOINT_FRAMES[joints].pack(*raw)
 
 
-def encode_state(position: float, velocity: float, current: float, status: int, seq: int) -> bytes:
+def decode_setpoints(data: bytes | bytearray, joints: int) -> list[tuple]:
+    """-> (position rad, velocity rad/s, seq, enable) for the first `joints` slots."""
+    if len(data) != frame_length(joints):
+        raise ProtocolError(f"SETPOINT frame has {len(data)} bytes, expected "
+                            f"{frame_length(joints)} for {joints} joints")
+    values = _SETPOINT_FRAMES[joints].unpack(data)
+    return [
+        (values[i] * POSITION_SCALE, values[i + 1] * VELOCITY_SCALE, values[i + 2],
+         bool(values[i + 3] & ENABLE_FLAG))
+        for i in range(0, 4 * joints, 4)
+    ]
+
+
+# ---- STATE slot: int24 position, int16 velocity, int16 current, status:4 | seq:4 ---------------
+_STATE_FRAMES = {  # int24 position split into a low uint16 and a high int8
+    n: struct.Struct("<" + "HbhhB" * n + "x" * (frame_length(n) - SLOT_BYTES * n))
+    for n in range(1, MAX_SLOTS + 1)
+}
+
+
+def state_raw(position: float, velocity: float, current: float, status: int, seq: int) -> tuple:
     raw_q = _clamp(round(position / POSITION_SCALE), _INT24)
-    return _STATE.pack(
+    return (
         raw_q & 0xFFFF,
         raw_q >> 16,
         _clamp(round(velocity / VELOCITY_SCALE), _INT16),
@@ -152,18 +192,30 @@ def encode_state(position: float, velocity: float, current: float, status: int, 
     )
 
 
-def decode_state(data: bytes | bytearray) -> tuple[float, float, float, int, int]:
-    """-> (position rad, velocity rad/s, current A, status code, seq mod 16)."""
-    if len(data) != 8:
-        raise ProtocolError(f"STATE frame has {len(data)} bytes, expected 8")
-    low, high, raw_v, raw_i, last = _STATE.unpack(data)
-    return (
-        ((high << 16) | low) * POSITION_SCALE,
-        raw_v * VELOCITY_SCALE,
-        raw_i * CURRENT_SCALE,
-        last & 0x0F,
-        last >> 4,
-    )
+def encode_states(slots: list[tuple[float, float, float, int, int]]) -> bytes:
+    """A STATE frame from (position, velocity, current, status, seq) per slot."""
+    raw: list[int] = []
+    for slot in slots:
+        raw.extend(state_raw(*slot))
+    return _STATE_FRAMES[len(slots)].pack(*raw)
+
+
+def unpack_states(data: bytes | bytearray, joints: int) -> tuple:
+    """The driver's fast path: 5 raw integers per slot; `len(data)` must be checked first."""
+    return _STATE_FRAMES[joints].unpack(data)
+
+
+def decode_states(data: bytes | bytearray, joints: int) -> list[tuple]:
+    """-> (position rad, velocity rad/s, current A, status code, seq mod 16) per slot."""
+    if len(data) != frame_length(joints):
+        raise ProtocolError(f"STATE frame has {len(data)} bytes, expected "
+                            f"{frame_length(joints)} for {joints} joints")
+    values = unpack_states(data, joints)
+    return [
+        (((values[i + 1] << 16) | values[i]) * POSITION_SCALE, values[i + 2] * VELOCITY_SCALE,
+         values[i + 3] * CURRENT_SCALE, values[i + 4] & 0x0F, values[i + 4] >> 4)
+        for i in range(0, 5 * joints, 5)
+    ]
 
 
 # ---- HEARTBEAT and COMMAND ----------------------------------------------------------------------
@@ -201,7 +253,7 @@ _BOARD_STATUS = struct.Struct("<BBBBI")
 class BoardStatus:
     state: int
     error: int  # JointStatus code of the most recent latched fault, 0 none
-    joint: int  # address of the joint that faulted, 0 none
+    joint: int  # slot + 1 of the joint that faulted, 0 none
     counter: int
     uptime_ms: int
 

@@ -10,12 +10,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from .protocol import ProtocolError, check_address, check_node
+from .protocol import MAX_SLOTS, ProtocolError, check_node, check_slot
 
 
 @dataclass(frozen=True)
 class JointSpec:
-    """One joint: CAN routing, limits, and the simulated board's joint model.
+    """One joint: CAN routing (board node, slot in the board's frames), limits, and the
+    simulated board's joint model.
 
     Units: rad, rad/s, Nm, A, kg m^2. `current_limit` is the continuous current the board
     tolerates for `overcurrent_time` seconds before it brakes (peak current is
@@ -23,8 +24,8 @@ class JointSpec:
     """
 
     name: str
-    address: int
     board: int
+    slot: int
     lower: float = -2.5
     upper: float = 2.5
     velocity_limit: float = 1.5
@@ -41,8 +42,8 @@ class JointSpec:
     def __post_init__(self) -> None:
         if not self.name.isidentifier() or self.name != self.name.lower():
             raise ProtocolError(f"joint name {self.name!r} must be a lowercase identifier")
-        check_address(self.address)
         check_node(self.board)
+        check_slot(self.slot)
         if not self.lower < self.upper:
             raise ProtocolError(f"joint '{self.name}': lower {self.lower} >= upper {self.upper}")
         for attribute in ("velocity_limit", "torque_limit", "torque_constant", "inertia"):
@@ -71,24 +72,23 @@ def joint_layout(
     names: Sequence[str],
     joints_per_board: int = 3,
     *,
-    first_address: int = 1,
     first_board: int = 1,
     **limits,
 ) -> list[JointSpec]:
-    """JointSpecs for `names` with consecutive addresses, `joints_per_board` joints per board.
+    """JointSpecs for `names`, `joints_per_board` joints per board on consecutive nodes.
 
     `limits` are JointSpec fields applied to every joint; adjust single joints afterwards with
     dataclasses.replace.
     """
-    if joints_per_board < 1:
-        raise ProtocolError("joints_per_board must be >= 1")
+    if not 1 <= joints_per_board <= MAX_SLOTS:
+        raise ProtocolError(f"joints_per_board must be 1..{MAX_SLOTS}, got {joints_per_board}")
     if len(set(names)) != len(names):
         raise ProtocolError(f"duplicate joint names in {list(names)}")
     return [
         JointSpec(
             name=name,
-            address=first_address + index,
             board=first_board + index // joints_per_board,
+            slot=index % joints_per_board,
             **limits,
         )
         for index, name in enumerate(names)
@@ -96,18 +96,33 @@ def joint_layout(
 
 
 def check_layout(joints: Sequence[JointSpec]) -> None:
-    """Names and addresses must be unique on one bus."""
+    """Names unique on one bus; each board's slots unique and dense (0..n-1, the frame)."""
+    if not joints:
+        raise ProtocolError("a bus needs at least one joint")
     seen_names: set[str] = set()
-    seen_addresses: dict[int, str] = {}
+    slots: dict[int, dict[int, str]] = {}
     for joint in joints:
         if joint.name in seen_names:
             raise ProtocolError(f"joint name '{joint.name}' used twice on one bus")
-        if joint.address in seen_addresses:
-            raise ProtocolError(
-                f"joints '{seen_addresses[joint.address]}' and '{joint.name}' share CAN address "
-                f"{joint.address}"
-            )
         seen_names.add(joint.name)
-        seen_addresses[joint.address] = joint.name
-    if not joints:
-        raise ProtocolError("a bus needs at least one joint")
+        board = slots.setdefault(joint.board, {})
+        if joint.slot in board:
+            raise ProtocolError(
+                f"joints '{board[joint.slot]}' and '{joint.name}' share slot {joint.slot} of "
+                f"board {joint.board}"
+            )
+        board[joint.slot] = joint.name
+    for node, board in slots.items():
+        if sorted(board) != list(range(len(board))):
+            raise ProtocolError(
+                f"board {node}: slots {sorted(board)} must be 0..{len(board) - 1} without gaps"
+            )
+
+
+def board_joints(joints: Sequence[JointSpec]) -> dict[int, list[int]]:
+    """node -> indices into `joints` in slot order: how a board's frame maps to joints."""
+    out: dict[int, list[int]] = {}
+    for index, joint in enumerate(joints):
+        out.setdefault(joint.board, []).append(index)
+    return {node: sorted(indices, key=lambda i: joints[i].slot)
+            for node, indices in sorted(out.items())}
