@@ -13,6 +13,7 @@ from importlib.metadata import entry_points
 from mcaframe.errors import TargetError
 
 SCENARIO_GROUP = "mcaframe.scenarios"
+_SHOWN = 8  # output elements printed after a run; --json gives all
 
 
 def _parse_rates(text: str) -> float | dict[str, float]:
@@ -57,10 +58,12 @@ def run_target(args) -> int:
     else:
         print(f"{args.target}: {result.reason}")
         for vector in ("so", "co"):
-            values = group.named(vector)
+            values = list(group.named(vector).items())
             if values:
-                shown = ", ".join(f"{k}={v:.4g}" for k, v in values.items())
-                print(f"  {group.path}.{vector}: {shown}")
+                shown = ", ".join(f"{k}={v:.4g}" for k, v in values[:_SHOWN])
+                hidden = len(values) - _SHOWN
+                more = f" ... and {hidden} more (--json)" if hidden > 0 else ""
+                print(f"  {group.path}.{vector}: {shown}{more}")
         if recorder is not None:
             print(f"  recorded to {args.record}")
     return result.exit_code
