@@ -1,0 +1,128 @@
+"""`mcaframe log info|echo FILE`: what a recording holds, and its decoded values by name."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+
+def info_dict(path: str) -> dict:
+    """The `log info --json` document (also used by tests and the demo)."""
+    from mcaframe.log import open_log
+
+    with open_log(path) as log:
+        spans: dict[int, list[int]] = {}
+        for ref in log.chunks:
+            for cid in ref.index or log._by_channel:
+                span = spans.setdefault(cid, [ref.start_ns, ref.end_ns])
+                span[0] = min(span[0], ref.start_ns)
+                span[1] = max(span[1], ref.end_ns)
+        topics = []
+        for name in sorted(log.topics):
+            topic = log.topics[name]
+            first, last = spans.get(topic.channel_id, [0, 0])
+            seconds = (last - first) / 1e9
+            rate = (topic.message_count - 1) / seconds if topic.message_count > 1 and seconds \
+                else 0.0
+            topics.append({"topic": name, "messages": topic.message_count,
+                           "rate_hz": round(rate, 3), "kind": topic.kind,
+                           "elements": len(topic.names) if topic.names else None})
+        try:
+            structure = log.structure
+        except Exception:  # noqa: BLE001 - a foreign MCAP file has no structure
+            structure = {"modules": []}
+        modules = [{"path": m["path"], "class": m.get("class"), "kind": m.get("kind"),
+                    "container": m.get("container"),
+                    "elements": sum(len(v) for v in m.get("vectors", {}).values())}
+                   for m in structure.get("modules", [])]
+        return {
+            "file": path,
+            "bytes": log.size,
+            "truncated": log.truncated,
+            "missing": log.missing or None,
+            "duration_s": round(log.duration_s, 6),
+            "start_s": log.start_ns / 1e9,
+            "end_s": log.end_ns / 1e9,
+            "granularity": log.recording.get("granularity"),
+            "chunks": len(log.chunks),
+            "topics": topics,
+            "modules": modules,
+            "firings": log.firings(),
+            "config": log.config,
+            "has_net": log.net_pnml is not None,
+        }
+
+
+def _info(args) -> int:
+    document = info_dict(args.file)
+    if args.json:
+        print(json.dumps(document, indent=2, default=str))
+        return 0
+    print(f"{document['file']}: {document['bytes']} bytes, {document['chunks']} chunks, "
+          f"{document['duration_s']:.3f} s ({document['start_s']:.3f} .. "
+          f"{document['end_s']:.3f} s), granularity {document['granularity']}")
+    if document["truncated"]:
+        print(f"  TRUNCATED: {document['missing']}")
+    groups = sum(1 for m in document["modules"] if m["kind"] == "group")
+    print(f"  structure: {len(document['modules'])} nodes ({groups} groups), "
+          f"net {'attached' if document['has_net'] else 'none'}, "
+          f"{document['firings']} net firings")
+    if document["config"]:
+        print("  config: " + ", ".join(f"{k}={v}" for k, v in document["config"].items()))
+    width = max((len(t["topic"]) for t in document["topics"]), default=5)
+    print(f"  {'topic':<{width}}  {'messages':>9}  {'rate_hz':>9}  kind")
+    for topic in document["topics"]:
+        print(f"  {topic['topic']:<{width}}  {topic['messages']:>9}  {topic['rate_hz']:>9.2f}  "
+              f"{topic['kind']}")
+    return 0
+
+
+def _echo(args) -> int:
+    from mcaframe.log import open_log
+
+    with open_log(args.file) as log:
+        info = log.topic(args.topic)
+        start = log.start_ns / 1e9 + (args.start or 0.0)
+        end = None if args.duration is None else start + args.duration
+        out = sys.stdout
+        shown = 0
+        if info.kind == "json":
+            for t, obj in log.read_json(args.topic, start, end):
+                out.write(f"{t:.6f} {json.dumps(obj)}\n")
+                shown += 1
+                if args.limit and shown >= args.limit:
+                    break
+            return 0
+        for block in log.iter_blocks([args.topic], start, end):
+            data = block[args.topic]
+            for t, row in zip(data.times, data.values, strict=True):
+                if args.json:
+                    out.write(json.dumps({"t": float(t), **dict(
+                        zip(data.names, row.tolist(), strict=True))}) + "\n")
+                else:
+                    fields = "  ".join(f"{n}={v:.6g}" for n, v in zip(data.names, row.tolist(),
+                                                                       strict=True))
+                    out.write(f"{t:.6f}  {fields}\n")
+                shown += 1
+                if args.limit and shown >= args.limit:
+                    return 0
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("log", help="inspect an MCAP recording (info, echo)")
+    inner = parser.add_subparsers(dest="log_command", metavar="ACTION")
+    info = inner.add_parser("info", help="duration, topics with counts and rates, structure")
+    info.add_argument("file", metavar="FILE")
+    info.add_argument("--json", action="store_true", help="machine-readable output")
+    info.set_defaults(func=_info)
+    echo = inner.add_parser("echo", help="decoded values of one topic, by element name")
+    echo.add_argument("file", metavar="FILE")
+    echo.add_argument("--topic", required=True, help="topic, e.g. /robot/arm/ik")
+    echo.add_argument("--start", type=float, default=0.0,
+                      help="seconds after the first message (default 0)")
+    echo.add_argument("--duration", type=float, default=None, help="seconds to show")
+    echo.add_argument("--limit", type=int, default=0, help="stop after N messages")
+    echo.add_argument("--json", action="store_true", help="one JSON object per message")
+    echo.set_defaults(func=_echo)
+    parser.set_defaults(func=lambda args: parser.print_help() or 2)

@@ -1,0 +1,112 @@
+"""`mcaframe replay FILE [TARGET]`: timed playback, or `--check PATH` re-simulation."""
+
+from __future__ import annotations
+
+import json
+
+
+def _parse_sets(items: list[str]) -> list[tuple[str, str, str]]:
+    from mcaframe.log.errors import ReplayError
+
+    out = []
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        path, dot, parameter = name.rpartition(".")
+        if not sep or not dot:
+            raise ReplayError(f"--set '{item}': expected MODULE_PATH.PARAMETER=VALUE")
+        out.append((path, parameter, value))
+    return out
+
+
+def _apply_sets(group, sets) -> None:
+    from mcaframe.log.errors import ReplayError
+
+    for path, parameter, value in sets:
+        full = path if path == group.path or path.startswith(group.path + "/") else \
+            f"{group.path}/{path}"
+        try:
+            module = group.find(full)
+        except Exception as error:  # noqa: BLE001 - reported with the option that caused it
+            raise ReplayError(f"--set: no module '{full}' ({error})") from None
+        try:
+            parsed = json.loads(value)
+        except ValueError:
+            parsed = value
+        module.set_parameter(parameter, parsed)
+
+
+def run_replay(args) -> int:
+    from mcaframe.log import open_log
+    from mcaframe.log.rebuild import build_graph
+    from mcaframe.log.replay import Replayer, check
+
+    with open_log(args.file) as log:
+        group = build_graph(log.structure, args.target)
+        _apply_sets(group, _parse_sets(args.set))
+        if args.check:
+            result = check(log, group, args.check, tolerance=args.tolerance, start=args.start,
+                           duration=args.duration, progress=None)
+            document = {"file": args.file, "check": args.check, **result.to_dict()}
+            if args.json:
+                print(json.dumps(document, indent=2))
+            else:
+                print(f"re-simulated '{args.check}' over {result.steps} cycles "
+                      f"({result.first_s} .. {result.last_s} s of log time), "
+                      f"{len(result.played)} modules played, {len(result.live)} live")
+                for key, error in sorted(result.errors.items()):
+                    flag = "" if error <= args.tolerance else "   EXCEEDS TOLERANCE"
+                    print(f"  {key:<50} max |error| = {error:.3g}{flag}")
+                print("PASS" if result.passed else
+                      f"FAIL: errors beyond tolerance {args.tolerance:g}")
+            return 0 if result.passed else 1
+        observers = []
+        if args.record:
+            from mcaframe.log import Recorder
+
+            replayer = Replayer(log, group, topics=args.topics)
+            observers.append(Recorder(args.record, replayer.plan,
+                                      config={"replay_of": args.file}))
+            replayer.observers = observers
+        else:
+            replayer = Replayer(log, group, topics=args.topics)
+        result = replayer.run(rate=args.rate, start=args.start, duration=args.duration,
+                              loop=args.loop, progress=None)
+        document = {"file": args.file, **result.to_dict()}
+        if args.json:
+            print(json.dumps(document, indent=2))
+        else:
+            speed = ((result.last_s or 0) - (result.first_s or 0)) / result.wall_s \
+                if result.wall_s else 0.0
+            print(f"replayed {result.steps} cycles ({result.first_s} .. {result.last_s} s) in "
+                  f"{result.wall_s:.3f} s wall ({speed:.1f}x real time), {len(result.played)} "
+                  f"modules played, {len(result.live)} live")
+            if args.record:
+                print(f"  re-recorded to {args.record}")
+        return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "replay", help="play a recording into a rebuilt graph, or re-simulate a module (--check)")
+    parser.add_argument("file", metavar="FILE")
+    parser.add_argument("target", metavar="TARGET", nargs="?", default=None,
+                        help="package.module:factory building the graph (default: rebuild "
+                        "from the log's structure)")
+    parser.add_argument("--rate", type=float, default=1.0,
+                        help="playback rate: 1 = real time, 0 = as fast as possible")
+    parser.add_argument("--start", type=float, default=None,
+                        help="seconds after the first message")
+    parser.add_argument("--duration", type=float, default=None, help="seconds to play")
+    parser.add_argument("--topics", nargs="+", default=None,
+                        help="topics to play (others run live)")
+    parser.add_argument("--loop", action="store_true", help="start over at the end")
+    parser.add_argument("--check", metavar="MODULE_PATH", default=None,
+                        help="re-simulate this module or group against its recorded inputs")
+    parser.add_argument("--tolerance", type=float, default=1e-9,
+                        help="max abs error allowed by --check (default 1e-9)")
+    parser.add_argument("--set", action="append", metavar="PATH.PARAM=VALUE",
+                        help="change a parameter of the rebuilt graph (repeatable)")
+    parser.add_argument("--record", metavar="OUT.mcap", default=None,
+                        help="record the replayed graph's port traffic")
+    parser.add_argument("--json", action="store_true", help="machine-readable result")
+    parser.set_defaults(func=run_replay)

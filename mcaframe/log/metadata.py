@@ -1,0 +1,62 @@
+"""What a log says about itself: names of the metadata records and attachments, and encoders.
+
+A recording carries everything needed to draw, inspect and rebuild the graph without the
+program that made it:
+- attachment `mcaframe.structure.json`: `plan.structure()` at record start (modules with class
+  paths, vectors, element names, offsets, parameters, edges, gates, order, containers);
+- attachment `coordination_net.pnml` (if given): the coordination net as PNML;
+- metadata `mcaframe.recording`: log format, granularity, flush period, start wall time;
+- metadata `mcaframe.config`: the run configuration, one key per top-level entry (JSON values),
+  so Foxglove's metadata panel shows it readably;
+- metadata `mcaframe.parameters`: `path.parameter` -> JSON value, flat, for the same reason.
+All of them are written at the start of the data section, so even a file cut off by a crash
+describes itself.
+"""
+
+from __future__ import annotations
+
+import json
+
+LOG_FORMAT = "mcaframe.log/1"
+STRUCTURE_ATTACHMENT = "mcaframe.structure.json"
+NET_ATTACHMENT = "coordination_net.pnml"
+RECORDING_METADATA = "mcaframe.recording"
+CONFIG_METADATA = "mcaframe.config"
+PARAMETERS_METADATA = "mcaframe.parameters"
+FIELDS_KEY = "mcaframe.fields"  # channel metadata: original dotted element names, JSON list
+NODES_KEY = "mcaframe.nodes"  # channel metadata: module paths the topic covers, JSON list
+KIND_KEY = "mcaframe.kind"  # channel metadata: "port" or "json"
+
+
+def config_metadata(config: dict | None) -> dict[str, str]:
+    """Flat string map of a run configuration (values JSON-encoded, strings kept as they are)."""
+    out: dict[str, str] = {}
+    for key, value in (config or {}).items():
+        out[str(key)] = value if isinstance(value, str) else json.dumps(value, default=str)
+    return out
+
+
+def parameters_metadata(structure: dict) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for module in structure.get("modules", []):
+        for name, info in (module.get("parameters") or {}).items():
+            out[f"{module['path']}.{name}"] = json.dumps(info.get("value"), default=str)
+    return out
+
+
+def decode_config(data: dict[str, str]) -> dict:
+    out: dict = {}
+    for key, value in data.items():
+        try:
+            out[key] = json.loads(value)
+        except ValueError:
+            out[key] = value
+    return out
+
+
+def read_structure(path: str) -> dict:
+    """The structure dict stored in a recording (what `mcaframe graph FILE.mcap` draws)."""
+    from mcaframe.log.reader import open_log
+
+    with open_log(path, warn=False) as log:
+        return log.structure

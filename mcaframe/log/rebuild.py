@@ -1,0 +1,154 @@
+"""Rebuild the recorded graph: from a TARGET, or from the class paths stored in the log.
+
+Rebuilding from the log works for module classes that can be constructed as
+`cls(name, sensor_inputs=..., ..., **parameters)` or `cls(name, **parameters)` and then have the
+recorded element names; a class that needs other constructor arguments (joint lists, a bus)
+cannot be rebuilt from the structure alone, and the error says which module and why, so the user
+can pass a TARGET (`package.module:factory`) instead. The current code of each class is used:
+that is the point of `replay --check` (re-test a changed controller against an old run).
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+from typing import Any
+
+from mcaframe.log.errors import ReplayError
+from mcaframe.log.schema import VECTORS
+
+
+def _import_class(path: str, module_path: str):
+    module_name, _, qualname = path.rpartition(".")
+    if not module_name or module_name == "__main__":
+        raise ReplayError(
+            f"cannot rebuild '{module_path}': its class '{path}' was defined in a script "
+            "(__main__), which cannot be imported again; give a TARGET (package.module:factory)")
+    try:
+        obj: Any = importlib.import_module(module_name)
+    except ImportError as error:
+        # nested qualnames (Outer.Inner): import the longest importable prefix
+        parts = path.split(".")
+        for cut in range(len(parts) - 1, 0, -1):
+            try:
+                obj = importlib.import_module(".".join(parts[:cut]))
+                qualname = ".".join(parts[cut:])
+                break
+            except ImportError:
+                continue
+        else:
+            raise ReplayError(f"cannot rebuild '{module_path}': class '{path}' cannot be "
+                              f"imported ({error}); give a TARGET") from None
+    for part in qualname.split("."):
+        if "<locals>" in part or not hasattr(obj, part):
+            raise ReplayError(f"cannot rebuild '{module_path}': class '{path}' is not reachable "
+                              "by import (defined inside a function?); give a TARGET")
+        obj = getattr(obj, part)
+    return obj
+
+
+def _construct_leaf(info: dict):
+    cls = _import_class(info["class"], info["path"])
+    params = {name: p["value"] for name, p in (info.get("parameters") or {}).items()}
+    names = {v: info["vectors"][v] for v in VECTORS}
+    keywords = {"si": "sensor_inputs", "so": "sensor_outputs", "ci": "controller_inputs",
+                "co": "controller_outputs"}
+    attempts = [
+        ("cls(name, sensor_inputs=..., ..., **parameters)",
+         lambda: cls(info["name"], **{keywords[v]: names[v] for v in VECTORS}, **params)),
+        ("cls(name, **parameters)", lambda: cls(info["name"], **params)),
+    ]
+    failures = []
+    for description, build in attempts:
+        try:
+            module = build()
+        except Exception as error:  # noqa: BLE001 - each attempt's failure is reported
+            failures.append(f"{description}: {type(error).__name__}: {error}")
+            continue
+        got = {v: list(module.element_names(v)) for v in VECTORS}
+        if got == names:
+            return module
+        failures.append(f"{description}: built element names {json.dumps(got)} differ from "
+                        f"the recorded {json.dumps(names)}")
+    raise ReplayError(f"cannot rebuild '{info['path']}' (class {info['class']}) from the log: "
+                      + "; ".join(failures) + ". Give a TARGET (package.module:factory) that "
+                      "builds the graph")
+
+
+def rebuild_from_structure(structure: dict):
+    """A fresh Group equal to the recorded one (same paths, elements, edges, parameters)."""
+    from mcaframe.group import Group
+
+    modules: dict[str, Any] = {}
+    by_path = {m["path"]: m for m in structure["modules"]}
+    root = None
+    for info in structure["modules"]:
+        if info["kind"] == "group":
+            node = Group(info["name"], doc=info.get("doc", ""))
+            if info["class"] != "mcaframe.group.Group":
+                raise ReplayError(f"cannot rebuild '{info['path']}': group class "
+                                  f"'{info['class']}' is not the plain Group; give a TARGET")
+        else:
+            node = _construct_leaf(info)
+        parent = info.get("parent")
+        parent_container = by_path[parent]["container"] if parent else "main"
+        if info.get("container") and info["container"] != parent_container:
+            node.container = info["container"]
+        if parent is None:
+            root = node
+        else:
+            modules[parent].add(node)
+        modules[info["path"]] = node
+    if root is None:
+        raise ReplayError("the recorded structure has no root")
+    edges = structure.get("edges", [])
+    # exports create group elements that other edges use: inner groups' exports first
+    exports = sorted((e for e in edges if e.get("export")),
+                     key=lambda e: -e["owner"].count("/"))
+    for edge in exports + [e for e in edges if not e.get("export")]:
+        owner = modules[edge["owner"]]
+        src, dst = modules[edge["src"]], modules[edge["dst"]]
+        pairs = [tuple(p) for p in edge["pairs"]]
+        if edge.get("export"):
+            if src is owner:  # input export: group element -> inner element
+                owner.export(edge["src_vector"], dst, names=[d for _, d in pairs],
+                             rename={d: s for s, d in pairs})
+            else:
+                owner.export(edge["dst_vector"], src, names=[s for s, _ in pairs],
+                             rename={s: d for s, d in pairs})
+            continue
+        mapping = dict(pairs)
+        kind = edge["kind"]
+        if kind == "sensor":
+            owner.sensor_edge(src, dst, mapping)
+        elif kind == "control":
+            owner.control_edge(src, dst, mapping)
+        elif kind == "cross":
+            owner.cross_edge(src, edge["src_vector"], dst, edge["dst_vector"], mapping)
+        elif kind == "delay":
+            owner.delay_edge(src, edge["src_vector"], dst, edge["dst_vector"], mapping)
+        else:
+            raise ReplayError(f"unknown edge kind '{kind}' in the recorded structure")
+    for gate in structure.get("gates", []):
+        target, source = modules[gate["group"]], modules[gate["source"]]
+        owner = target.parent
+        while owner is not None and not (gate["source"] + "/").startswith(owner.path + "/"):
+            owner = owner.parent
+        if owner is None:
+            raise ReplayError(f"cannot place the gate of '{gate['group']}' (source "
+                              f"'{gate['source']}' shares no group with it)")
+        owner.gate(target, source, gate["element"])
+    return root
+
+
+def build_graph(structure: dict, target: str | None = None):
+    """The Group to replay into: TARGET if given, else rebuilt from the structure."""
+    if target:
+        from mcaframe.targets import resolve_target
+
+        group = resolve_target(target)
+        if group.path != structure.get("root"):
+            raise ReplayError(f"TARGET '{target}' builds root '{group.path}', the log's root is "
+                              f"'{structure.get('root')}'")
+        return group
+    return rebuild_from_structure(structure)

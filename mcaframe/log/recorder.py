@@ -1,0 +1,337 @@
+"""Recorder: every port vector of every module, every cycle, into one self-describing MCAP file.
+
+The executor calls `on_cycle(partition, t_intended)` after each partition cycle. The loop thread
+only copies the partition's recorded elements into the next row of a preallocated ring (one or
+two slice copies, ~1 µs) and stores time and cycle number. Turning rows into MCAP happens per
+block of cycles (see mcap_file.py: one numpy assignment per topic for the whole block), either
+on a writer thread (default) or inside the loop at flush time (`writer_thread=False`). Which
+arrangement and which topic granularity are the defaults was decided by measurement: see
+`mcaframe bench record` and mcaframe/log/README.md.
+
+Crash safety: rows reach the file at least every `flush_period_s` (wall clock) as a complete
+chunk plus its indexes written with one write call; a kill loses at most that window. `close()`
+(also on normal interpreter exit, and after KeyboardInterrupt unwinds the run) writes the
+summary. The file writes happen on the writer thread, which never receives KeyboardInterrupt,
+so a SIGINT cannot tear a chunk in half.
+"""
+
+from __future__ import annotations
+
+import atexit
+import json
+import threading
+import time
+import weakref
+from typing import Any
+
+import numpy as np
+
+from mcaframe.log import metadata as meta
+from mcaframe.log.errors import LogError
+from mcaframe.log.mcap_file import BlockBuffer, BlockLayout, McapFileWriter
+from mcaframe.log.schema import GRANULARITIES, TopicLayout, topic_layouts
+
+DEFAULT_GRANULARITY = "group"
+DEFAULT_COMPRESSION = "lz4"
+_JSON_SCHEMA = json.dumps({"type": "object"}).encode()
+_RING_BYTES = 8 << 20  # staging memory per partition; a full ring forces an in-loop flush
+
+
+def _copy_plan(buffer: np.ndarray, index: np.ndarray):
+    """Fastest copy of buffer[index] into a row: slice copies for few runs, else np.take."""
+    runs: list[list[int]] = []  # [row_start, buffer_start, length]
+    for position, element in enumerate(index.tolist()):
+        if runs and runs[-1][1] + runs[-1][2] == element:
+            runs[-1][2] += 1
+        else:
+            runs.append([position, element, 1])
+    if len(runs) <= 3:
+        sources = [buffer[b:b + n] for _, b, n in runs]
+        spans = [(a, a + n) for a, _, n in runs]
+
+        def copy(row: np.ndarray) -> None:
+            for (a, b), source in zip(spans, sources, strict=True):
+                row[a:b] = source
+
+        return copy
+    return lambda row: np.take(buffer, index, out=row)
+
+
+class _Tap:
+    """Staging ring of one partition: the loop thread writes rows, the writer reads them."""
+
+    def __init__(self, name: str, layouts: list[TopicLayout], channel_ids: list[int],
+                 buffer: np.ndarray):
+        self.name = name
+        self.layouts = layouts
+        columns, start = [], 0
+        for layout in layouts:
+            columns.append((start, start + len(layout.indices)))
+            start += len(layout.indices)
+        self.width = start
+        index = (np.concatenate([lay.indices for lay in layouts]) if layouts
+                 else np.zeros(0, dtype=np.int64))
+        self.block = BlockLayout.build(channel_ids, columns)
+        self.capacity = int(max(64, min(65536, _RING_BYTES // max(1, self.block.row_bytes))))
+        self.values = np.zeros((self.capacity, self.width))
+        self.times = np.zeros(self.capacity, dtype=np.uint64)
+        self.sequences = np.zeros(self.capacity, dtype=np.uint32)
+        self.records = BlockBuffer(self.block, self.capacity)
+        self.copy = _copy_plan(buffer, index)
+        self.written = 0  # rows produced (loop thread only)
+        self.taken = 0  # rows turned into chunks (writer side only)
+        self.high_water = self.capacity // 2
+        self.last_flush = time.monotonic()
+        self.last_time_ns = -1
+
+
+class Recorder:
+    """Observer that records a plan's port traffic (plus JSON side topics) to an MCAP file.
+
+    Use as `with Recorder(path, plan) as rec:` or call `close()`; both finish the file.
+    """
+
+    def __init__(self, path: str, plan, *, flush_period_s: float = 0.1,
+                 config: dict | None = None, net_pnml: str | None = None,
+                 granularity: str = DEFAULT_GRANULARITY, writer_thread: bool = True,
+                 compression: str = DEFAULT_COMPRESSION):
+        if granularity not in GRANULARITIES:
+            raise LogError(f"unknown granularity '{granularity}' (choose from {GRANULARITIES})")
+        if not flush_period_s > 0:
+            raise LogError(f"flush_period_s must be > 0 (got {flush_period_s})")
+        self.path = str(path)
+        self.plan = plan
+        self.flush_period_s = float(flush_period_s)
+        self.granularity = granularity
+        self.structure = plan.structure()
+        self._file = McapFileWriter(self.path, compression=compression)
+        self._lock = threading.Lock()
+        self._json_channels: dict[str, int] = {}
+        self._json_sequence: dict[str, int] = {}
+        self._pending: list[tuple[int, int, int, bytes]] = []
+        self._closed = False
+        self._error: BaseException | None = None
+        self.firings = 0
+        self.writer_cpu_s = 0.0  # CPU time the writer thread spent (benchmarks report it)
+        self._json_flushed = time.monotonic()
+        self._describe(config, net_pnml)
+        self._taps: dict[str, _Tap] = {}
+        layouts = topic_layouts(self.structure, granularity)
+        first = next(iter(plan.partitions))
+        for layout in layouts:
+            if layout.container not in plan.partitions:
+                # a group whose container runs no leaf of its own: record it with the first
+                layout.container = first
+        self.layouts = layouts
+        for name in plan.partitions:
+            mine = [lay for lay in layouts if lay.container == name]
+            ids = [self._port_channel(lay) for lay in mine]
+            self._taps[name] = _Tap(name, mine, ids, plan.buffer)
+        self._by_partition_id: dict[int, _Tap] = {}
+        self._wake = threading.Event()
+        self._thread = None
+        if writer_thread:
+            self._thread = threading.Thread(target=self._writer_loop, name="mcaframe-recorder",
+                                            daemon=True)
+            self._thread.start()
+        self_ref = weakref.ref(self)
+        self._atexit = lambda: (r := self_ref()) is not None and r.close()
+        atexit.register(self._atexit)
+
+    # ---- set-up ------------------------------------------------------------------------------
+    def _describe(self, config, net_pnml) -> None:
+        f = self._file
+        f.add_attachment(meta.STRUCTURE_ATTACHMENT, "application/json",
+                         json.dumps(self.structure, default=str).encode())
+        if net_pnml:
+            f.add_attachment(meta.NET_ATTACHMENT, "application/xml", net_pnml.encode())
+        f.add_metadata(meta.RECORDING_METADATA, {
+            "format": meta.LOG_FORMAT,
+            "granularity": self.granularity,
+            "flush_period_s": repr(self.flush_period_s),
+            "root": str(self.structure.get("root", "")),
+            "partitions": json.dumps(list(self.plan.partitions)),
+            "started_unix": repr(time.time()),
+        })
+        f.add_metadata(meta.CONFIG_METADATA, meta.config_metadata(config))
+        f.add_metadata(meta.PARAMETERS_METADATA, meta.parameters_metadata(self.structure))
+        self._channel_of: dict[str, int] = {}
+
+    def _port_channel(self, layout: TopicLayout) -> int:
+        schema_id = self._file.add_schema(layout.schema_name, "ros2msg",
+                                          layout.schema_text.encode())
+        cid = self._file.add_channel(layout.topic, "cdr", schema_id, {
+            meta.KIND_KEY: "port",
+            meta.FIELDS_KEY: json.dumps(list(layout.fields)),
+            meta.NODES_KEY: json.dumps(list(layout.nodes)),
+        })
+        self._channel_of[layout.topic] = cid
+        return cid
+
+    # ---- hot path ----------------------------------------------------------------------------
+    def on_cycle(self, partition, t_intended: float) -> None:
+        """Record the partition's vectors as they are after this cycle, at log_time t."""
+        tap = self._by_partition_id.get(id(partition))
+        if tap is None:
+            tap = self._tap_for(partition)
+        if tap.written - tap.taken >= tap.capacity:
+            self._flush_tap(tap)  # writer fell behind a whole ring: flush here, drop nothing
+        row = tap.written % tap.capacity
+        tap.copy(tap.values[row])
+        t_ns = int(round(t_intended * 1e9))
+        if t_ns < 0:
+            raise LogError(f"log time must be >= 0 s (got {t_intended} for '{partition.name}')")
+        tap.times[row] = t_ns
+        tap.sequences[row] = max(partition.cycle_count - 1, 0)  # cycle() counted itself
+        tap.written += 1
+        if self._thread is not None:
+            if tap.written - tap.taken >= tap.high_water:
+                self._wake.set()
+        elif time.monotonic() - tap.last_flush >= self.flush_period_s:
+            self._flush_due(tap)
+
+    def _tap_for(self, partition) -> _Tap:
+        if self._closed:
+            raise LogError(f"recorder for '{self.path}' is closed")
+        tap = self._taps.get(partition.name)
+        if tap is None:
+            raise LogError(f"partition '{partition.name}' is not part of the recorded plan "
+                           f"(partitions: {', '.join(self._taps)})")
+        self._by_partition_id[id(partition)] = tap
+        return tap
+
+    # ---- side topics -------------------------------------------------------------------------
+    def log_json(self, topic: str, t: float, obj: Any) -> None:
+        """A JSON message on any topic (Foxglove decodes `json` channels natively)."""
+        data = json.dumps(obj, default=str).encode()
+        t_ns = int(round(t * 1e9))
+        with self._lock:
+            if self._closed:
+                raise LogError(f"recorder for '{self.path}' is closed")
+            cid = self._json_channels.get(topic)
+            if cid is None:
+                schema_id = self._file.add_schema(topic.strip("/").replace("/", ".") or "json",
+                                                  "jsonschema", _JSON_SCHEMA)
+                cid = self._file.add_channel(topic, "json", schema_id, {meta.KIND_KEY: "json"})
+                self._json_channels[topic] = cid
+                self._json_sequence[topic] = 0
+            sequence = self._json_sequence[topic]
+            self._json_sequence[topic] = sequence + 1
+            self._pending.append((cid, t_ns, sequence, data))
+
+    def log_firing(self, t: float, net_path: str, transition: str, event: str | None,
+                   marking: dict | list | None = None) -> None:
+        """One transition firing of a coordination net, with the event that caused it."""
+        self.firings += 1
+        obj = {"transition": transition, "event": event}
+        if marking is not None:
+            obj["marking"] = marking
+        self.log_json(f"/{net_path.strip('/')}/firings", t, obj)
+
+    def log_marking(self, t: float, net_path: str, marking: dict | list) -> None:
+        self.log_json(f"/{net_path.strip('/')}/marking", t, {"marking": marking})
+
+    def log_stats(self, t: float, stats: dict) -> None:
+        """Executor timing statistics (whatever the executor reports, as JSON)."""
+        self.log_json("/mcaframe/stats", t, stats)
+
+    def log_frames(self, t: float, frames, bus: str = "can0") -> None:
+        """Raw CAN frames: python-can Messages or (arbitration_id, data[, is_rx]) tuples."""
+        out = []
+        for frame in frames:
+            if hasattr(frame, "arbitration_id"):
+                out.append({"id": int(frame.arbitration_id), "data": bytes(frame.data).hex(),
+                            "rx": bool(getattr(frame, "is_rx", True))})
+            else:
+                ident, data, *rest = frame
+                out.append({"id": int(ident), "data": bytes(data).hex(),
+                            "rx": bool(rest[0]) if rest else True})
+        self.log_json(f"/can/{bus}", t, {"frames": out})
+
+    # ---- writing -----------------------------------------------------------------------------
+    def _flush_tap(self, tap: _Tap) -> None:
+        with self._lock:
+            self._flush_tap_locked(tap)
+
+    def _flush_tap_locked(self, tap: _Tap) -> None:
+        end = tap.written
+        start = tap.taken
+        while start < end:
+            a = start % tap.capacity
+            n = min(end - start, tap.capacity - a)
+            self._file.write_block(tap.records, tap.times[a:a + n], tap.sequences[a:a + n],
+                                   tap.values[a:a + n])
+            start += n
+        tap.taken = end
+        tap.last_flush = time.monotonic()
+
+    def _flush_all_locked(self) -> None:
+        for tap in self._taps.values():
+            if tap.written > tap.taken:
+                self._flush_tap_locked(tap)
+        self._flush_json_locked()
+
+    def _flush_json_locked(self) -> None:
+        if self._pending:
+            pending, self._pending = self._pending, []
+            self._file.write_messages(pending)
+        self._json_flushed = time.monotonic()
+
+    def _flush_due(self, tap: _Tap) -> None:
+        """In-loop arrangement: this partition's rows (and side messages) are due."""
+        with self._lock:
+            self._flush_tap_locked(tap)
+            if time.monotonic() - self._json_flushed >= 0.75 * self.flush_period_s:
+                self._flush_json_locked()
+
+    def flush(self) -> None:
+        """Write everything recorded so far as complete chunks."""
+        with self._lock:
+            self._flush_all_locked()
+
+    def _writer_loop(self) -> None:
+        clock = time.thread_time
+        try:
+            while not self._closed:
+                self._wake.wait(self.flush_period_s / 4)
+                self._wake.clear()
+                if self._closed:
+                    break
+                started = clock()
+                now = time.monotonic()
+                with self._lock:
+                    for tap in self._taps.values():
+                        due = now - tap.last_flush >= 0.75 * self.flush_period_s
+                        if tap.written > tap.taken and (due or tap.written - tap.taken
+                                                        >= tap.high_water):
+                            self._flush_tap_locked(tap)
+                    if now - self._json_flushed >= 0.75 * self.flush_period_s:
+                        self._flush_json_locked()
+                self.writer_cpu_s += clock() - started
+        except BaseException as error:  # noqa: BLE001 - reported by close()
+            self._error = error
+
+    def close(self) -> None:
+        """Flush, write the summary and footer; safe to call twice."""
+        if self._closed:
+            return
+        self._closed = True
+        atexit.unregister(self._atexit)
+        if self._thread is not None:
+            self._wake.set()
+            self._thread.join()
+        with self._lock:
+            self._flush_all_locked()
+            self._file.finish()
+        if self._error is not None:
+            raise LogError(f"recording to '{self.path}' failed: {self._error}") from self._error
+
+    @property
+    def bytes_written(self) -> int:
+        return self._file.bytes_written
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,384 @@
+"""Replay: play recorded port traffic into a freshly built graph, on the recorded log time.
+
+Vocabulary from `ros2 bag play` (rate, start offset, duration, topic filter, loop). The graph is
+built from a TARGET or from the log's own structure (see rebuild.py). Each recorded module is
+either *played* or *live*:
+- played: its recorded vectors are written into the plan buffer before each cycle and its
+  sense()/control()/hooks are not called, so everything downstream sees the recorded values;
+- live: it runs as in the original run, fed by the played modules through the plan's own edges
+  (so delay edges, co -> si cross edges and hand-overs act with their real timing).
+Plain replay plays the selected topics (default all) and runs the rest live. `check(path)`
+plays everything outside the module/group at `path`, runs that subtree live in simulated time
+and compares every one of its vectors with the recording: a re-simulation of a changed
+controller against an old run.
+
+Known limit: a gate whose source is played sees the source's recorded controller output of the
+same cycle, where the original run saw the previous cycle's value.
+"""
+
+from __future__ import annotations
+
+import heapq
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mcaframe.log.errors import ReplayError
+from mcaframe.log.reader import LogFile, TopicData
+from mcaframe.log.schema import VECTORS, topic_layouts
+
+
+def _noop(*_args, **_kwargs) -> None:
+    """Stands in for a played module's cyclic methods and hooks."""
+
+
+@dataclass
+class ReplayResult:
+    steps: int = 0
+    first_s: float | None = None
+    last_s: float | None = None
+    wall_s: float = 0.0
+    loops: int = 0
+    played: list[str] = field(default_factory=list)
+    live: list[str] = field(default_factory=list)
+    errors: dict[str, float] | None = None  # check only: "path.vector" -> max abs error
+    tolerance: float | None = None
+
+    @property
+    def passed(self) -> bool:
+        if self.errors is None:
+            return True
+        return all(err <= (self.tolerance or 0.0) for err in self.errors.values())
+
+    def to_dict(self) -> dict:
+        out = {"steps": self.steps, "first_s": self.first_s, "last_s": self.last_s,
+               "wall_s": round(self.wall_s, 6), "loops": self.loops,
+               "played": self.played, "live": self.live}
+        if self.errors is not None:
+            worst = max(self.errors.items(), key=lambda kv: kv[1], default=(None, 0.0))
+            out.update({"errors": self.errors, "tolerance": self.tolerance,
+                        "worst": {"vector": worst[0], "error": worst[1]},
+                        "passed": self.passed})
+        return out
+
+
+class _Progress:
+    """A one-line progress bar on stderr, only when stderr is a terminal."""
+
+    def __init__(self, total_s: float, enabled: bool | None = None):
+        self.total = max(total_s, 1e-9)
+        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+        self._last = 0.0
+
+    def update(self, done_s: float) -> None:
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        if now - self._last < 0.2:
+            return
+        self._last = now
+        fraction = min(1.0, max(0.0, done_s / self.total))
+        bar = "#" * int(30 * fraction)
+        sys.stderr.write(f"\r[{bar:<30}] {100 * fraction:5.1f}%  t={done_s:.3f} s")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\n")
+
+
+class Replayer:
+    """Plays a log into a plan built from `group` (see the module docstring)."""
+
+    def __init__(self, log: LogFile, group, *, topics: list[str] | None = None,
+                 live: set[str] | None = None, compare_under: str | None = None,
+                 observers: list | None = None):
+        self.log = log
+        structure = log.structure
+        granularity = log.recording.get("granularity", "module")
+        self.layouts = {lay.topic: lay for lay in topic_layouts(structure, granularity)}
+        missing = [t for t in self.layouts if t not in log.topics]
+        if missing and topics is None:
+            topics = [t for t in self.layouts if t in log.topics]
+        self.selected = list(topics) if topics is not None else list(self.layouts)
+        unknown = [t for t in self.selected if t not in self.layouts]
+        if unknown:
+            raise ReplayError(f"topics not recorded as port topics: {', '.join(unknown)} "
+                              f"(recorded: {', '.join(self.layouts)})")
+        self.plan = group.compile()
+        self.observers = list(observers or [])
+        self._element_names = self._recorded_names(structure)
+        leaves = {m.path for m in self.plan.leaves}
+        covered = {node for t in self.selected for node in self.layouts[t].nodes}
+        if live is None:
+            live = leaves - covered
+        self.live = sorted(live & leaves)
+        self.played = sorted((leaves & covered) - set(self.live))
+        for path in self.played:
+            module = self.plan.find(path)
+            for hook in ("sense", "control", "start", "stop", "reset", "on_deactivate",
+                         "safe_state"):
+                setattr(module, hook, _noop)
+        self._write, self._compare = self._index_maps(compare_under)
+        self._errors = None
+        if compare_under is not None:
+            self._errors = {key: 0.0 for key in self._compare_keys}
+        self.plan.reset()
+        for partition in self.plan.partitions.values():
+            partition.rebuild()
+        self.plan.start()
+
+    # ---- set-up ------------------------------------------------------------------------------
+    @staticmethod
+    def _recorded_names(structure: dict) -> dict[int, tuple[str, str, str]]:
+        names = {}
+        for module in structure["modules"]:
+            for vector in VECTORS:
+                start = module["offsets"][vector]
+                for j, element in enumerate(module["vectors"][vector]):
+                    names[start + j] = (module["path"], vector, element)
+        return names
+
+    def _live_slot(self, path: str, vector: str, element: str) -> int | None:
+        try:
+            module = self.plan.find(path)
+            return self.plan.slot(module, vector, element)
+        except Exception:  # noqa: BLE001 - a missing element is reported by the caller
+            return None
+
+    def _index_maps(self, compare_under: str | None):
+        played = set(self.played)
+        prefix = None if compare_under is None else compare_under.rstrip("/")
+        write: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        compare: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        keys: list[str] = []
+        key_index: dict[str, int] = {}
+        absent: list[str] = []
+        for topic, layout in self.layouts.items():
+            if topic not in self.log.topics:
+                continue
+            w_cols, w_slots, c_cols, c_slots, c_keys = [], [], [], [], []
+            for col, rec_index in enumerate(layout.indices.tolist()):
+                path, vector, element = self._element_names[rec_index]
+                in_subtree = prefix is not None and (path == prefix
+                                                     or path.startswith(prefix + "/"))
+                wanted = (topic in self.selected and path in played) or in_subtree
+                if not wanted:
+                    continue
+                slot = self._live_slot(path, vector, element)
+                if slot is None:
+                    absent.append(f"{path}.{vector}.{element}")
+                    continue
+                if topic in self.selected and path in played:
+                    w_cols.append(col)
+                    w_slots.append(slot)
+                if in_subtree:
+                    key = f"{path}.{vector}"
+                    if key not in key_index:
+                        key_index[key] = len(keys)
+                        keys.append(key)
+                    c_cols.append(col)
+                    c_slots.append(slot)
+                    c_keys.append(key_index[key])
+            if w_cols:
+                write[topic] = (np.asarray(w_cols), np.asarray(w_slots))
+            if c_cols:
+                compare[topic] = (np.asarray(c_cols), np.asarray(c_slots), np.asarray(c_keys))
+        if absent:
+            shown = ", ".join(absent[:8]) + (" ..." if len(absent) > 8 else "")
+            raise ReplayError(f"the rebuilt graph lacks {len(absent)} recorded elements: "
+                              f"{shown}")
+        if prefix is not None and not compare:
+            raise ReplayError(f"nothing recorded under '{prefix}' (is the path right? modules: "
+                              f"{', '.join(sorted(self.played + self.live)[:10])} ...)")
+        self._compare_keys = keys
+        return write, compare
+
+    # ---- running -----------------------------------------------------------------------------
+    def _steps(self, start_s, end_s):
+        """(t_ns, partition name, [(topic, values row)], sequence) in log-time order."""
+        topics = [t for t in self.layouts if t in self.log.topics and
+                  (t in self._write or t in self._compare)]
+        if not topics:
+            return
+        heap: list = []
+        counter = 0
+        # same log time in two containers: the recorded plan's partition order, as the
+        # simulated executor runs them
+        order = json.loads(self.log.recording.get("partitions", "[]"))
+        rank = {name: i for i, name in enumerate(order)}
+        blocks = self.log.iter_blocks(topics, start_s, end_s)
+
+        def push(block: dict[str, TopicData]) -> None:
+            nonlocal counter
+            by_partition: dict[str, list[TopicData]] = {}
+            for topic, data in block.items():
+                by_partition.setdefault(self.layouts[topic].container, []).append(data)
+            for name, datas in by_partition.items():
+                times = np.unique(np.concatenate([d.log_time_ns for d in datas]))
+                cursor = _BlockCursor(name, times, datas)
+                heapq.heappush(heap, (int(times[0]), rank.get(name, len(rank)), counter, cursor))
+                counter += 1
+
+        pending = next(blocks, None)
+        while heap or pending is not None:
+            while pending is not None and (not heap or _first_ns(pending) <= heap[0][0]):
+                push(pending)
+                pending = next(blocks, None)
+            t_ns, position, _, cursor = heapq.heappop(heap)
+            yield t_ns, cursor.partition, cursor.rows(), cursor.sequence(), cursor.period()
+            if cursor.advance():
+                heapq.heappush(heap, (cursor.time_ns(), position, counter, cursor))
+                counter += 1
+
+    def run(self, *, rate: float = 0.0, start: float | None = None,
+            duration: float | None = None, loop: bool = False,
+            progress: bool | None = None, tolerance: float | None = None) -> ReplayResult:
+        """Play [start, start + duration] s (offsets from the log start); rate 0 = no waiting."""
+        log_start = self.log.start_ns / 1e9
+        first = log_start + (start or 0.0)
+        last = None if duration is None else first + duration
+        total = (self.log.end_ns / 1e9 if last is None else last) - first
+        result = ReplayResult(played=self.played, live=self.live, tolerance=tolerance)
+        bar = _Progress(total, progress)
+        previous: dict[str, float] = {}
+        wall_start = time.monotonic()
+        partitions = self.plan.partitions
+        default = next(iter(partitions.values()))
+        try:
+            while True:
+                loop_wall = time.monotonic()
+                for t_ns, name, rows, sequence, period in self._steps(first, last):
+                    t = t_ns / 1e9
+                    if rate > 0:
+                        delay = loop_wall + (t - first) / rate - time.monotonic()
+                        if delay > 0:
+                            time.sleep(delay)
+                    partition = partitions.get(name, default)
+                    self._apply(rows)
+                    clock = partition.time
+                    clock.dt = t - previous[name] if name in previous else period
+                    clock.now = t
+                    clock.cycle = sequence
+                    previous[name] = t
+                    partition.cycle()
+                    if self._errors is not None:
+                        self._check(rows)
+                    for observer in self.observers:
+                        observer.on_cycle(partition, t)
+                    result.steps += 1
+                    result.first_s = t if result.first_s is None else result.first_s
+                    result.last_s = t
+                    bar.update(t - first)
+                result.loops += 1
+                if not loop or result.steps == 0:
+                    break
+        finally:
+            bar.close()
+            result.wall_s = time.monotonic() - wall_start
+            for observer in self.observers:
+                if hasattr(observer, "close"):
+                    observer.close()
+        if self._errors is not None:
+            result.errors = {k: float(v) for k, v in self._errors.items()}
+        return result
+
+    def _apply(self, rows) -> None:
+        buffer = self.plan.buffer
+        for topic, values in rows:
+            entry = self._write.get(topic)
+            if entry is not None:
+                buffer[entry[1]] = values[entry[0]]
+
+    def _check(self, rows) -> None:
+        buffer = self.plan.buffer
+        errors = self._errors
+        keys = self._compare_keys
+        for topic, values in rows:
+            entry = self._compare.get(topic)
+            if entry is None:
+                continue
+            cols, slots, key_ids = entry
+            recorded = values[cols]
+            live = buffer[slots]
+            diff = np.abs(live - recorded)
+            both_nan = np.isnan(live) & np.isnan(recorded)
+            diff = np.where(both_nan, 0.0, np.where(np.isnan(diff), np.inf, diff))
+            worst = np.zeros(len(keys))
+            np.maximum.at(worst, key_ids, diff)
+            for k in np.nonzero(worst)[0].tolist():
+                if worst[k] > errors[keys[k]]:
+                    errors[keys[k]] = float(worst[k])
+
+
+def _first_ns(block: dict[str, TopicData]) -> int:
+    return int(min(int(d.log_time_ns[0]) for d in block.values()))
+
+
+class _BlockCursor:
+    """Walks one decoded block row by row, grouping topics that share a log time."""
+
+    def __init__(self, partition: str, times: np.ndarray, datas: list[TopicData]):
+        self.partition = partition
+        self.times = times
+        self.datas = datas
+        self.index = 0
+        self.positions = [np.searchsorted(times, d.log_time_ns) for d in datas]
+        self.rows_at = [dict(zip(p.tolist(), range(len(p)), strict=True))
+                        for p in self.positions]
+
+    def time_ns(self) -> int:
+        return int(self.times[self.index])
+
+    def rows(self) -> list[tuple[str, np.ndarray]]:
+        out = []
+        for data, rows_at in zip(self.datas, self.rows_at, strict=True):
+            row = rows_at.get(self.index)
+            if row is not None:
+                out.append((data.topic, data.values[row]))
+        return out
+
+    def sequence(self) -> int:
+        for data, rows_at in zip(self.datas, self.rows_at, strict=True):
+            row = rows_at.get(self.index)
+            if row is not None:
+                return int(data.sequences[row])
+        return 0
+
+    def period(self) -> float:
+        """Spacing of this block's cycles (what dt was in the first replayed cycle)."""
+        if len(self.times) > 1:
+            return float(int(self.times[1]) - int(self.times[0])) / 1e9
+        return 0.0
+
+    def advance(self) -> bool:
+        self.index += 1
+        return self.index < len(self.times)
+
+
+def replay(log: LogFile, group, **options) -> ReplayResult:
+    """Plain playback (see Replayer.run for options; `topics` selects what is played)."""
+    topics = options.pop("topics", None)
+    observers = options.pop("observers", None)
+    return Replayer(log, group, topics=topics, observers=observers).run(**options)
+
+
+def check(log: LogFile, group, module_path: str, *, tolerance: float = 1e-9,
+          start: float | None = None, duration: float | None = None,
+          progress: bool | None = False) -> ReplayResult:
+    """Re-simulate the module/group at `module_path` against its recorded boundary inputs."""
+    prefix = module_path.strip("/")
+    root = log.structure.get("root")
+    if prefix != root and not prefix.startswith(f"{root}/"):
+        prefix = f"{root}/{prefix}"
+    leaves = [m["path"] for m in log.structure["modules"] if m["kind"] != "group"]
+    live = {p for p in leaves if p == prefix or p.startswith(prefix + "/")}
+    if not live:
+        raise ReplayError(f"'{module_path}' is no module or group of the recording "
+                          f"(root '{root}')")
+    replayer = Replayer(log, group, live=live, compare_under=prefix)
+    return replayer.run(rate=0.0, start=start, duration=duration, progress=progress,
+                        tolerance=tolerance)
