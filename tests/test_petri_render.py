@@ -35,3 +35,8 @@ def test_jupyter_svg():
     state = net.new_state()
     state.post_event("start_a")
     assert "<svg" in state.marking._repr_svg_()
+
+
+def test_jupyter_falls_back_to_text_without_dot(monkeypatch):
+    monkeypatch.setenv("PATH", "")
+    assert table2_net()._repr_svg_() is None

@@ -60,6 +60,6 @@ class Marking:
         parts = [f"{name}={'ω' if n == OMEGA else n}" for name, n in self if n]
         return f"Marking({', '.join(parts)})"
 
-    def _repr_svg_(self) -> str:
-        from mcaframe.petri.render import draw_net
-        return draw_net(self.net, self)._repr_image_svg_xml()
+    def _repr_svg_(self) -> str | None:
+        from mcaframe.petri.render import svg_or_none
+        return svg_or_none(self.net, self)

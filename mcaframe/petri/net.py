@@ -338,9 +338,9 @@ class Net:
         from mcaframe.petri.state import NetState
         return NetState(self, **options)
 
-    def _repr_svg_(self) -> str:
-        from mcaframe.petri.render import draw_net
-        return draw_net(self)._repr_image_svg_xml()
+    def _repr_svg_(self) -> str | None:
+        from mcaframe.petri.render import svg_or_none
+        return svg_or_none(self)
 
     def __repr__(self) -> str:
         return (f"Net({self.name!r}, mode={self.mode!r}, {len(self.places)} places, "

@@ -64,6 +64,14 @@ def draw_net(net: Net, marking: Marking | None = None, *, rankdir: str = "LR",
     return graph
 
 
+def svg_or_none(net: Net, marking: Marking | None = None) -> str | None:
+    """SVG for Jupyter's ``_repr_svg_``; None (so Jupyter shows the text repr) without dot."""
+    try:
+        return draw_net(net, marking)._repr_image_svg_xml()
+    except graphviz.ExecutableNotFound:
+        return None
+
+
 def _enabled_in(net: Net, marking: Marking) -> set[int]:
     if any(n == OMEGA for n in marking.tokens):
         return set()

@@ -292,5 +292,5 @@ class NetState:
     def __repr__(self) -> str:
         return f"NetState({self.net.name!r}, {self.marking!r}, firings={self.firings})"
 
-    def _repr_svg_(self) -> str:
+    def _repr_svg_(self) -> str | None:
         return self.marking._repr_svg_()
