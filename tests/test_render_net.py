@@ -101,3 +101,14 @@ def test_a_target_without_a_net_says_so(capsys):
     assert "no coordination net to draw" in capsys.readouterr().err
     assert main(["graph", TARGET, "--net", "--group", "a", "-o", "-"]) == 1
     assert "no coordination net" in capsys.readouterr().err
+
+
+def test_gates_into_groups_without_own_vectors_add_no_empty_node(capsys):
+    assert main(["graph", TARGET, "-o", "-"]) == 0
+    graph = parse_dot(capsys.readouterr().out)
+    assert not [n for n in graph.nodes if n.endswith("#top") or n.endswith("#bottom")]
+    gates = sorted((e.attrs["ltail"], e.tail, e.flow) for e in graph.edges if "gate" in e.kinds)
+    assert gates == [
+        (f"cluster_robot/{g}", f"robot/{g}/work", ("robot/coord", f"robot/{g}/work"))
+        for g in "abc"
+    ]

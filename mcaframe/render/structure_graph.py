@@ -366,12 +366,21 @@ class _GraphBuilder:
         if head_port:
             attrs["headport"] = head_port
         if self._expanded(target):
-            attrs["ltail"] = _cluster_id(target)
-            self.interfaces.setdefault(target, set()).add("top")
-            tail = _interface_id(target, "top")
+            attrs["ltail"] = _cluster_id(target)  # drawn to the cluster's border
+            tail = self._anchor(target)
         else:
             tail = target
         return [_DotEdge(tail, src.node, attrs)]
+
+    def _anchor(self, group: str) -> str:
+        """A node inside an open group for an edge that ends at the group's border: its top
+        interface if it has one, else the first node drawn inside (never an empty node)."""
+        info = self.view.modules[group]
+        if "top" in self.interfaces.get(group, ()) or any(info.vectors[v] for v in labels.TOP):
+            self.interfaces.setdefault(group, set()).add("top")
+            return _interface_id(group, "top")
+        first = info.children[0]
+        return self._anchor(first) if self._expanded(first) else first
 
     def _port(self, end: _End, index: int | None) -> str | None:
         if end.vector is None:
