@@ -198,8 +198,8 @@ class NetState:
     def run(self, max_firings: int) -> int:
         """Fire up to ``max_firings`` controllable transitions by the policy; returns how many
         fired (fewer when no controllable transition is enabled any more)."""
-        if self.net.bitmask and not self._listeners and not self._guarded and isinstance(
-                self.policy, (RandomPolicy, PriorityPolicy)):
+        if self.net.bitmask and not self._listeners and not self._guarded and type(
+                self.policy) in (RandomPolicy, PriorityPolicy):  # subclasses may choose otherwise
             return self._run_bits(max_firings)
         fired = 0
         while fired < max_firings and self.step() is not None:
@@ -232,7 +232,7 @@ class NetState:
         bits = prev = self._bits
         choice = -1
         fired = limit
-        if isinstance(self.policy, RandomPolicy):
+        if type(self.policy) is RandomPolicy:
             draw = self.policy.rng.random
             for n in range(limit):
                 entry = get(bits)
