@@ -16,8 +16,9 @@ Every DOT edge carries `class` (its kind, plus `export`, `cross-container`), whi
 SVG class, so the drawing can be styled and read back by machines; its real direction is
 head -> tail exactly when `dir=back`.
 
-Large graphs: `newrank=true` ranks all clusters together (the old ranker lays clusters out one by
-one and fails on edges between deep clusters); groups deeper than `depth` collapse into one node;
+Large graphs: `newrank=true` ranks every node in one pass across all clusters (the older
+per-cluster ranking is the one known to abort with "trouble in init_rank" on some nested-cluster
+graphs); groups deeper than `depth` collapse into one node;
 above `style.AUTO_LABEL_NODE_LIMIT` nodes element labels are dropped (each dot edge label is an
 extra node), while delay and container markings are always kept, and crossing minimisation is cut
 short (`mclimit`): the many sibling groups then keep their declaration order left to right, which
