@@ -187,7 +187,7 @@ def test_socketcan_is_chosen_by_configuration_alone():
     driver = JointDriver("arm", joint_layout(["a"]), interface="socketcan",
                          channel="mcaframe_no_such_can", bitrate=500_000)
     assert driver.bus_config == {"interface": "socketcan", "channel": "mcaframe_no_such_can",
-                                 "bitrate": 500_000}
+                                 "bitrate": 500_000, "fd": True}
     with pytest.raises(CanDriverError, match="socketcan.*mcaframe_no_such_can"):
         driver.start()  # this machine has no such interface; the error names the config
     assert driver.boards is None  # no simulated boards behind a real interface
@@ -211,3 +211,32 @@ def test_enable_edge_acknowledges_a_fault_and_joints_follow_again(rig):
     rig.step(300)
     assert rig.out("q_a") == pytest.approx(0.0, abs=1e-3)
     assert rig.out("status_a") == JointStatus.OK
+
+
+def test_boards_in_their_own_thread_serve_the_same_driver():
+    """Real-time mode, functional only: no assertion on how long anything took."""
+    import time
+
+    joints = joint_layout(list(NAMES), 2)
+    channel = f"test-driver-{next(_channels)}"
+    boards = SimulatedBoards(joints, channel=channel, heartbeat_timeout=5.0)
+    driver = JointDriver("drv", joints, channel=channel, boards=boards, board_timing="thread",
+                         reply_wait=0.005)
+    driver.start()
+    try:
+        assert boards.running
+        driver.ci[driver.CI.enable] = 1.0
+        driver.ci[driver.CI.q_c] = 0.3
+        for cycle in range(400):
+            driver.time.cycle = cycle
+            driver.control()
+            time.sleep(0.002)
+            driver.sense()
+            if abs(driver.so[driver.SO.q_c] - 0.3) < 1e-3:
+                break
+        assert driver.so[driver.SO.q_c] == pytest.approx(0.3, abs=1e-3)
+        assert driver.so[driver.SO.fault] == 0.0
+    finally:
+        driver.stop()
+        boards.close()
+    assert not boards.running

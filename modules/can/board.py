@@ -26,6 +26,11 @@ from .joint_model import JointModel
 from .spec import JointSpec, check_layout
 
 SendFrame = Callable[[int, bytes], None]
+_POSITION_SCALE = p.POSITION_SCALE
+_VELOCITY_SCALE = p.VELOCITY_SCALE
+_ENABLE = p.ENABLE_FLAG
+_OK = p.JointStatus.OK
+_DISABLED = p.JointStatus.DISABLED
 
 
 class SimulatedBoard:
@@ -46,6 +51,7 @@ class SimulatedBoard:
         self.node = node
         self.models = [JointModel(spec) for spec in sorted(joints, key=lambda j: j.slot)]
         self.length = p.frame_length(len(self.models))
+        self._state_id = p.state_id(node)
         self.heartbeat_timeout = heartbeat_timeout
         self.boot_time = boot_time
         self.status_period = status_period
@@ -75,19 +81,20 @@ class SimulatedBoard:
             return
         if arbitration_id != p.SETPOINT_BASE + self.node:
             return
-        try:
-            slots = p.decode_setpoints(data, len(self.models))
-        except p.ProtocolError:
+        if len(data) != self.length:
             self.bad_frames += 1
             return
+        raw = p.unpack_setpoints(data, len(self.models))
         armed = self.armed
         reply = []
-        for joint, (position, velocity, seq, enable) in zip(self.models, slots, strict=True):
-            joint.setpoint = position
-            joint.velocity_ff = velocity
-            joint.follow = armed and enable and joint.fault == p.JointStatus.OK
-            reply.append((joint.position, joint.velocity, joint.current, joint.status, seq))
-        self._send(p.STATE_BASE + self.node, p.encode_states(reply))
+        for slot, joint in enumerate(self.models):
+            base = 4 * slot
+            joint.setpoint = raw[base] * _POSITION_SCALE
+            joint.velocity_ff = raw[base + 1] * _VELOCITY_SCALE
+            joint.follow = follow = armed and bool(raw[base + 3] & _ENABLE) and not joint.fault
+            status = joint.fault or (_OK if follow else _DISABLED)
+            reply.append((joint.position, joint.velocity, joint.current, status, raw[base + 2]))
+        self._send(self._state_id, p.encode_states(reply))
 
     def _command(self, data: bytes | bytearray, now: float) -> None:
         try:

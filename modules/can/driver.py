@@ -71,15 +71,18 @@ class JointDriver(Module):
                          `fault_code` (a FaultKind)
     Measurements lag one cycle: the replies read in cycle k answer the setpoints of cycle k-1.
 
-    The bus is configured like python-can's `can.Bus`: `interface`, `channel`, `bitrate` and
-    any further `bus_options`. The default is the `virtual` interface on a channel of its own
-    with simulated boards. On hardware only the configuration changes, e.g.
+    The bus is configured like python-can's `can.Bus`: `interface`, `channel`, `bitrate`, `fd`
+    (STATE/SETPOINT are CAN FD frames, one per board) and any further `bus_options` (e.g.
+    `data_bitrate`). The default is the `virtual` interface on a channel of its own with
+    simulated boards. On hardware only the configuration changes:
 
         JointDriver("arm", joints, interface="socketcan", channel="can0", bitrate=1_000_000)
 
-    (bring the link up first: `ip link set can0 up type can bitrate 1000000`; with
-    interface=None python-can reads ~/.canrc or CAN_INTERFACE/CAN_CHANNEL). Pass `bus` to use
-    an open bus instead (a FaultyBus around one, in tests).
+    after bringing the link up with FD enabled, e.g.
+    `ip link set can0 up type can bitrate 1000000 dbitrate 5000000 fd on` (socketcan takes the
+    bit rates from the link, python-can passes `fd=True` to open an FD socket). With
+    interface=None python-can reads its own configuration (~/.canrc, CAN_INTERFACE,
+    CAN_CHANNEL). Pass `bus` to use an open bus instead (a FaultyBus around one, in tests).
 
     Simulated boards: `boards="auto"` (default) creates a SimulatedBoards set for `joints` when
     the interface is virtual; pass a SimulatedBoards to share one, or None for none.
@@ -149,7 +152,7 @@ class JointDriver(Module):
         if interface == "virtual" and channel is None and bus is None:
             channel = f"mcaframe-{name}-{next(_channel_numbers)}"
         self.bus_config = {"interface": interface, "channel": channel, "bitrate": bitrate,
-                           **(bus_options or {})}
+                           "fd": True, **(bus_options or {})}
         self._given_bus = bus
         self._boards_option = boards
         self.board_timing = board_timing
@@ -168,6 +171,7 @@ class JointDriver(Module):
         self._logger: can.Listener | None = None
         n = len(joints)
         self._n = n
+        self._bounds = [j.plausible_bounds() for j in joints]
         layout = board_joints(joints)  # node -> joint indices in slot order
         self._board_of = [j.board for j in joints]
         self._first_joint_of = {node: indices[0] for node, indices in layout.items()}
@@ -376,7 +380,7 @@ class JointDriver(Module):
         raw = p.unpack_states(data, len(indices))
         expected_seq = self._seq & 0x0F
         fresh = self._fresh
-        joints = self.joints
+        bounds = self._bounds
         so = self.so
         n = self._n
         for slot, k in enumerate(indices):
@@ -385,7 +389,10 @@ class JointDriver(Module):
             velocity = raw[base + 2] * _VELOCITY_SCALE
             current = raw[base + 3] * _CURRENT_SCALE
             status = raw[base + 4] & 0x0F
-            if status not in _KNOWN_STATUS or not joints[k].plausible(position, velocity, current):
+            low, high, v_max, i_max = bounds[k]
+            if status not in _KNOWN_STATUS or not (
+                    low <= position <= high and -v_max <= velocity <= v_max
+                    and -i_max <= current <= i_max):
                 self._corrupt(k, f"implausible STATE q={position:.6f} dq={velocity:.3f} "
                                  f"i={current:.3f} status={status}")
                 continue

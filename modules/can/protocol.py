@@ -161,6 +161,11 @@ def pack_setpoints(joints: int, raw: list[int]) -> bytes:
     return _SETPOINT_FRAMES[joints].pack(*raw)
 
 
+def unpack_setpoints(data: bytes | bytearray, joints: int) -> tuple:
+    """The boards' fast path: 4 raw integers per slot; `len(data)` must be checked first."""
+    return _SETPOINT_FRAMES[joints].unpack(data)
+
+
 def decode_setpoints(data: bytes | bytearray, joints: int) -> list[tuple]:
     """-> (position rad, velocity rad/s, seq, enable) for the first `joints` slots."""
     if len(data) != frame_length(joints):
@@ -195,8 +200,20 @@ def state_raw(position: float, velocity: float, current: float, status: int, seq
 def encode_states(slots: list[tuple[float, float, float, int, int]]) -> bytes:
     """A STATE frame from (position, velocity, current, status, seq) per slot."""
     raw: list[int] = []
-    for slot in slots:
-        raw.extend(state_raw(*slot))
+    q_low, q_high = _INT24
+    s_low, s_high = _INT16
+    for position, velocity, current, status, seq in slots:  # inlined: boards do this a lot
+        raw_q = round(position / POSITION_SCALE)
+        raw_q = q_low if raw_q < q_low else q_high if raw_q > q_high else raw_q
+        raw_v = round(velocity / VELOCITY_SCALE)
+        raw_i = round(current / CURRENT_SCALE)
+        raw += (
+            raw_q & 0xFFFF,
+            raw_q >> 16,
+            s_low if raw_v < s_low else s_high if raw_v > s_high else raw_v,
+            s_low if raw_i < s_low else s_high if raw_i > s_high else raw_i,
+            (status & 0x0F) | ((seq & 0x0F) << 4),
+        )
     return _STATE_FRAMES[len(slots)].pack(*raw)
 
 

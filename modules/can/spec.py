@@ -58,14 +58,16 @@ class JointSpec:
     def continuous_current(self) -> float:
         return 0.5 * self.peak_current if self.current_limit is None else self.current_limit
 
-    def plausible(self, position: float, velocity: float, current: float) -> bool:
-        """False for values no healthy board reports for this joint (corruption, wrong frame)."""
+    def plausible_bounds(self) -> tuple[float, float, float, float]:
+        """(lowest, highest position, largest |velocity|, largest |current|) a healthy board
+        reports for this joint; anything outside is corruption or a wrong frame."""
         margin = 0.2 + 0.05 * (self.upper - self.lower)
-        return (
-            self.lower - margin <= position <= self.upper + margin
-            and abs(velocity) <= 1.5 * self.velocity_limit + 0.1
-            and abs(current) <= 1.5 * self.peak_current + 0.1
-        )
+        return (self.lower - margin, self.upper + margin, 1.5 * self.velocity_limit + 0.1,
+                1.5 * self.peak_current + 0.1)
+
+    def plausible(self, position: float, velocity: float, current: float) -> bool:
+        low, high, v_max, i_max = self.plausible_bounds()
+        return low <= position <= high and abs(velocity) <= v_max and abs(current) <= i_max
 
 
 def joint_layout(
