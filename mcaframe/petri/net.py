@@ -21,6 +21,8 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
+from itertools import repeat
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
@@ -42,6 +44,9 @@ Arcs = Mapping[str, int] | Iterable[str] | Iterable[tuple[str, int]]
 def _normalise_arcs(arcs: Arcs | None, owner: str) -> tuple[tuple[str, int], ...]:
     if not arcs:
         return ()
+    if isinstance(arcs, (list, tuple)) and set(map(type, arcs)) == {str} \
+            and len(set(arcs)) == len(arcs):
+        return tuple(zip(arcs, repeat(1)))  # the common case: distinct place ids
     items = arcs.items() if isinstance(arcs, Mapping) else arcs
     merged: dict[str, int] = {}
     for item in items:
@@ -198,68 +203,55 @@ class Net:
     def _precompute(self) -> None:
         pidx = {p.id: i for i, p in enumerate(self.places)}
         n_p, n_t = len(self.places), len(self.transitions)
-        pre = np.zeros((n_t, n_p), dtype=np.int64)
-        post = np.zeros((n_t, n_p), dtype=np.int64)
-        rows, cols, weights = [], [], []
-        for j, t in enumerate(self.transitions):
-            for place, w in t.inputs:
-                rows.append(j)
-                cols.append(pidx[place])
-                weights.append(w)
-        pre[rows, cols] = weights
-        rows, cols, weights = [], [], []
-        for j, t in enumerate(self.transitions):
-            for place, w in t.outputs:
-                rows.append(j)
-                cols.append(pidx[place])
-                weights.append(w)
-        post[rows, cols] = weights
-        pre.setflags(write=False)
-        post.setflags(write=False)
+        transitions = self.transitions
+        matrices = []
+        for side in ("inputs", "outputs"):
+            matrix = np.zeros((n_t, n_p), dtype=np.int64)
+            arcs = [getattr(t, side) for t in transitions]
+            rows = [j for j, a in enumerate(arcs) for _ in a]
+            cols = [pidx[place] for a in arcs for place, _ in a]
+            matrix[rows, cols] = [w for a in arcs for _, w in a]
+            matrix.setflags(write=False)
+            matrices.append(matrix)
+        pre, post = matrices
         incidence = (post - pre).T.copy()
         incidence.setflags(write=False)
         object.__setattr__(self, "pre_matrix", pre)
         object.__setattr__(self, "post_matrix", post)
         object.__setattr__(self, "incidence", incidence)
-        # sparse arcs by place index, for the token-list engine: needs ((i, w), ...) and the
-        # net change ((i, delta), ...) of each transition
-        needs, changes = [], []
-        for t in self.transitions:
-            delta: dict[int, int] = {}
-            for place, w in t.inputs:
-                delta[pidx[place]] = delta.get(pidx[place], 0) - w
-            for place, w in t.outputs:
-                delta[pidx[place]] = delta.get(pidx[place], 0) + w
-            needs.append(tuple((pidx[place], w) for place, w in t.inputs))
-            changes.append(tuple((i, d) for i, d in delta.items() if d))
-        object.__setattr__(self, "input_arcs", tuple(needs))
-        object.__setattr__(self, "change_arcs", tuple(changes))
         object.__setattr__(self, "capacities", tuple(
             (1 if self.mode == "ce" else p.capacity) for p in self.places))
         ordinary = bool(np.all(pre <= 1) and np.all(post <= 1))
         bitmask = self.mode == "ce" or (ordinary and all(c == 1 for c in self.capacities))
         object.__setattr__(self, "bitmask", bitmask)
         if bitmask:
-            pre_masks, post_masks, side_masks, block_masks = [], [], [], []
-            literal = self.rule == "literal"
-            for t in self.transitions:
-                pm = 0
-                for place, _ in t.inputs:
-                    pm |= 1 << pidx[place]
-                qm = 0
-                for place, _ in t.outputs:
-                    qm |= 1 << pidx[place]
-                side = qm & ~pm
-                pre_masks.append(pm)
-                post_masks.append(qm)
-                side_masks.append(side)
-                block_masks.append(qm if literal else side)
+            if n_p <= 62:  # vectorised: distinct bits, so a sum is an OR
+                bit = np.left_shift(np.int64(1), np.arange(n_p, dtype=np.int64))
+                pre_masks = ((pre > 0).astype(np.int64) @ bit).tolist()
+                post_masks = ((post > 0).astype(np.int64) @ bit).tolist()
+            else:
+                pre_masks = [sum(1 << i for i in np.flatnonzero(row).tolist()) for row in pre]
+                post_masks = [sum(1 << i for i in np.flatnonzero(row).tolist()) for row in post]
+            side_masks = [q & ~p for p, q in zip(pre_masks, post_masks, strict=True)]
+            block_masks = post_masks if self.rule == "literal" else side_masks
             object.__setattr__(self, "pre_masks", tuple(pre_masks))
             object.__setattr__(self, "post_masks", tuple(post_masks))
             object.__setattr__(self, "side_masks", tuple(side_masks))
             object.__setattr__(self, "block_masks", tuple(block_masks))
             object.__setattr__(self, "initial_bits",
                                sum(1 << i for i, p in enumerate(self.places) if p.initial))
+
+    @cached_property
+    def input_arcs(self) -> tuple[tuple[tuple[int, int], ...], ...]:
+        """Per transition ((place index, weight), ...) of its inputs (token-list engine)."""
+        return tuple(tuple((int(i), int(row[i])) for i in np.flatnonzero(row))
+                     for row in self.pre_matrix)
+
+    @cached_property
+    def change_arcs(self) -> tuple[tuple[tuple[int, int], ...], ...]:
+        """Per transition ((place index, net token change), ...), zero changes left out."""
+        delta = self.incidence.T
+        return tuple(tuple((int(i), int(row[i])) for i in np.flatnonzero(row)) for row in delta)
 
     # ---------------------------------------------------------------- lookups
     def place_index(self, key: str) -> int:
