@@ -12,6 +12,7 @@ import pytest
 from test_render_support import LEAVES, NODE_CLUSTER, parse_dot
 
 import mcaframe.render.writer as writer
+from mcaframe import AlgebraicLoopError, Group, Module
 from mcaframe.cli import main
 from mcaframe.render import structure_graph, write_graph
 
@@ -99,3 +100,28 @@ def test_negative_depth_is_an_argument_error(capsys):
         main(["graph", TARGET, "--depth", "-1"])
     assert exit_info.value.code == 2
     assert "--depth must be >= 0" in capsys.readouterr().err
+
+
+class Echo(Module):
+    """Passes x to y (two of them in a ring make an algebraic loop)."""
+
+    sensor_inputs = ("x",)
+    sensor_outputs = ("y",)
+
+
+def build_loop() -> Group:
+    ring = Group("ring")
+    a, b = ring.add(Echo("a")), ring.add(Echo("b"))
+    ring.sensor_edge(a, b, {"y": "x"})
+    ring.sensor_edge(b, a, {"y": "x"})
+    return ring
+
+
+def test_a_group_that_does_not_compile_is_drawn_as_declared(capsys):
+    with pytest.raises(AlgebraicLoopError):
+        build_loop().compile()
+    assert main(["graph", "test_render_cli:build_loop", "-o", "-"]) == 0
+    captured = capsys.readouterr()
+    assert "does not compile" in captured.err and "ring/a" in captured.err
+    graph = parse_dot(captured.out)
+    assert sorted(e.flow for e in graph.edges) == [("ring/a", "ring/b"), ("ring/b", "ring/a")]

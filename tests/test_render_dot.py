@@ -19,6 +19,7 @@ from test_render_support import (
 
 from mcaframe import Group
 from mcaframe.render import RenderError, structure_graph
+from mcaframe.render.declared_structure import declared_structure
 
 
 @pytest.fixture
@@ -229,3 +230,10 @@ def test_an_empty_group_is_a_node_not_an_invisible_cluster():
     graph = parse_dot(structure_graph(robot.compile().structure()).source)
     assert graph.node_graph["robot/spare"] == "cluster_robot"
     assert "cluster_robot/spare" not in graph.subgraphs
+
+
+def test_the_declared_structure_draws_like_the_compiled_one(robot_structure):
+    declared = declared_structure(build_robot())
+    for options in ({}, {"ports": True}, {"depth": 1}):
+        assert (structure_graph(declared, **options).source
+                == structure_graph(robot_structure, **options).source)

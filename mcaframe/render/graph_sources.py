@@ -6,6 +6,7 @@ the net marking, so the drawing cannot depend on which one it came from.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -13,6 +14,8 @@ from typing import Any
 
 import graphviz
 
+from mcaframe.errors import StructureError
+from mcaframe.render.declared_structure import declared_structure
 from mcaframe.render.errors import RenderError
 from mcaframe.render.log_state import coordination_module, log_state, marking_at
 
@@ -74,9 +77,16 @@ def load_source(target: str, *, at: float | None = None) -> GraphSource:
 
 
 def source_from_group(group: Any, *, origin: str = "") -> GraphSource:
-    """Compile `group` (not strict: a half-wired group can still be drawn) and describe it."""
-    plan = group.compile(strict=False)
-    structure = plan.structure()
+    """Compile `group` (not strict: a half-wired group can still be drawn) and describe it.
+
+    A group that does not compile is drawn as declared, after one note saying why.
+    """
+    try:
+        structure = group.compile(strict=False).structure()
+    except StructureError as error:
+        print(f"mcaframe: note: {group.path} does not compile, drawing it as declared: {error}",
+              file=sys.stderr)
+        structure = declared_structure(group)
     return GraphSource(
         name=structure["root"],
         structure=structure,
