@@ -172,7 +172,7 @@ class Recorder:
     def on_cycle(self, partition, t_intended: float) -> None:
         """Record the partition's vectors as they are after this cycle, at log_time t."""
         tap = self._by_partition_id.get(id(partition))
-        if tap is None:
+        if tap is None or self._closed:
             tap = self._tap_for(partition)
         if tap.written - tap.taken >= tap.capacity:
             self._flush_tap(tap)  # writer fell behind a whole ring: flush here, drop nothing
