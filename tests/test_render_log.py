@@ -14,11 +14,9 @@ PERIOD = 0.01
 CYCLES = 5
 
 
-@pytest.fixture
-def robot_log(tmp_path):
-    path = tmp_path / "robot.mcap"
+def record(path, granularity: str = "module"):
     plan = build_robot().compile()
-    with Recorder(str(path), plan, writer_thread=False) as recorder:
+    with Recorder(str(path), plan, writer_thread=False, granularity=granularity) as recorder:
         plan.start()
         for cycle in range(CYCLES):
             for partition in plan.partitions.values():
@@ -26,6 +24,11 @@ def robot_log(tmp_path):
                 recorder.on_cycle(partition, cycle * PERIOD)
         plan.stop()
     return path
+
+
+@pytest.fixture
+def robot_log(tmp_path):
+    return record(tmp_path / "robot.mcap")
 
 
 def test_log_draws_the_same_graph_as_the_code(robot_log, tmp_path):
@@ -56,6 +59,16 @@ def test_at_greys_the_groups_their_gate_held_off(robot_log, tmp_path):
     assert main(["graph", str(robot_log), "-o", str(out), "--at", f"{arm_on - PERIOD / 2}"]) == 0
     assert _inactive_clusters(out) == {"cluster_robot/arm"}
     assert main(["graph", str(robot_log), "-o", str(out), "--at", f"{arm_on}"]) == 0
+    assert _inactive_clusters(out) == set()
+
+
+@pytest.mark.parametrize("granularity", ["vector", "group", "partition"])
+def test_at_reads_gates_whatever_the_topic_granularity(tmp_path, granularity):
+    path = record(tmp_path / f"{granularity}.mcap", granularity)
+    out = tmp_path / "at.dot"
+    assert main(["graph", str(path), "-o", str(out), "--at", "0"]) == 0
+    assert _inactive_clusters(out) == {"cluster_robot/arm"}
+    assert main(["graph", str(path), "-o", str(out), "--at", f"{CYCLES * PERIOD - PERIOD}"]) == 0
     assert _inactive_clusters(out) == set()
 
 
