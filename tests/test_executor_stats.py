@@ -148,3 +148,38 @@ def test_summary_percentiles_use_the_ring_window():
     assert summary["latency"]["max_us"] == pytest.approx(0.9)  # the max covers the whole run
     assert summary["cycles"] == 5
     assert np.isnan(ContainerStats("d", 1.0, ()).summary()["latency"]["p50_us"])
+
+
+def test_timing_monitor_publishes_the_container_statistics_as_a_port():
+    from mcaframe.executor import TimingMonitor
+
+    class Reader(Module):
+        """A supervisor reading the monitor through an ordinary sensor edge."""
+
+        sensor_inputs = ("latency_us", "overruns")
+
+        def __init__(self, name):
+            super().__init__(name)
+            self.seen = []
+
+        def sense(self):
+            self.seen.append(tuple(self.si))
+
+    root = Group("robot")
+    fast = root.add(Group("fast", container="fast"))
+    fast.add(Idle("idle"))
+    slow = root.add(Group("slow", container="slow"))
+    monitor = slow.add(TimingMonitor("timing"))
+    reader = slow.add(Reader("reader"))
+    slow.sensor_edge(monitor, reader)
+    # the slow container (100 Hz) wakes 3 us late on its wake-up 2 and overruns on cycle 1
+    clock = SimClock(cost_ns=lambda name, k: 12_000_000 if (name, k) == ("slow", 1) else 0,
+                     wake_jitter_ns=lambda name, k: 3_000 if (name, k) == ("slow", 2) else 0)
+    executor = Executor(root.compile(), {"fast": 1000.0, "slow": 100.0}, clock=clock,
+                        log=lambda line: None)
+    executor.run(cycles=50)
+    # slots 0, 1 (overrun, 12 ms), 3 (woken 3 us late), 4: five 10-ms slots minus one skipped
+    assert reader.seen == [(0.0, 0.0), (0.0, 0.0), (3.0, 1.0), (0.0, 1.0)]
+    field = {name: i for i, name in enumerate(VECTOR_FIELDS)}
+    assert monitor.so[field["cycle"]] == 3  # at the start of the last cycle, three had run
+    assert executor.stats_vectors["fast"][field["cycle"]] == 50

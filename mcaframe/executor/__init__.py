@@ -4,6 +4,7 @@ real-time set-up and timing statistics. Start with `Executor`."""
 from mcaframe.executor.clock import Clock, Grid, RealClock, SimClock
 from mcaframe.executor.errors import ExecutorError, OverrunEscalation
 from mcaframe.executor.executor import Executor, RunResult
+from mcaframe.executor.monitor import TimingMonitor
 from mcaframe.executor.overrun import CatchUp, Escalate, SkipToNextSlot
 from mcaframe.executor.realtime import RealtimeConfig
 from mcaframe.executor.stats import VECTOR_FIELDS
@@ -22,4 +23,5 @@ __all__ = [
     "RunResult",
     "SimClock",
     "SkipToNextSlot",
+    "TimingMonitor",
 ]

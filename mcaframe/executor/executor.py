@@ -30,6 +30,7 @@ from mcaframe.errors import ModuleError
 from mcaframe.executor.clock import NS_PER_S, Clock, Grid, SimClock, make_clock
 from mcaframe.executor.container import Container
 from mcaframe.executor.errors import ExecutorError, OverrunEscalation
+from mcaframe.executor.monitor import TimingMonitor
 from mcaframe.executor.overrun import Decision, OverrunPolicy, SkipToNextSlot
 from mcaframe.executor.realtime import (
     ProcessSetup,
@@ -127,6 +128,9 @@ class Executor:
                                    capacity=stats_capacity, module_sample_every=every)
             self.containers[name] = Container(name, index, partition, grid, policy_of[name],
                                               stats, self.clock, self._emit)
+            for module in partition.modules:
+                if isinstance(module, TimingMonitor):
+                    module.bind(stats.vector)
 
     # -- configuration -------------------------------------------------------------------------
     @staticmethod
@@ -169,8 +173,13 @@ class Executor:
         self._attention.set()
 
     def stats_vector(self, container: str) -> np.ndarray:
-        """The container's live statistics vector (element names: `stats_fields`)."""
+        """The container's live statistics vector (element names: `stats_fields`), updated in
+        place every cycle; a TimingMonitor module in the plan publishes it as a port."""
         return self._container(container).stats.vector
+
+    @property
+    def stats_vectors(self) -> dict[str, np.ndarray]:
+        return {name: c.stats.vector for name, c in self.containers.items()}
 
     def stats(self) -> dict:
         """Per container and per module timing statistics so far (JSON-able)."""
