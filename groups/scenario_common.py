@@ -99,8 +99,12 @@ def run_scenario(plan, *, nets: Sequence[CoordinationModule], done: Callable[[],
                  duration: float, sim: bool = True, record: str | None = None,
                  rates: float | dict[str, float] = DEFAULT_RATE_HZ, quiet: bool = False,
                  config: dict | None = None, net_pnml: str | None = None,
-                 partition: str | None = None) -> Outcome:
-    """Run `plan` until `done()` is true (a str return is the stop reason) or `duration`."""
+                 partition: str | None = None,
+                 before_run: Callable[[], None] | None = None) -> Outcome:
+    """Run `plan` until `done()` is true (a str return is the stop reason) or `duration`.
+
+    `before_run` is called after the plan's start hooks (buses open) and before the first
+    cycle: where a fault injector wraps a driver's bus."""
     observers = []
     recorder = None
     if record:
@@ -113,6 +117,9 @@ def run_scenario(plan, *, nets: Sequence[CoordinationModule], done: Callable[[],
     observers.insert(0, stopper)
     executor = Executor(plan, rates, "sim" if sim else "real", observers=observers,
                         print_table=not quiet, log=(lambda line: None) if quiet else None)
+    if before_run is not None:
+        plan.start()
+        before_run()
     started = time.perf_counter()
     result = executor.run(duration=duration)
     wall = time.perf_counter() - started

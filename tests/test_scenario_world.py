@@ -252,7 +252,7 @@ def test_clearance_to_obstacles_movers_and_walls():
     scene = Scene(TABLE, (Circle("pillar", 0.0, 1.5, 0.25),), bounds=(-2, -2, 4, 2),
                   place_target=(2.0, 0.0))
     field = ObstacleField("field", scene, movers=("person",), footprint_radius=0.4)
-    field.si[:] = (0.0, 0.0, 5.0, 5.0, 0.25)
+    field.si[:] = (0.0, 0.0, 3.0, 1.0, 0.25)
     _tick(field)
     assert field.so[0] == pytest.approx(1.5 - 0.25 - 0.4)  # the pillar is nearest
     field.si[0:2] = (1.0, 0.0)  # table edge at x = 1.6
@@ -291,3 +291,16 @@ def test_robot_body_gives_world_poses_of_the_camera_and_hands():
     body.si[3] = math.pi / 2  # pan the head to the left: the camera looks along -x
     _tick(body)
     assert body.named("so")["camera_link_fwd_x"] == pytest.approx(-1.0)
+
+
+def test_camera_takes_a_roll_pitch_yaw_pose_as_forward_kinematics_gives_it():
+    camera = StereoCamera("camera", ["head"], pose="rpy", dropout=0.0, sigma_px=0.0)
+    # yawed 90 deg to the left, pitched 30 deg down (positive pitch turns x towards -z)
+    camera.si[0:6] = (0.0, 0.0, 1.5, 0.0, math.radians(30.0), math.pi / 2)
+    camera.si[6:9] = (0.0, 2.0, 1.5 - 2.0 * math.tan(math.radians(30.0)))
+    _tick(camera)
+    assert camera.so[0] == 1.0
+    assert camera.so[4] == pytest.approx(0.0, abs=1e-9)  # on the optical axis
+    assert camera.so[5] == pytest.approx(0.0, abs=1e-9)
+    with pytest.raises(WorldError, match="pose"):
+        StereoCamera("camera", ["head"], pose="quaternion")

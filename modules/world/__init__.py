@@ -13,11 +13,12 @@ from .person import Person
 from .person_script import Step
 from .robot_body import RobotBody
 from .scene import Box, Circle, Scene, dumbbell_scene, fetch_scene, open_scene
+from .scene_map import scene_map
 from .stereo_camera import StereoCamera
 from .table import Table
 
 __all__ = [
     "Bottle", "Box", "Circle", "Dumbbell", "ObstacleField", "Person", "RobotBody", "Scene",
     "Step", "StereoCamera", "StereoMicrophones", "Table", "WorldError", "dumbbell_scene",
-    "fetch_scene", "open_scene",
+    "fetch_scene", "open_scene", "scene_map",
 ]

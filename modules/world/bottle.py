@@ -19,7 +19,8 @@ class Bottle(Module):
 
     sensor_inputs = ("person_x", "person_y", "person_z", "tcp_x", "tcp_y", "tcp_z", "grip")
     sensor_outputs = ("x", "y", "z", "held_by_person", "held_by_robot", "on_support",
-                      "on_floor", "wrist_load", "tcp_distance", "attempts", "failed_attempts")
+                      "on_floor", "wrist_load", "mass_held", "tcp_distance", "attempts",
+                      "failed_attempts")
 
     capture_radius = Parameter(0.04, range=(0.001, 0.2),
                                doc="a closing gripper captures the bottle within this distance (m)")
@@ -64,5 +65,6 @@ class Bottle(Module):
         distance = ((tcp[0] - x) ** 2 + (tcp[1] - y) ** 2 + (tcp[2] - z) ** 2) ** 0.5
         self.so[:] = (x, y, z, obj.holder == "person", obj.holder == "robot",
                       obj.holder == "support", obj.holder == "floor",
-                      self.mass * GRAVITY if obj.holder == "robot" else 0.0, distance,
+                      self.mass * GRAVITY if obj.holder == "robot" else 0.0,
+                      self.mass if obj.holder == "robot" else 0.0, distance,
                       obj.attempts, obj.failed_attempts)

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 from .errors import WorldError
 
+WALL_THICKNESS = 0.1  # walls stand just inside the bounds (as the platform's map builds them)
+
 
 @dataclass(frozen=True)
 class Circle:
@@ -87,7 +89,7 @@ class Scene:
             if gap < best:
                 best, name = gap, shape.name
         xmin, ymin, xmax, ymax = self.bounds
-        wall = min(x - xmin, xmax - x, y - ymin, ymax - y) - radius
+        wall = min(x - xmin, xmax - x, y - ymin, ymax - y) - WALL_THICKNESS - radius
         if wall < best:
             best, name = wall, "wall"
         return best, name
@@ -96,12 +98,12 @@ class Scene:
 def fetch_scene() -> Scene:
     """Fetch-and-place: a person hands over a bottle near the start, the table is across the
     room behind two obstacles, so the drive has to go around them."""
-    table = Box("table", x=3.0, y=2.0, z=0.375, half_x=0.4, half_y=0.6, half_z=0.375)
+    table = Box("table", x=3.0, y=2.0, z=0.45, half_x=0.4, half_y=0.6, half_z=0.45)
     obstacles = (
         Circle("pillar", x=1.3, y=1.0, radius=0.25, height=2.5),
         Circle("plant", x=2.3, y=0.5, radius=0.2, height=1.2),
     )
-    return Scene(table, obstacles, place_target=(2.75, 1.8),
+    return Scene(table, obstacles, place_target=(2.68, 1.8),
                  doc="fetch the bottle from the person, place it on the table")
 
 

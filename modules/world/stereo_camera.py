@@ -6,8 +6,10 @@ triangulation noise: lateral error grows linearly with depth, depth error with i
 (sigma_z = z^2 * sigma_px / (f * baseline)), which is why a person far away jitters more in
 depth than sideways. Noise comes from the module's own seeded generator: reproducible runs.
 
-Inputs: the camera's world position and its forward (optical axis) and up unit vectors, then
-x, y, z of each tracked point. Outputs per point: `seen`, the measured world position (held at
+Inputs: the camera's world position and its forward (optical axis) and up unit vectors
+(`pose="axes"`), or its position and URDF roll/pitch/yaw with the viewing axis along the
+frame's x (`pose="rpy"`, what a robot's forward kinematics of camera_link gives), then x, y, z
+of each tracked point. Outputs per point: `seen`, the measured world position (held at
 the last measurement while unseen, so a consumer must look at `seen`), and the point's
 azimuth/elevation in the camera frame (rad, left/up positive) as a tracker would use them.
 """
@@ -21,7 +23,10 @@ import numpy as np
 
 from mcaframe import Module, Parameter
 
+from .errors import WorldError
+
 POSE = ("cam_x", "cam_y", "cam_z", "fwd_x", "fwd_y", "fwd_z", "up_x", "up_y", "up_z")
+POSE_RPY = ("cam_x", "cam_y", "cam_z", "cam_roll", "cam_pitch", "cam_yaw")
 PER_POINT = ("seen", "x", "y", "z", "azimuth", "elevation")
 
 
@@ -38,9 +43,14 @@ class StereoCamera(Module):
     dropout = Parameter(0.02, range=(0.0, 1.0), doc="probability a visible point is missed")
     seed = Parameter(1, range=(0, 2**31 - 1), doc="noise generator seed (reset reseeds)")
 
-    def __init__(self, name: str, points: Sequence[str], **parameters):
+    def __init__(self, name: str, points: Sequence[str], *, pose: str = "axes", **parameters):
+        if pose not in ("axes", "rpy"):
+            raise WorldError(f"camera '{name}': pose must be 'axes' or 'rpy', got {pose!r}")
         self.points = tuple(points)
-        inputs = POSE + tuple(f"{p}_{a}" for p in self.points for a in "xyz")
+        self.pose = pose
+        self._first = len(POSE) if pose == "axes" else len(POSE_RPY)
+        inputs = (POSE if pose == "axes" else POSE_RPY) + tuple(
+            f"{p}_{a}" for p in self.points for a in "xyz")
         outputs = tuple(f"{p}_{o}" for p in self.points for o in PER_POINT)
         super().__init__(name, sensor_inputs=inputs, sensor_outputs=outputs, **parameters)
         self.reset()
@@ -55,16 +65,19 @@ class StereoCamera(Module):
     def sense(self) -> None:
         si = self.si
         position = si[0:3]
-        forward = _unit(si[3:6], (1.0, 0.0, 0.0))
-        up = si[6:9] - np.dot(si[6:9], forward) * forward
-        up = _unit(up, (0.0, 0.0, 1.0))
+        if self.pose == "rpy":
+            forward, raw_up = _rpy_axes(float(si[3]), float(si[4]), float(si[5]))
+        else:
+            forward, raw_up = _unit(si[3:6], (1.0, 0.0, 0.0)), si[6:9]
+        up = _unit(raw_up - np.dot(raw_up, forward) * forward, (0.0, 0.0, 1.0))
+        first = self._first
         left = np.cross(up, forward)
         half_h = math.radians(self.fov_h_deg) / 2.0
         half_v = math.radians(self.fov_v_deg) / 2.0
         noise_px = self.sigma_px / self.focal_px
         so = self.so
         for k in range(len(self.points)):
-            rel = si[9 + 3 * k: 12 + 3 * k] - position
+            rel = si[first + 3 * k: first + 3 + 3 * k] - position
             depth = float(np.dot(rel, forward))
             lateral = float(np.dot(rel, left))
             vertical = float(np.dot(rel, up))
@@ -84,6 +97,16 @@ class StereoCamera(Module):
             measured = position + d * forward + lat * left + ver * up
             so[base:base + 6] = (1.0, measured[0], measured[1], measured[2],
                                  math.atan2(lat, d), math.atan2(ver, math.hypot(d, lat)))
+
+
+def _rpy_axes(roll: float, pitch: float, yaw: float) -> tuple[np.ndarray, np.ndarray]:
+    """World x and z axes of a frame with URDF RPY (R = Rz(yaw) Ry(pitch) Rx(roll))."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    forward = np.array([cy * cp, sy * cp, -sp])
+    up = np.array([cy * sp * cr + sy * sr, sy * sp * cr - cy * sr, cp * cr])
+    return forward, up
 
 
 def _unit(v: np.ndarray, fallback: tuple[float, float, float]) -> np.ndarray:

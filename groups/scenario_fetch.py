@@ -1,0 +1,263 @@
+"""Fetch-and-place (seed paper, Section 5, mobile manipulation): the main scenario and demo.
+
+A person walks up and offers a bottle. All subsystems start ready; the net activates the right
+arm and the head when the cameras detect the person close enough; the arm grasps the bottle
+from the person's hand (checked by the wrist force sensor; one failed grasp is retried, a second
+one is reported); after a good grasp the platform drives around two obstacles to the table, and
+right arm, platform and head place the bottle on its target together.
+
+Verdict (issue 9): the bottle stands on the table within 3 cm of the target; the platform's
+footprint never touched an obstacle, the table, a wall or the person (minimum clearance > 0,
+measured against the world's true shapes); the firings follow the scenario's intent
+(person_detected, grasp_ok, arrived, placed; with grasp_retry, regrasp_ok after a slip).
+With `fault="right_arm_board"` one of the right arm's CAN boards stops answering while the arm
+reaches for the bottle: the net must end in its `aborted` safe state, and the verdict says why.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+from mcaframe import Group
+from mcaframe.coordination import CoordinationModule
+from mcaframe.groups.armar import TASK_GROUPS, build_robot
+from mcaframe.groups.scenario_common import run_scenario, verdict
+from mcaframe.groups.scenario_fetch_task import EVENTS, PHASES, SENSED, FetchTask
+from mcaframe.groups.scenario_perception import PointTracker
+from mcaframe.modules.world import (
+    Bottle,
+    ObstacleField,
+    Person,
+    Step,
+    StereoCamera,
+    Table,
+    fetch_scene,
+    scene_map,
+)
+from mcaframe.nets import load_net
+from mcaframe.petri.pnml import write_pnml
+
+SCENARIO = "fetch-and-place"
+DEFAULT_DURATION_S = 60.0
+PLACE_TOLERANCE_M = 0.03
+INTENDED = ["person_detected", "grasp_ok", "arrived", "placed"]
+INTENDED_WITH_RETRY = ["person_detected", "grasp_retry", "regrasp_ok", "arrived", "placed"]
+FAULTS = ("right_arm_board",)
+SHOULDER_OFFSET = 0.22  # the right shoulder sits this far right of the platform centre
+
+
+def person_script() -> list[Step]:
+    """Walk up to the robot, offer the bottle until it is taken, then walk away."""
+    return [
+        Step(walk_to=(0.9, -0.3), speed=0.8),
+        Step(duration=0.5, face=(0.0, -0.3)),
+        Step(duration=30.0, face=(0.0, -0.3), hands="offer", until_taken=True),
+        Step(duration=0.5, face=(0.0, -0.3)),
+        Step(walk_to=(2.2, -2.0), speed=0.8),
+        Step(duration=60.0),
+    ]
+
+
+def build(seed: int = 1, *, slips: int = 0, driver_options: dict | None = None):
+    """The scenario group (world, robot, perception, net, task) and its parts by role."""
+    scene = fetch_scene()
+    table = scene.table
+    px, py = scene.place_target
+    base_goal = (table.x - table.half_x - 0.5, py + SHOULDER_OFFSET, 0.0)
+    world_map = scene_map(scene)
+    root = Group("fetch_and_place", doc="fetch a bottle from a person, place it on the table")
+    robot = root.add(build_robot(known_map=world_map, world_map=world_map,
+                                 driver_options=driver_options))
+    person = root.add(Person("person", person_script(), start=(3.0, -1.5)))
+    bottle = root.add(Bottle("bottle", (table,), start_holder="person", slips=slips))
+    root.add(Table("table", table, scene.place_target))
+    field = root.add(ObstacleField("clearance", scene, movers=("person",)))
+    camera = root.add(StereoCamera("camera", ["person_head", "bottle"], pose="rpy", seed=seed))
+    person_track = root.add(PointTracker("person_track"))
+    bottle_track = root.add(PointTracker("bottle_track"))
+    net = load_net("fetch_and_place")
+    coordination = root.add(CoordinationModule("coordination", net))
+    task = root.add(FetchTask("task", place_target=scene.place_target, table_top=table.top,
+                              base_goal=base_goal))
+
+    xyz = "xyz"
+    root.sensor_edge(person, bottle, {f"right_hand_{a}": f"person_{a}" for a in xyz})
+    root.delay_edge(bottle, "so", person, "si", {"held_by_robot": "bottle_taken"})
+    root.sensor_edge(robot, bottle, {f"right_arm_hand_{a}": f"tcp_{a}" for a in xyz})
+    root.cross_edge(task, "co", bottle, "si", {"grip": "grip"})
+    root.sensor_edge(bottle, robot, {"mass_held": "right_arm_payload_mass"})
+    pose = ("x", "y", "z", "roll", "pitch", "yaw")
+    root.sensor_edge(robot, camera, {f"head_camera_{a}": f"cam_{a}" for a in pose})
+    root.sensor_edge(person, camera, {f"head_{a}": f"person_head_{a}" for a in xyz})
+    root.sensor_edge(bottle, camera, {a: f"bottle_{a}" for a in xyz})
+    for point, tracker in (("person_head", person_track), ("bottle", bottle_track)):
+        root.sensor_edge(camera, tracker, {f"{point}_{e}": e for e in ("seen", *xyz)})
+    root.sensor_edge(person_track, task, {e: f"person_{e}" for e in ("visible", *xyz)})
+    root.sensor_edge(bottle_track, task, {e: f"bottle_{e}" for e in ("visible", *xyz)})
+    robot_sensed = [n for n in SENSED if n.startswith(("right_arm_", "head_", "platform_"))]
+    root.sensor_edge(robot, task, {n: n for n in robot_sensed})
+    root.sensor_edge(coordination, task, {f"m_{p}": f"m_{p}" for p in PHASES})
+    root.control_edge(task, robot)
+    root.cross_edge(task, "co", coordination, "si", {e: e for e in EVENTS})
+    root.sensor_edge(robot, field, {"platform_base_x": "base_x", "platform_base_y": "base_y"})
+    root.sensor_edge(person, field, {"x": "person_x", "y": "person_y",
+                                     "radius": "person_radius"})
+    for group in ("right_arm", "platform", "head"):
+        coordination.bind(root, group, robot.find(TASK_GROUPS[group]))
+    robot.find("platform/task/navigator").set_parameter("stop_distance", 0.15)
+    return root, {"scene": scene, "robot": robot, "person": person, "bottle": bottle,
+                  "clearance": field, "coordination": coordination, "task": task, "net": net,
+                  "camera": camera, "base_goal": base_goal}
+
+
+class _BoardSilencer:
+    """Fault injection: wraps the right arm driver's bus in the CAN FaultyBus at start and
+    silences one of its boards once the hand is on its way to the bottle."""
+
+    def __init__(self, robot: Group, task: FetchTask, board: int = 2):
+        self.driver = robot.find("right_arm/driver")
+        self.task = task
+        self.board = board
+        self.bus = None
+        self.at: float | None = None
+
+    def install(self) -> None:
+        from mcaframe.modules.can.faulty_bus import FaultyBus
+
+        self.bus = FaultyBus(self.driver.bus, self.driver.joints)
+        self.driver.bus = self.bus
+
+    def __call__(self) -> None:
+        if self.at is None and self.task.phase == "grasping" and self.task.step == 1 \
+                and self.task.t_step > 0.5:
+            self.bus.silence_board(self.board)
+            self.at = self.task.time.now
+
+
+def run(sim: bool = True, record: str | None = None, duration: float | None = None,
+        seed: int = 1, quiet: bool = False, *, fault: str | None = None,
+        slips: int = 0) -> dict:
+    """Run fetch-and-place and return its verdict. `fault="right_arm_board"` injects a board
+    that stops answering during the grasp; `slips=n` makes the first n grasps slip."""
+    if fault is not None and fault not in FAULTS:
+        raise ValueError(f"unknown fault {fault!r} (known: {', '.join(FAULTS)})")
+    options = None if sim else {"board_timing": "thread"}
+    root, parts = build(seed, slips=slips, driver_options=options)
+    plan = root.compile()
+    coordination, task = parts["coordination"], parts["task"]
+    silencer = _BoardSilencer(parts["robot"], task) if fault else None
+
+    def done() -> bool | str:
+        if coordination.net_state.is_marked("finished"):
+            return "bottle placed"
+        if coordination.net_state.is_marked("aborted"):
+            return "task aborted by the net"
+        if silencer is not None:
+            silencer()
+        return False
+
+    before = silencer.install if silencer is not None else None
+    outcome = run_scenario(
+        plan, nets=[coordination], done=done, sim=sim, record=record, quiet=quiet,
+        duration=duration if duration is not None else DEFAULT_DURATION_S,
+        config={"scenario": SCENARIO, "seed": seed, "fault": fault or "", "slips": slips},
+        net_pnml=write_pnml(parts["net"]), before_run=before)
+    return _judge(outcome, parts, fault=fault, silencer=silencer)
+
+
+def _judge(outcome, parts, *, fault, silencer) -> dict:
+    scene, bottle, task = parts["scene"], parts["bottle"], parts["task"]
+    coordination = parts["coordination"]
+    obj = bottle.object
+    target = scene.place_target
+    placed_xy = obj.position[:2] if obj.holder == "support" else None
+    error = math.dist(placed_xy, target) if placed_xy is not None else None
+    clearance = parts["clearance"].minimum
+    names = outcome.names
+    marking = coordination.net_state
+    metrics = {
+        "placement_error_m": round(error, 4) if error is not None else None,
+        "bottle_on_table": obj.holder == "support",
+        "bottle_holder": obj.holder,
+        "min_clearance_m": round(clearance, 4),
+        "grasp_attempts": obj.attempts,
+        "failed_grasps": obj.failed_attempts,
+        "final_phase": next((p for p in PHASES if marking.is_marked(p)), ""),
+        "safe_state": marking.is_marked("aborted") and not any(
+            marking.is_marked(f"{g}_active") for g in ("right_arm", "platform", "head")),
+        "wall_s": round(outcome.wall_s, 3),
+        "missed_events": dict(coordination.missed_events),
+    }
+    failures = []
+    if fault is not None:
+        metrics["fault_injected_at_s"] = round(silencer.at, 3) if silencer.at is not None \
+            else None
+        driver = parts["robot"].find("right_arm/driver")
+        errors = [e for e in driver.events if e.severity == "error"]
+        if errors:
+            metrics["driver_error"] = str(errors[0])
+        if marking.is_marked("aborted"):
+            failures.append(f"net ended in its safe state 'aborted' after "
+                            f"'{names[-1]}' ({task.fault_reason or 'fault'}"
+                            + (f": {errors[0]}" if errors else "") + ")")
+        else:
+            failures.append(f"fault injected but the net is in "
+                            f"'{metrics['final_phase']}', not in its safe state")
+        return verdict(SCENARIO, outcome, metrics, failures)
+    if marking.is_marked("aborted"):
+        failures.append(f"net aborted the task after '{names[-1] if names else '-'}' "
+                        f"({task.fault_reason or 'grasp failed twice'})")
+    if error is None:
+        failures.append(f"the bottle is not on the table (holder: {obj.holder})")
+    elif error > PLACE_TOLERANCE_M:
+        failures.append(f"bottle placed {error * 100:.1f} cm from the target "
+                        f"(> {PLACE_TOLERANCE_M * 100:.0f} cm)")
+    if clearance <= 0.0:
+        failures.append(f"the platform touched an obstacle (minimum clearance {clearance:.3f} m)")
+    if names not in (INTENDED, INTENDED_WITH_RETRY):
+        failures.append(f"firing order {names} is not the scenario's intent {INTENDED}")
+    return verdict(SCENARIO, outcome, metrics, failures)
+
+
+def demo(out: Path, sim: bool = False, quiet: bool = False) -> int:
+    """`make demo`: fetch-and-place on the real-time executor, recorded, with a structure SVG."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    log_path = out / "fetch_and_place.mcap"
+    try:
+        import mcaframe.log  # noqa: F401
+    except ImportError:
+        log_path = None
+    started = time.perf_counter()
+    result = run(sim=sim, record=str(log_path) if log_path else None, quiet=True)
+    elapsed = time.perf_counter() - started
+    svg = _draw(out / "armar_fetch_and_place.svg")
+    clock = "simulated" if sim else "real-time"
+    print(f"scenario {result['scenario']}: {'SUCCESS' if result['success'] else 'FAILURE'} "
+          f"({result['duration_s']:.1f} s of task on the {clock} clock, {elapsed:.1f} s wall)")
+    for name, value in result["metrics"].items():
+        print(f"  {name}: {value}")
+    print(f"  firings: {' -> '.join(result['firings'])}")
+    if result["reason"]:
+        print(f"  reason: {result['reason']}")
+    if log_path is not None:
+        print(f"log:   {log_path}")
+        print("       open it in Foxglove: File > Open local file..., or drag it into "
+              "app.foxglove.dev")
+        print(f"       replay it: mcaframe replay {log_path}")
+    if svg is not None:
+        print(f"graph: {svg}")
+    return 0 if result["success"] else 1
+
+
+def _draw(path: Path):
+    try:
+        from mcaframe.render import write_graph
+        from mcaframe.render.structure_graph import structure_graph
+    except ImportError:
+        return None
+    root, _ = build()
+    plan = root.compile()
+    return write_graph(structure_graph(plan.structure()), path)
