@@ -240,3 +240,42 @@ def test_boards_in_their_own_thread_serve_the_same_driver():
         driver.stop()
         boards.close()
     assert not boards.running
+
+
+def test_gated_off_group_keeps_measuring_and_the_boards_stay_armed():
+    root = Group("robot")
+    arm = root.add(Group("arm"))
+    driver = arm.add(JointDriver("driver", joint_layout(["a", "b"], 2)))
+    plan = root.compile()
+    clock = plan.partitions["main"].time
+    plan.start()
+    k = 0
+
+    def run(cycles):
+        nonlocal k
+        for _ in range(cycles):
+            clock.cycle, clock.now, clock.dt = k, k * 0.01, 0.01
+            plan.cycle()
+            k += 1
+
+    try:
+        driver.ci[driver.CI.enable] = 1.0
+        driver.ci[driver.CI.q_a] = 0.3
+        run(80)
+        assert driver.so[driver.SO.q_a] == pytest.approx(0.3, abs=1e-3)
+        plan.set_active("robot/arm", False)  # the coordination layer holds the arm
+        driver.ci[driver.CI.q_a] = -0.3  # not sent: the control pass is held
+        driver.boards.joint("a").load = 10.0  # someone leans on the held joint
+        run(80)  # far longer than the boards' 50 ms heartbeat timeout
+        out = driver.named("so")
+        pushed = driver.boards.joint("a").position
+        assert pushed < 0.3 - 0.02  # it gave way a little, the board holds it there
+        assert out["q_a"] == pytest.approx(pushed, abs=1e-6)  # and the driver still sees it
+        assert (out["stale_a"], out["status_a"], out["fault"]) == (0.0, JointStatus.OK, 0.0)
+        driver.boards.joint("a").load = 0.0
+        plan.set_active("robot/arm", True)
+        run(80)
+        assert driver.so[driver.SO.q_a] == pytest.approx(-0.3, abs=1e-3)
+        assert driver.so[driver.SO.fault] == 0.0
+    finally:
+        plan.stop()

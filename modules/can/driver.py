@@ -70,6 +70,9 @@ class JointDriver(Module):
                          joint that caused it, -1 none), `fault_board` (its board node, -1 none),
                          `fault_code` (a FaultKind)
     Measurements lag one cycle: the replies read in cycle k answer the setpoints of cycle k-1.
+    The heartbeat goes out in the sense pass, and when the control pass is gated off (group
+    inactive) the sense pass re-sends the last setpoints, so measurements keep flowing and the
+    boards' watchdogs stay quiet while the coordination layer holds the group.
 
     The bus is configured like python-can's `can.Bus`: `interface`, `channel`, `bitrate`, `fd`
     (STATE/SETPOINT are CAN FD frames, one per board) and any further `bus_options` (e.g.
@@ -191,7 +194,9 @@ class JointDriver(Module):
         n = self._n
         self._seq = 0
         self._heartbeat = 0
-        self._round_open = False  # a request round was sent and awaits replies
+        self._asked = False  # a SETPOINT round was sent since the last sense pass
+        self._ever_asked = False
+        self._last_setpoints: list[float] = []
         self._fresh = [False] * n
         self._missing = [0] * n
         self._problem = [FaultKind.STALE] * n
@@ -289,9 +294,11 @@ class JointDriver(Module):
         fresh = self._fresh
         for k in range(n):
             fresh[k] = False
+        asked = self._asked  # a round went out since the last sense pass
+        self._asked = False
         self._bus_error_now = 0
         self._drain()
-        if self.reply_wait > 0.0 and self._round_open and not all(fresh):
+        if self.reply_wait > 0.0 and asked and not all(fresh):
             deadline = _time.monotonic() + self.reply_wait
             while not all(fresh):
                 remaining = deadline - _time.monotonic()
@@ -299,7 +306,7 @@ class JointDriver(Module):
                     break
                 self._drain()
         so = self.so
-        if self._round_open:
+        if asked:
             missing = self._missing
             limit = self.stale_limit
             for k in range(n):
@@ -325,6 +332,13 @@ class JointDriver(Module):
             self._bus_error_cycles = 0
         if self._armed:
             self._check_enabling()
+        # the PC is alive whether or not this group's control pass runs
+        self._heartbeat = (self._heartbeat + 1) & 0xFFFF
+        self._send_frame(p.HEARTBEAT_ID, p.encode_heartbeat(self._heartbeat))
+        if self._ever_asked and not asked:
+            # control() did not run last cycle (group gated off by the coordination layer):
+            # keep measuring, with the setpoints held at their last values
+            self._send_round(self._last_setpoints)
 
     def _drain(self) -> None:
         recv = self.bus.recv
@@ -474,11 +488,12 @@ class JointDriver(Module):
             for node in self._resend_enable:
                 self._send_frame(p.COMMAND_ID, p.encode_command(p.Command.ENABLE, node))
         self._resend_enable = []
-        self._heartbeat = (self._heartbeat + 1) & 0xFFFF
-        self._send_frame(p.HEARTBEAT_ID, p.encode_heartbeat(self._heartbeat))
+        self._send_round(self.ci.tolist())
+
+    def _send_round(self, setpoints: list[float]) -> None:
+        """One SETPOINT frame per board; the next sense pass expects their replies."""
         self._seq = seq = (self._seq + 1) & 0xFF
         flags = p.ENABLE_FLAG if self._armed else 0
-        setpoints = ci.tolist()
         measured = self.so
         pack = p.pack_setpoints
         send = self._send_frame
@@ -487,10 +502,9 @@ class JointDriver(Module):
             for k in indices:
                 q = setpoints[k]
                 if not _isfinite(q):
-                    q = float(measured[k])
+                    q = setpoints[k] = float(measured[k])
                     self._event(FaultKind.BAD_SETPOINT, "warning", k,
-                                f"non-finite setpoint {setpoints[k]!r}; holding measured "
-                                f"position")
+                                "non-finite setpoint; holding the measured position")
                 raw_q = round(q / _POSITION_SCALE)
                 raw_q = _INT32_MIN if raw_q < _INT32_MIN else _INT32_MAX if raw_q > _INT32_MAX \
                     else raw_q
@@ -498,7 +512,9 @@ class JointDriver(Module):
             if not send(arbitration_id, pack(len(indices), raw), True):
                 for k in indices:
                     self._problem[k] = FaultKind.BUS_ERROR
-        self._round_open = True
+        self._last_setpoints = setpoints
+        self._asked = True
+        self._ever_asked = True
 
     def _arm(self) -> None:
         self._armed = True
