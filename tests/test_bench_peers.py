@@ -123,6 +123,12 @@ def test_json_shape(capsys):
     rows = json.loads(out)
     assert {(r["workload"], r["framework"]) for r in rows} == {
         (w, f) for w in ("chain", "robot") for f in ("mcaframe", "hand-loop", "numpy")}
+    code, out, _ = _run(capsys, "--json", "--frameworks", "hand-loop", "--prototypes")
+    assert code == 0
+    assert {(r["workload"], r["framework"]) for r in json.loads(out)} == {
+        ("chain", "mcaframe"), ("chain", "hand-loop"), ("chain", "mcaframe-zerocopy"),
+        ("robot", "mcaframe"), ("robot", "hand-loop"), ("robot", "mcaframe-zerocopy"),
+        ("robot", "mcaframe-batched")}
     for row in rows:
         assert {"workload", "n", "framework", "us_per_step", "ratio_to_mcaframe"} <= set(row)
         assert row["framework"] in ALL

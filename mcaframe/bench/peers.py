@@ -4,8 +4,10 @@ Workloads (mcaframe.bench.peer_workloads): "chain", a constant source -> N discr
 7-vector -> sink, and "robot", five ARMAR-like arm groups driver -> filter -> kinematics ->
 controller -> driver. Frameworks: mcaframe, a hand-written loop, a numpy lower bound, bdsim,
 PathSim, Drake with C++ primitives and Drake with Python LeafSystems (one file each,
-mcaframe/bench/peer_*.py, whose docstrings say how each peer is written and stepped), plus
-"mcaframe-batched", a prototype that runs same-class modules of the robot as one numpy call.
+mcaframe/bench/peer_*.py, whose docstrings say how each peer is written and stepped), plus two
+kernel prototypes measured on the same modules: "mcaframe-zerocopy" (inputs read as views of
+their sources instead of copied per edge) and "mcaframe-batched" (the robot's same-class
+modules run as one numpy call per level).
 
 Method: every case is built, then checked against mcaframe (same numbers after the same steps,
 else it is not timed), then all cases are timed in interleaved rounds in this one process; the
@@ -31,7 +33,7 @@ from mcaframe.bench.peer_workloads import blocks, reference_chain, reference_rob
 from mcaframe.errors import MCAFrameError
 
 FRAMEWORKS = ("mcaframe", "hand-loop", "numpy", "bdsim", "pathsim", "drake-cpp", "drake-python")
-EXTRAS = ("mcaframe-batched",)
+EXTRAS = ("mcaframe-zerocopy", "mcaframe-batched")
 _MODULES = {
     "mcaframe": "peer_mcaframe",
     "hand-loop": "peer_handloop",
@@ -40,6 +42,7 @@ _MODULES = {
     "pathsim": "peer_pathsim",
     "drake-cpp": "peer_drake_cpp",
     "drake-python": "peer_drake_python",
+    "mcaframe-zerocopy": "peer_zerocopy",
     "mcaframe-batched": "peer_batched",
 }
 _DISTRIBUTIONS = {"bdsim": "bdsim", "pathsim": "pathsim", "pydrake": "drake"}
@@ -236,6 +239,8 @@ def run(args) -> int:
     frameworks = _parse_list(args.frameworks, FRAMEWORKS + EXTRAS, "--frameworks")
     if "mcaframe" not in frameworks:
         frameworks.insert(0, "mcaframe")
+    if args.prototypes:
+        frameworks += [f for f in EXTRAS if f not in frameworks]
     workloads = _parse_list(args.workloads, ("chain", "robot"), "--workloads")
     if args.rounds < 1:
         raise PeerBenchError("--rounds must be at least 1")
@@ -266,10 +271,13 @@ def register(subparsers) -> None:
         "peers", help="mcaframe vs hand loop, numpy, bdsim, PathSim, Drake (C++ and Python)")
     parser.add_argument("--json", action="store_true", help="print the cases as JSON")
     parser.add_argument("--n", default="10,100,1000", help="chain lengths, comma-separated")
-    parser.add_argument("--frameworks", default=",".join(FRAMEWORKS + EXTRAS),
+    parser.add_argument("--frameworks", default=",".join(FRAMEWORKS),
                         help="comma-separated subset (mcaframe always runs: it is the base)")
+    parser.add_argument("--prototypes", action="store_true",
+                        help="also time the kernel prototypes " + ", ".join(EXTRAS)
+                        + " (not part of the released kernel)")
     parser.add_argument("--workloads", default="chain,robot", help="chain, robot or both")
     parser.add_argument("--rounds", type=int, default=9, help="interleaved timing rounds")
-    parser.add_argument("--budget-ms", type=float, default=20.0,
+    parser.add_argument("--budget-ms", type=float, default=40.0,
                         help="target duration of one timed batch of steps")
     parser.set_defaults(func=run)
