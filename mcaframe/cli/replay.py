@@ -64,7 +64,8 @@ def run_replay(args) -> int:
             from mcaframe.log import Recorder
 
             replayer = Replayer(log, group, topics=args.topics)
-            observers.append(Recorder(args.record, replayer.plan,
+            granularity = log.recording.get("granularity", "group")
+            observers.append(Recorder(args.record, replayer.plan, granularity=granularity,
                                       config={"replay_of": args.file}))
             replayer.observers = observers
         else:
