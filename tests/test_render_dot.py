@@ -116,16 +116,17 @@ def test_edges_attach_to_the_vector_cells(robot_structure):
 
 
 def test_ports_attach_element_to_element(robot_structure):
+    """Element cells stack in columns, control left and sensor right: edges attach sideways."""
     graph = parse_dot(structure_graph(robot_structure, ports=True).source)
     commands = [e for e in graph.edges if "control" in e.kinds
                 and e.flow == ("robot/arm/filter", "robot/arm/driver")]
     # written reversed: tail is the driver's ci element, head the filter's co element
     assert sorted((e.attrs["headport"], e.attrs["tailport"]) for e in commands) == [
-        ("co_0:s", "ci_0:n"), ("co_1:s", "ci_1:n"), ("co_2:s", "ci_2:n")]
+        ("co_0:w", "ci_0:w"), ("co_1:w", "ci_1:w"), ("co_2:w", "ci_2:w")]
     positions = [e for e in graph.edges if "sensor" in e.kinds
                  and e.flow == ("robot/arm/driver", "robot/arm/filter")]
     assert sorted((e.attrs["tailport"], e.attrs["headport"]) for e in positions) == [
-        ("so_0:n", "si_0:s"), ("so_1:n", "si_1:s"), ("so_2:n", "si_2:s")]
+        ("so_0:e", "si_0:e"), ("so_1:e", "si_1:e"), ("so_2:e", "si_2:e")]
     assert [e.attrs["label"].split("\n")[0] for e in positions if "label" in e.attrs] == [
         "so[0:3]→si[0:3]"]
     driver_ports = _ports_of(graph.nodes["robot/arm/driver"]["label"])
@@ -133,8 +134,22 @@ def test_ports_attach_element_to_element(robot_structure):
     # the exported target reaches planner.ci element 0 from the arm's own ci element 0
     [target] = [e for e in graph.edges if "export" in e.kinds and "control" in e.kinds]
     assert target.flow == ("robot/arm#top", "robot/arm/planner")
-    assert target.attrs["tailport"] == "ci_0:n"  # planner's top
-    assert target.attrs["headport"] == "ci_0:s"  # the inside (lower) face of the arm's top
+    assert (target.attrs["tailport"], target.attrs["headport"]) == ("ci_0:w", "ci_0:w")
+    # the cross edge reads filter.so[pos] into planner.ci[pos_meas] (element 1)
+    [cross] = [e for e in graph.edges if "cross" in e.kinds]
+    assert (cross.attrs["tailport"], cross.attrs["headport"]) == ("so_0:e", "ci_1:w")
+
+
+def _row_of_ports(label: str) -> list[list[str]]:
+    """Ports per table row of an HTML label, top to bottom."""
+    return [re.findall(r'PORT="([^"]+)"', row) for row in label.split("<TR>")[1:]]
+
+
+def test_ports_stack_elements_control_left_sensor_right(robot_structure):
+    graph = parse_dot(structure_graph(robot_structure, ports=True).source)
+    rows = [r for r in _row_of_ports(graph.nodes["robot/arm/filter"]["label"]) if r]
+    assert rows == [["ci", "so"], ["ci_0", "so_0"], ["co_0", "si_0"], ["co_1", "si_1"],
+                    ["co_2", "si_2"], ["co", "si"]]
 
 
 def test_depth_collapses_deeper_groups_into_one_node(robot_structure):

@@ -6,8 +6,12 @@ through `co` (bottom left); measurements come up into `si` (bottom right) and le
 (top right). HTML labels are not rotated by `rankdir`, so the picture stays upright in a
 bottom-to-top layout.
 
+With ports, each element is a cell of its own, stacked in its column (control left, sensor
+right), so edges attach on the left side for control and on the right side for sensor data: a
+node stays two names wide however many joints it has, instead of a row of forty cells.
+
 Port names: `si`, `so`, `ci`, `co` for a whole vector, `so_3` for element 3 of `so`. Indices, not
-element names, because names may contain dots and DOT ports must be plain identifiers.
+element names, because DOT port names must be plain identifiers whatever the element is called.
 """
 
 from __future__ import annotations
@@ -42,9 +46,9 @@ def module_label(
     font = style.INACTIVE_COLOR if inactive else "#000000"
     title = f'<B>{escape(info.name)}</B><BR/><FONT POINT-SIZE="8">{escape(subtitle)}</FONT>'
     rows = [
-        _vector_row(info, TOP, ports=ports, inactive=inactive),
+        _vector_rows(info, TOP, ports=ports, inactive=inactive, outer_first=True),
         f'<TR><TD COLSPAN="2" BGCOLOR="{title_fill}"><FONT COLOR="{font}">{title}</FONT></TD></TR>',
-        _vector_row(info, BOTTOM, ports=ports, inactive=inactive),
+        _vector_rows(info, BOTTOM, ports=ports, inactive=inactive, outer_first=False),
     ]
     return (
         f'<<TABLE BORDER="{border}" CELLBORDER="1" CELLSPACING="0" CELLPADDING="3" '
@@ -60,7 +64,7 @@ def interface_label(info: ModuleInfo, side: str, *, ports: bool, inactive: bool)
         f'<TR><TD COLSPAN="2" BORDER="0"><FONT POINT-SIZE="8"><I>{escape(info.name)}'
         "</I></FONT></TD></TR>"
     )
-    body = _vector_row(info, vectors, ports=ports, inactive=inactive)
+    body = _vector_rows(info, vectors, ports=ports, inactive=inactive, outer_first=side == "top")
     rows = body + caption if side == "top" else caption + body
     return (
         f'<<TABLE BORDER="0" CELLBORDER="1" CELLSPACING="0" CELLPADDING="2" '
@@ -68,28 +72,51 @@ def interface_label(info: ModuleInfo, side: str, *, ports: bool, inactive: bool)
     )
 
 
-def _vector_row(info: ModuleInfo, vectors: tuple[str, str], *, ports: bool, inactive: bool) -> str:
-    cells = "".join(_vector_cell(info, v, ports=ports, inactive=inactive) for v in vectors)
-    return f"<TR>{cells}</TR>"
+def _vector_rows(
+    info: ModuleInfo, vectors: tuple[str, str], *, ports: bool, inactive: bool, outer_first: bool
+) -> str:
+    """One row of two vector cells; with ports, a header row plus one row per element index
+    (the header on the node's outer edge: above for ci/so, below for co/si)."""
+    if not ports:
+        cells = "".join(_vector_cell(info, v, inactive=inactive) for v in vectors)
+        return f"<TR>{cells}</TR>"
+    header = "".join(_vector_header(info, v, inactive=inactive) for v in vectors)
+    count = max(len(info.vectors[v]) for v in vectors)
+    rows = []
+    for index in range(count):
+        cells = ""
+        for vector in vectors:
+            names = info.vectors[vector]
+            if index < len(names):
+                fill = style.INACTIVE_FILL if inactive else style.vector_fill(vector)
+                align = "LEFT" if vector in ("ci", "co") else "RIGHT"
+                cells += (
+                    f'<TD PORT="{element_port(vector, index)}" BGCOLOR="{fill}" ALIGN="{align}">'
+                    f'<FONT POINT-SIZE="9">{escape(names[index])}</FONT></TD>'
+                )
+            else:
+                cells += '<TD BORDER="0"></TD>'
+        rows.append(f"<TR>{cells}</TR>")
+    ordered = [f"<TR>{header}</TR>", *rows] if outer_first else [*rows, f"<TR>{header}</TR>"]
+    return "".join(ordered)
 
 
-def _vector_cell(info: ModuleInfo, vector: str, *, ports: bool, inactive: bool) -> str:
+def _vector_header(info: ModuleInfo, vector: str, *, inactive: bool) -> str:
+    names = info.vectors[vector]
+    fill = style.EMPTY_FILL if not names or inactive else style.vector_fill(vector)
+    font = style.INACTIVE_COLOR if inactive else style.vector_color(vector)
+    text = f"({len(names)})" if names else "–"
+    head = f'<FONT COLOR="{font}"><B>{vector}</B></FONT>'
+    return f'<TD PORT="{vector}" BGCOLOR="{fill}">{head} {text}</TD>'
+
+
+def _vector_cell(info: ModuleInfo, vector: str, *, inactive: bool) -> str:
     names = info.vectors[vector]
     fill = style.EMPTY_FILL if not names or inactive else style.vector_fill(vector)
     font = style.INACTIVE_COLOR if inactive else style.vector_color(vector)
     head = f'<FONT COLOR="{font}"><B>{vector}</B></FONT>'
     if not names:
         return f'<TD PORT="{vector}" BGCOLOR="{fill}">{head} –</TD>'
-    if ports:
-        elements = "".join(
-            f'<TD PORT="{element_port(vector, i)}" BGCOLOR="{fill}">{escape(n)}</TD>'
-            for i, n in enumerate(names)
-        )
-        inner = (
-            '<TABLE BORDER="0" CELLBORDER="1" CELLSPACING="0" CELLPADDING="2">'
-            f'<TR><TD BGCOLOR="{fill}">{head}</TD>{elements}</TR></TABLE>'
-        )
-        return f'<TD PORT="{vector}" BORDER="0" CELLPADDING="0">{inner}</TD>'
     listed = names[: style.MAX_LISTED_ELEMENTS]
     text = "<BR/>".join(escape(n) for n in listed)
     if len(names) > len(listed):

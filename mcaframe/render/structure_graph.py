@@ -386,8 +386,9 @@ class _GraphBuilder:
     def _port(self, end: _End, index: int | None) -> str | None:
         if end.vector is None:
             return None
-        if self.ports and index is not None:
-            return f"{labels.element_port(end.vector, index)}:{end.compass}"
+        if self.ports and index is not None:  # element cells stack in columns: attach sideways
+            side = "w" if end.vector in ("ci", "co") else "e"
+            return f"{labels.element_port(end.vector, index)}:{side}"
         return f"{end.vector}:{end.compass}"
 
     def _index_pairs(self, edge: Mapping[str, Any]) -> list[tuple[int, int]]:
