@@ -101,3 +101,28 @@ def test_real_threads_hand_over_whole_vectors():
             assert len(set(si[:WIDTH].tolist())) == 1
             assert si[0] >= previous
             previous = si[0]
+
+
+def test_phased_grids_move_the_slow_containers_by_half_a_fast_period():
+    """phases="auto": coord and vision wake 0.5 ms after the joint slots, under both clocks;
+    a coord cycle then sees the joint cycle that started 0.5 ms before it, whatever the
+    declaration order."""
+    plan, mid, slow = three_rate_plan()
+    lines = []
+    Executor(plan, RATES, log=lines.append, phases="auto").run(duration=0.1)
+    assert [round(now * 1e4, 6) for _, now, _ in mid.seen] == [5 + 100 * k for k in range(10)]
+    for cycle, _, si in mid.seen:
+        assert np.all(si == 10 * cycle)
+    assert any("coord 100 Hz +500 us" in line for line in lines)
+
+
+def test_phases_are_checked():
+    import pytest
+
+    from mcaframe.executor import ExecutorError
+
+    plan, _, _ = three_rate_plan()
+    with pytest.raises(ExecutorError, match=r"phase of container 'coord' must be in \[0, 0.01\)"):
+        Executor(plan, RATES, phases={"coord": 0.02})
+    with pytest.raises(ExecutorError, match="unknown containers"):
+        Executor(plan, RATES, phases={"arm": 0.0})

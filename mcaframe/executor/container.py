@@ -4,11 +4,11 @@ The same `step()` runs in the real-time thread and in the simulated lockstep loo
 module sees (time.now / dt / missed / cycle) and what the statistics count cannot differ
 between the two; only who calls it and how the wake-up happens does.
 
-Time handed to modules: `now` is the actual wake time in s since the run's t0 (equal to the
-grid time under the simulated clock unless the container is late), `dt` the true time since the
-previous cycle's wake (the nominal period on the first cycle), `missed` the number of slots the
-overrun policy dropped just before this cycle, `cycle` the partition's cycle count (the number
-ModuleError reports).
+Time handed to modules: `now` is the actual wake time in s since the run's t0 (the grid time,
+phase included, under the simulated clock unless the container is late), `dt` the true time
+since the previous cycle's wake (the nominal period on the first cycle; 0 between catch-up
+cycles run back to back), `missed` the number of slots the overrun policy dropped just before
+this cycle, `cycle` the partition's cycle count (the number ModuleError reports).
 """
 
 from __future__ import annotations
@@ -35,6 +35,8 @@ class Container:
         self.stats = stats
         self.clock = clock
         self.emit = emit
+        self.phase_ns = 0  # the grid starts this long after the run's t0
+        self.run_t0_ns = 0
         self.slot = 0
         self.pending_missed = 0
         self.prev_wake_ns: int | None = None
@@ -52,7 +54,7 @@ class Container:
         grid, stats, partition = self.grid, self.stats, self.partition
         intended = grid.time(self.slot)
         t = partition.time
-        t.now = (wake_ns - grid.t0_ns) / NS_PER_S
+        t.now = (wake_ns - self.run_t0_ns) / NS_PER_S
         t.dt = (wake_ns - self.prev_wake_ns) / NS_PER_S if self.prev_wake_ns is not None \
             else grid.period_ns / NS_PER_S
         t.missed = self.pending_missed
@@ -69,7 +71,7 @@ class Container:
         except ModuleError as error:
             self.errors.append(error)
             stats.errors += 1
-        t_intended = (intended - grid.t0_ns) / NS_PER_S
+        t_intended = (intended - self.run_t0_ns) / NS_PER_S
         for observer in observers:
             try:
                 observer.on_cycle(partition, t_intended)

@@ -82,6 +82,11 @@ class Executor:
       and optionally on_start(executor) before the first cycle.
     log: where report lines go (default: stderr). Real-time threads never write themselves;
       the main thread forwards their lines, so a slow terminal cannot delay a cycle.
+    phases: offset (s) of a container's grid from t0, e.g. {"coord": 0.0005}, or "auto": every
+      container but the fastest starts half a fastest period late. Containers share the GIL:
+      with aligned grids a slow container waking with the fast one delays it; phased, the slow
+      work falls into the fast container's idle time. The same offsets apply under both
+      clocks, so data flow stays identical between simulation and real time.
     module_sample_every: time every module on every k-th cycle (Partition.cycle_timed); the
       default k gives about 10 samples per second per container (1 kHz: every 100th cycle), as
       timing every step costs a few hundred ns per module.
@@ -92,7 +97,8 @@ class Executor:
                  realtime: RealtimeConfig | None = None, observers: Iterable = (),
                  log: Callable[[str], None] | None = None, handle_signals: bool = True,
                  print_table: bool = True, stats_capacity: int = 1 << 18,
-                 module_sample_every: int | None = None):
+                 module_sample_every: int | None = None,
+                 phases: dict[str, float] | str | None = None):
         partitions = getattr(plan, "partitions", None)
         if not partitions:
             raise ExecutorError(f"{plan!r} has no partitions: pass a compiled Plan")
@@ -119,6 +125,7 @@ class Executor:
         self._thread_failure: BaseException | None = None
         rate_of = self._rates(partitions, rates)
         policy_of = self._policies(partitions, overrun)
+        phase_of = self._phases(rate_of, phases)
         self.containers: dict[str, Container] = {}
         for index, (name, partition) in enumerate(partitions.items()):
             grid = Grid(rate_of[name])
@@ -128,6 +135,7 @@ class Executor:
                                    capacity=stats_capacity, module_sample_every=every)
             self.containers[name] = Container(name, index, partition, grid, policy_of[name],
                                               stats, self.clock, self._emit)
+            self.containers[name].phase_ns = phase_of[name]
             for module in partition.modules:
                 if isinstance(module, TimingMonitor):
                     module.bind(stats.vector)
@@ -146,6 +154,29 @@ class Executor:
                 + (f", missing {missing}" if missing else "")
             )
         return {name: float(rates[name]) for name in partitions}
+
+    @staticmethod
+    def _phases(rate_of: dict[str, float], phases) -> dict[str, int]:
+        if phases is None:
+            return dict.fromkeys(rate_of, 0)
+        if phases == "auto":
+            fastest = max(rate_of, key=lambda name: rate_of[name])
+            half = int(NS_PER_S / rate_of[fastest] / 2)
+            return {name: 0 if name == fastest else half for name in rate_of}
+        if not isinstance(phases, dict):
+            raise ExecutorError(f"phases must be None, 'auto' or a dict, got {phases!r}")
+        unknown = sorted(set(phases) - set(rate_of))
+        if unknown:
+            raise ExecutorError(f"phases for unknown containers {unknown}; plan has "
+                                f"{list(rate_of)}")
+        result = {}
+        for name, rate in rate_of.items():
+            phase = float(phases.get(name, 0.0))
+            if not 0.0 <= phase < 1.0 / rate:
+                raise ExecutorError(f"phase of container '{name}' must be in [0, {1.0 / rate:g})"
+                                    f" s (its period), got {phase:g}")
+            result[name] = int(round(phase * NS_PER_S))
+        return result
 
     @staticmethod
     def _policies(partitions, overrun) -> dict[str, OverrunPolicy]:
@@ -252,12 +283,13 @@ class Executor:
             ends.append(t0_ns + int(round(duration * NS_PER_S)))
         if cycles is not None:
             fastest = max(self.containers.values(), key=lambda c: c.grid.rate_hz)
-            ends.append(fastest.grid.time(int(cycles)))
+            ends.append(fastest.grid.time(int(cycles)))  # the grid includes its phase
         return min(ends) if ends else None
 
     def _set_t0(self, t0_ns: int) -> None:
         for container in self.containers.values():
-            container.grid.t0_ns = t0_ns
+            container.grid.t0_ns = t0_ns + container.phase_ns
+            container.run_t0_ns = t0_ns
             container.stats.t0_ns = t0_ns
 
     def _after_step(self, container: Container, decision: Decision, errors_before: int) -> None:
@@ -372,8 +404,11 @@ class Executor:
             self._stop_reason = "end"
 
     def _describe_containers(self) -> str:
-        return ", ".join(f"{c.name} {c.grid.rate_hz:g} Hz ({len(c.partition.modules)} modules, "
-                         f"{c.policy.describe()})" for c in self.containers.values())
+        return ", ".join(
+            f"{c.name} {c.grid.rate_hz:g} Hz"
+            + (f" +{c.phase_ns / 1000:g} us" if c.phase_ns else "")
+            + f" ({len(c.partition.modules)} modules, {c.policy.describe()})"
+            for c in self.containers.values())
 
     # -- real time -----------------------------------------------------------------------------
     def _run_real(self, duration: float | None, cycles: int | None,
