@@ -20,7 +20,6 @@ Task interface (the group's own elements):
 from __future__ import annotations
 
 from mcaframe import Group
-from mcaframe.modules.can.driver import JointDriver
 from mcaframe.modules.kinematics.forward_kinematics import pose_elements
 from mcaframe.modules.kinematics.hand_controller import (
     STATUS_ELEMENTS,
@@ -36,6 +35,7 @@ from mcaframe.modules.kinematics.wrist_ft import (
 )
 from mcaframe.modules.motion.joint_servo import JointServo
 
+from .bus import joint_driver
 from .model import TORSO_JOINTS, arm_joints, arm_rest_posture, joint_specs, load_model
 
 CONTEXT = tuple(f"q_{j}" for j in TORSO_JOINTS) + BASE_COORDINATES
@@ -54,7 +54,7 @@ def build_arm(
     joints = arm_joints(side)
     q = [f"q_{j}" for j in joints]
     arm = Group(f"{side}_arm", doc=f"{side} arm: Cartesian hand control over CAN, wrist F/T")
-    driver = arm.add(JointDriver("driver", joint_specs(robot, joints), **(driver_options or {})))
+    driver = arm.add(joint_driver(f"{side}_arm", joint_specs(robot, joints), driver_options))
     lower, upper = robot.limits(joints)
     velocity = robot.model.velocityLimit[robot.v_indices(joints)]
     servo = arm.add(JointServo("servo", joints, lower, upper, 0.8 * velocity, 4.0))

@@ -17,12 +17,12 @@ Task interface:
 from __future__ import annotations
 
 from mcaframe import Group
-from mcaframe.modules.can.driver import JointDriver
 from mcaframe.modules.kinematics.forward_kinematics import ForwardKinematics
 from mcaframe.modules.kinematics.gaze_controller import GAZE_TARGET, GazeController
 from mcaframe.modules.kinematics.robot_model import BASE_COORDINATES, RobotModel
 from mcaframe.modules.motion.joint_servo import JointServo
 
+from .bus import joint_driver
 from .model import HEAD_JOINTS, TORSO_JOINTS, joint_specs, load_model
 
 CONTEXT = tuple(f"q_{j}" for j in TORSO_JOINTS) + BASE_COORDINATES
@@ -33,7 +33,7 @@ def build_head(robot: RobotModel | None = None, *, driver_options: dict | None =
     joints = HEAD_JOINTS
     q = [f"q_{j}" for j in joints]
     head = Group("head", doc="head: pan/tilt gaze control over CAN, stereo camera, microphones")
-    driver = head.add(JointDriver("driver", joint_specs(robot, joints), **(driver_options or {})))
+    driver = head.add(joint_driver("head", joint_specs(robot, joints), driver_options))
     lower, upper = robot.limits(joints)
     velocity = robot.model.velocityLimit[robot.v_indices(joints)]
     servo = head.add(JointServo("servo", joints, lower, upper, 0.8 * velocity, 12.0))

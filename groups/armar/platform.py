@@ -5,9 +5,9 @@ and collision-free navigation to a goal pose on a map of known obstacles.
       task         (group; gate this one)  navigator: A* on the inflated map + path follower
       wheels       WheelController: (v, omega) -> wheel angle setpoints, enable sequence
       driver       JointDriver (one board, left_wheel and right_wheel)
-      odometry     WheelOdometry: base pose from the measured wheel rates
-      front_laser  LaserSensor (Sick-like, 180 deg, 37 beams, at the front)
-      rear_laser   LaserSensor (at the rear, looking back)
+      odometry     WheelOdometry: base pose from the measured wheel angles
+      front_laser  LaserSensor (Sick-like, 180 deg, 37 beams, at the front, 50 Hz)
+      rear_laser   LaserSensor (at the rear, looking back; scans on the other cycles)
 
 `known_map` is what the planner knows; `world_map` is what the lasers see (default: the same).
 
@@ -25,7 +25,6 @@ from __future__ import annotations
 import math
 
 from mcaframe import Group
-from mcaframe.modules.can.driver import JointDriver
 from mcaframe.modules.kinematics.robot_model import RobotModel
 from mcaframe.modules.platform.diff_drive import DiffDrive
 from mcaframe.modules.platform.laser_scanner import LaserScanner
@@ -37,6 +36,7 @@ from mcaframe.modules.platform.path_planner import GridPlanner
 from mcaframe.modules.platform.wheel_controller import WheelController
 from mcaframe.modules.platform.wheel_odometry import POSE_ELEMENTS, WheelOdometry
 
+from .bus import joint_driver
 from .model import (
     FOOTPRINT_RADIUS,
     SUPPORT_WHEEL_JOINTS,
@@ -71,15 +71,18 @@ def build_platform(
     left, right = WHEEL_JOINTS
     platform = Group("platform", doc="mobile platform: differential drive over CAN, "
                                      "odometry, lasers, collision-free navigation")
-    driver = platform.add(JointDriver("driver", wheel_specs(robot), **(driver_options or {})))
-    wheels = platform.add(WheelController("wheels", drive, left, right))
+    specs = wheel_specs(robot)
+    driver = platform.add(joint_driver("platform", specs, driver_options))
+    wheels = platform.add(WheelController("wheels", drive, left, right,
+                                          position_gain=specs[0].position_gain))
     odometry = platform.add(WheelOdometry(
         "odometry", drive, left, right,
         passive_wheels=[(n, SUPPORT_WHEEL_RADIUS) for n in SUPPORT_WHEEL_JOINTS],
         x0=float(start[0]), y0=float(start[1]), theta0=float(start[2]),
     ))
     front = platform.add(LaserSensor("front_laser", LaserScanner(world_map, (0.3, 0.0, 0.0))))
-    rear = platform.add(LaserSensor("rear_laser", LaserScanner(world_map, (-0.3, 0.0, math.pi))))
+    rear = platform.add(LaserSensor("rear_laser", LaserScanner(world_map, (-0.3, 0.0, math.pi)),
+                                    phase=1))
     planner = GridPlanner(known_map, FOOTPRINT_RADIUS, margin=margin)
     task = platform.add(Group("task", doc="task level of the platform: gate this group"))
     navigator = task.add(Navigator("navigator", planner, limits))
@@ -87,7 +90,7 @@ def build_platform(
         task.export(vector, navigator)
 
     platform.sensor_edge(driver, wheels)
-    platform.sensor_edge(driver, odometry)
+    platform.sensor_edge(wheels, odometry)
     for laser in (front, rear):
         platform.sensor_edge(odometry, laser, {n: n for n in ("base_x", "base_y", "base_theta")})
     platform.sensor_edge(odometry, task, {n: n for n in ("base_x", "base_y", "base_theta")})

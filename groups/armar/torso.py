@@ -15,11 +15,11 @@ Task interface:
 from __future__ import annotations
 
 from mcaframe import Group
-from mcaframe.modules.can.driver import JointDriver
 from mcaframe.modules.kinematics.robot_model import RobotModel
 from mcaframe.modules.motion.joint_servo import JointServo
 from mcaframe.modules.motion.joint_trajectory import JointTrajectory
 
+from .bus import joint_driver
 from .model import TORSO_JOINTS, joint_specs, load_model
 
 
@@ -28,7 +28,7 @@ def build_torso(robot: RobotModel | None = None, *, driver_options: dict | None 
     joints = TORSO_JOINTS
     q = [f"q_{j}" for j in joints]
     torso = Group("torso", doc="torso: waist yaw/pitch/roll postures over CAN")
-    driver = torso.add(JointDriver("driver", joint_specs(robot, joints), **(driver_options or {})))
+    driver = torso.add(joint_driver("torso", joint_specs(robot, joints), driver_options))
     lower, upper = robot.limits(joints)
     velocity = robot.model.velocityLimit[robot.v_indices(joints)]
     servo = torso.add(JointServo("servo", joints, lower, upper, 0.9 * velocity, 2.0))

@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import IntEnum
 
+import eigenpy
 import numpy as np
 import pinocchio as pin
 
@@ -92,6 +93,11 @@ class DlsIkSolver:
         self.reach = robot.chain_reach(self.joints[0], tip_frame)
         self._first_joint = robot.joint_id(self.joints[0])
         self._row_weight = np.array([[1.0], [1.0], [1.0]] + [[self.orientation_weight]] * 3)
+        self._err6 = np.zeros(6)
+        # Jacobian columns: a slice (a view, no copy) when the joints are consecutive
+        vi = self.vi
+        consecutive = bool(np.all(np.diff(vi) == 1))
+        self._columns = slice(int(vi[0]), int(vi[-1]) + 1) if consecutive else vi
         self._damp6 = self.damping**2 * np.eye(6)
         self._damp3 = self.damping**2 * np.eye(3)
         rng = np.random.default_rng(seed)
@@ -120,22 +126,25 @@ class DlsIkSolver:
         tip = data.oMf[self.tip_id]
         e_pos = target_p - tip.translation
         pos_err = math.sqrt(e_pos @ e_pos)
+        cols = self._columns
         if target_R is not None:
             e_rot = pin.log3(target_R @ tip.rotation.T)
             rot_err = math.sqrt(e_rot @ e_rot)
-            err = np.concatenate((e_pos, self.orientation_weight * e_rot))
-            jac = full[:, self.vi] * self._row_weight
+            err = self._err6
+            err[:3] = e_pos
+            err[3:] = self.orientation_weight * e_rot
+            jac = full[:, cols] * self._row_weight
         else:
             rot_err = 0.0
             err = e_pos
-            jac = full[:3, self.vi]
+            jac = full[:3, cols]
         q = state.q[self.qi]
         secondary = None
         if null_space and self.posture_gain > 0.0:
             secondary = self.posture_gain * (self.posture - q)
             if self.elbow_id is not None and self.elbow_low_gain > 0.0:
                 elbow = pin.getFrameJacobian(model, data, self.elbow_id, pin.LOCAL_WORLD_ALIGNED)
-                secondary -= self.elbow_low_gain * elbow[2, self.vi]
+                secondary -= self.elbow_low_gain * elbow[2, cols]
         dq = self._solve(jac, err, q, secondary)
         state.q[self.qi] = np.minimum(np.maximum(q + dq, self.lower), self.upper)
         return pos_err, rot_err
@@ -144,10 +153,12 @@ class DlsIkSolver:
         """dq = z + J^T (J J^T + l^2 I)^-1 (e - J z): the damped task step plus the secondary
         motion z projected into the (damped) null space, with a single small linear solve."""
         damp = self._damp6 if jac.shape[0] == 6 else self._damp3
+        # J J^T + l^2 I is symmetric positive definite: Eigen's LDLT through eigenpy solves it
+        # for a fraction of numpy.linalg.solve's per-call overhead
         if secondary is None:
-            dq = jac.T @ np.linalg.solve(jac @ jac.T + damp, err)
+            dq = jac.T @ eigenpy.LDLT(jac @ jac.T + damp).solve(err)
         else:
-            dq = secondary + jac.T @ np.linalg.solve(jac @ jac.T + damp, err - jac @ secondary)
+            dq = secondary + jac.T @ eigenpy.LDLT(jac @ jac.T + damp).solve(err - jac @ secondary)
         biggest = np.abs(dq).max()
         if biggest > self.max_step:
             dq *= self.max_step / biggest
@@ -168,9 +179,9 @@ class DlsIkSolver:
             j = jac * free
             z = None if secondary is None else secondary * free
             if z is None:
-                dq = j.T @ np.linalg.solve(j @ j.T + damp, err)
+                dq = j.T @ eigenpy.LDLT(j @ j.T + damp).solve(err)
             else:
-                dq = z + j.T @ np.linalg.solve(j @ j.T + damp, err - j @ z)
+                dq = z + j.T @ eigenpy.LDLT(j @ j.T + damp).solve(err - j @ z)
             dq *= free
             biggest = np.abs(dq).max()
             if biggest > self.max_step:
@@ -178,11 +189,17 @@ class DlsIkSolver:
         return dq
 
     # reachability ------------------------------------------------------------------------
-    def within_reach(self, state: KinematicState, target_p: np.ndarray) -> bool:
-        """Cheap necessary condition: the target lies inside the chain's reach sphere."""
-        state.update()
+    def within_reach(self, state: KinematicState, target_p: np.ndarray, *,
+                     placements_current: bool = False) -> bool:
+        """Cheap necessary condition: the target lies inside the chain's reach sphere.
+
+        `placements_current`: the state's joint placements are up to date (skip the update).
+        """
+        if not placements_current:
+            pin.forwardKinematics(state.model, state.data, state.q)
         origin = state.data.oMi[self._first_joint].translation
-        return float(np.linalg.norm(target_p - origin)) <= self.reach
+        d = target_p - origin
+        return math.sqrt(float(d @ d)) <= self.reach
 
     def converged(self, pos_err: float, rot_err: float) -> bool:
         return pos_err <= self.position_tolerance and rot_err <= self.orientation_tolerance

@@ -34,7 +34,7 @@ class GazeStatus(IntEnum):
 class GazeController(Module):
     """Pan/tilt angles that point `camera_frame`'s `axis` at the gaze target."""
 
-    iterations = Parameter(3, range=(1, 20), doc="pointing iterations per cycle (warm start)")
+    iterations = Parameter(2, range=(1, 20), doc="pointing iterations per cycle (warm start)")
     on_target = Parameter(math.radians(1.0), range=(1e-4, 0.5),
                           doc="measured gaze error (rad) counted as on target")
     world_frame = Parameter(True, doc="gaze target in the world frame; off: platform frame")

@@ -60,7 +60,7 @@ class HandController(Module):
     dw_max = Parameter(2.0, range=(0.01, 50.0), doc="hand angular acceleration limit, rad/s^2")
     joint_speed = Parameter(1.5, range=(0.01, 10.0),
                             doc="cap on commanded joint speed (rad/s): keeps TRACK smooth")
-    plan_iterations = Parameter(4, range=(1, 200),
+    plan_iterations = Parameter(2, range=(1, 200),
                                 doc="IK iterations per cycle while checking reachability")
     track_iterations = Parameter(1, range=(1, 20), doc="DLS steps per cycle while moving")
     reach_tolerance = Parameter(0.01, range=(1e-4, 0.5),
@@ -242,12 +242,20 @@ class HandController(Module):
                 self._t0 = self.time.now
 
     def _track(self) -> None:
-        if not self.solver.within_reach(self.command, self._target_p):
+        # the shoulder is placed by torso and base only, the same in measured and command
+        if not self.solver.within_reach(self.measured, self._target_p, placements_current=True):
             self._status = HandStatus.UNREACHABLE
             return
         self._status = HandStatus.TRACKING
+        context = self.command.q[self._context_q]
+        if (self._command_error <= self.solver.position_tolerance
+                and self._converged_context is not None
+                and np.array_equal(self._converged_context, context)):
+            return  # target, torso and base unchanged and already converged
         for _ in range(self.track_iterations):
-            self.solver.step(self.command, self._target_p, self._target_R)
+            pos_err, _ = self.solver.step(self.command, self._target_p, self._target_R)
+        self._command_error = pos_err
+        self._converged_context = context
 
     def _cap_speed(self, previous: np.ndarray) -> None:
         dt = self.time.dt if self.time.dt > 0 else 0.01

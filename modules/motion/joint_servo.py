@@ -58,12 +58,14 @@ class JointServo(Module):
         if np.any(self.v_max <= 0) or np.any(self.a_max <= 0):
             raise TrajectoryError(f"JointServo '{name}': limits must be positive")
         self._n = n
+        self._lower, self._upper = self.lower.tolist(), self.upper.tolist()
+        self._v_max, self._a_max = self.v_max.tolist(), self.a_max.tolist()
         self._init_run_state()
 
     def _init_run_state(self) -> None:
         self._ready = False
-        self._setpoint = np.zeros(self._n)
-        self._velocity = np.zeros(self._n)
+        self._setpoint = [0.0] * self._n
+        self._velocity = [0.0] * self._n
 
     def start(self) -> None:
         self._init_run_state()
@@ -71,43 +73,57 @@ class JointServo(Module):
     def reset(self) -> None:
         self._init_run_state()
 
+    # scalar Python on purpose: for 2-7 joints numpy's per-call overhead costs more than the
+    # arithmetic (this runs for every subsystem every cycle)
     def sense(self) -> None:
-        n = self._n
         so = self.so
-        so[0] = 1.0 if self._ready else 0.0
-        so[1] = float(np.abs(self._setpoint - self.si[:n]).max()) if self._ready else 0.0
+        if not self._ready:
+            so[0] = so[1] = 0.0
+            return
+        measured = self.si.tolist()
+        so[0] = 1.0
+        so[1] = max(abs(sp - q) for sp, q in zip(self._setpoint, measured, strict=False))
 
     def control(self) -> None:
         n = self._n
         si, ci, co = self.si, self.ci, self.co
-        measured = si[:n]
         if not self._ready:
             if si[n:2 * n].any():  # some joint has not reported yet: keep the boards off
-                co[:n] = measured
+                co[:n] = si[:n]
                 co[n] = 0.0
                 return
-            self._setpoint[:] = measured
-            self._velocity[:] = 0.0
+            self._setpoint = si[:n].tolist()
+            self._velocity = [0.0] * n
             self._ready = True
         if si[2 * n] > 0.5:  # driver in error: hold where the joints are
-            self._setpoint[:] = measured
-            self._velocity[:] = 0.0
+            self._setpoint = si[:n].tolist()
+            self._velocity = [0.0] * n
         else:
-            self._limit(ci[:n])
+            self._limit(ci.tolist())
         co[:n] = self._setpoint
         co[n] = 0.0 if ci[n] > 0.5 else 1.0
 
-    def _limit(self, desired: np.ndarray) -> None:
+    def _limit(self, desired: list[float]) -> None:
         dt = self.time.dt if self.time.dt > 0 else 0.01
-        target = np.minimum(np.maximum(desired, self.lower), self.upper)
-        error = target - self._setpoint
-        # fastest speed from which the joint can still stop at the target, then accel limits
-        stop_speed = np.sqrt(2.0 * self.a_max * np.abs(error))
-        wanted = np.sign(error) * np.minimum(np.minimum(self.v_max, stop_speed),
-                                             np.abs(error) / dt)
-        dv = self.a_max * dt
-        self._velocity = np.minimum(np.maximum(wanted, self._velocity - dv), self._velocity + dv)
-        self._setpoint = np.minimum(np.maximum(self._setpoint + self._velocity * dt, self.lower),
-                                    self.upper)
-        if not math.isfinite(float(self._setpoint.sum())):
-            raise TrajectoryError(f"{self.path}: non-finite setpoint from desired {desired}")
+        sqrt = math.sqrt
+        for k in range(self._n):
+            lo, hi = self._lower[k], self._upper[k]
+            target = desired[k]
+            target = lo if target < lo else hi if target > hi else target
+            sp = self._setpoint[k]
+            error = target - sp
+            # fastest speed from which the joint can still stop at the target, then the
+            # acceleration limit on changing speed
+            a = self._a_max[k]
+            speed = min(self._v_max[k], sqrt(2.0 * a * abs(error)), abs(error) / dt)
+            wanted = speed if error >= 0.0 else -speed
+            v = self._velocity[k]
+            dv = a * dt
+            v = v - dv if wanted < v - dv else v + dv if wanted > v + dv else wanted
+            sp += v * dt
+            sp = lo if sp < lo else hi if sp > hi else sp
+            if not math.isfinite(sp):
+                raise TrajectoryError(f"{self.path}: non-finite setpoint for joint "
+                                      f"'{self.joints[k]}' from desired {desired[k]!r}")
+            self._velocity[k] = v
+            self._setpoint[k] = sp

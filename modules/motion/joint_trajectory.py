@@ -104,6 +104,12 @@ class JointTrajectory(Module):
             self._goal = goal
             self._t0 = now
             self._status = TrajectoryStatus.MOVING
-        q = self._segment.sample(now - self._t0)[0]
+        t = now - self._t0
+        if t >= self._segment.duration:
+            if self._hold is not self._goal:
+                self._hold = self._goal
+                self.co[:] = self._goal
+            return  # arrived: nothing to evaluate
+        q = self._segment.sample(t)[0]
         self._hold = q
         self.co[:] = q

@@ -28,6 +28,8 @@ class LaserScanner:
         self.world = world
         self.mount = tuple(float(m) for m in mount)
         self.beam_angles = np.linspace(-0.5 * fov, 0.5 * fov, beams)  # in the scanner frame
+        self._cos = np.cos(self.beam_angles + self.mount[2])
+        self._sin = np.sin(self.beam_angles + self.mount[2])
         self.max_range = float(max_range)
         self.noise = float(noise)
         self._rng = np.random.default_rng(seed)
@@ -37,7 +39,10 @@ class LaserScanner:
         mx, my, myaw = self.mount
         c, s = math.cos(theta), math.sin(theta)
         origin = (x + c * mx - s * my, y + s * mx + c * my)
-        ranges = self.world.raycast(origin, self.beam_angles + theta + myaw, self.max_range)
+        # beams fixed on the platform: rotate their precomputed directions by the heading
+        dx = c * self._cos - s * self._sin
+        dy = s * self._cos + c * self._sin
+        ranges = self.world.raycast_directions(origin, dx, dy, self.max_range)
         if self.noise > 0.0:
             ranges = ranges + self.noise * self._rng.standard_normal(ranges.size)
         return np.clip(ranges, 0.0, self.max_range)

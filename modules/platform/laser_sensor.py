@@ -3,6 +3,9 @@
 Sensor outputs: `range_00 ... range_<n-1>` (m, beams from right to left across the field of
 view), `min_range` (m, whole scan) and `cone_min` (m, nearest return within +-`cone` of the
 scanner's axis: what a base driving toward that side must watch).
+
+A scanner sweeps at its own rate, slower than a 100 Hz control cycle: `scan_every` cycles per
+scan (outputs hold in between), with `phase` to spread two scanners over alternate cycles.
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ from .laser_scanner import LaserScanner
 
 class LaserSensor(Module):
     cone = Parameter(math.radians(35.0), range=(0.0, math.pi), doc="half-angle of cone_min")
+    scan_every = Parameter(2, range=(1, 100), doc="control cycles per scan (50 Hz at 100 Hz)")
+    phase = Parameter(0, range=(0, 99), doc="cycle offset of the scans within scan_every")
 
     def __init__(self, name: str, scanner: LaserScanner, **parameter_values):
         self.scanner = scanner
@@ -30,12 +35,19 @@ class LaserSensor(Module):
         )
         self._n = n
         self._cone_mask = np.abs(scanner.beam_angles) <= self.cone
+        self._scanned = False
 
     def parameters_changed(self, name: str) -> None:
-        if name == "cone":
+        if name == "cone" and hasattr(self, "scanner"):
             self._cone_mask = np.abs(self.scanner.beam_angles) <= self.cone
 
+    def reset(self) -> None:
+        self._scanned = False
+
     def sense(self) -> None:
+        if self._scanned and (self.time.cycle - self.phase) % self.scan_every:
+            return
+        self._scanned = True
         si = self.si
         ranges = self.scanner.scan(si[0], si[1], si[2])
         so = self.so

@@ -64,6 +64,9 @@ class Navigator(Module):
         self._goal: np.ndarray | None = None
         self._search = None
         self.route = np.zeros((0, 2))
+        self._route_length = 0.0
+        self._clearance_at: tuple[float, float] | None = None
+        self._clearance = 0.0
         self.reason = ""
 
     def start(self) -> None:
@@ -79,10 +82,13 @@ class Navigator(Module):
             so[1] = math.hypot(self._goal[0] - si[0], self._goal[1] - si[1])
         else:
             so[1] = 0.0
-        so[2] = float(np.sum(np.linalg.norm(np.diff(self.route, axis=0), axis=1))) \
-            if len(self.route) > 1 else 0.0
-        so[3] = float(self.planner.obstacles.distance([(si[0], si[1])])[0]) \
-            - self.planner.footprint_radius
+        so[2] = self._route_length
+        pose = (float(si[0]), float(si[1]))
+        if pose != self._clearance_at:  # parked: nothing to recompute
+            self._clearance_at = pose
+            self._clearance = self.planner.obstacles.point_distance(*pose) \
+                - self.planner.footprint_radius
+        so[3] = self._clearance
 
     def control(self) -> None:
         ci, si, co = self.ci, self.si, self.co
@@ -108,6 +114,7 @@ class Navigator(Module):
             result = self._search.advance(self.expansions_per_cycle)
             if result.status == PlanStatus.FOUND:
                 self.route = result.waypoints
+                self._route_length = result.length
                 self.follower.set_path(result.waypoints, float(goal[2]))
                 self._status = NavStatus.DRIVING
             elif result.status == PlanStatus.NO_PATH:

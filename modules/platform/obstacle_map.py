@@ -77,14 +77,18 @@ class ObstacleMap:
         return other
 
     def _compile(self) -> None:
-        starts, ends, owner = [], [], []
-        for k, poly in enumerate(self.polygons):
+        starts, ends, first = [], [], []
+        count = 0
+        for poly in self.polygons:
             starts.append(poly)
             ends.append(np.roll(poly, -1, axis=0))
-            owner.extend([k] * len(poly))
+            first.append(count)
+            count += len(poly)
         self._a = np.concatenate(starts) if starts else np.zeros((0, 2))
         self._b = np.concatenate(ends) if ends else np.zeros((0, 2))
-        self._owner = np.array(owner, dtype=np.intp)
+        self._ab = self._b - self._a
+        self._ab2 = np.einsum("ei,ei->e", self._ab, self._ab)
+        self._first_edge = np.array(first, dtype=np.intp)  # polygons' edges are contiguous
         self._c = np.array(self.circles, dtype=float).reshape(-1, 3)
         self._compiled = True
 
@@ -106,20 +110,41 @@ class ObstacleMap:
             d = np.hypot(p[:, None, 0] - self._c[None, :, 0], p[:, None, 1] - self._c[None, :, 1])
             best = np.minimum(best, np.maximum(d - self._c[None, :, 2], 0.0).min(axis=1))
         if len(self._a):
-            ab = self._b - self._a  # E x 2
+            ab = self._ab  # E x 2
             ap = p[:, None, :] - self._a[None, :, :]  # N x E x 2
-            t = np.clip(np.einsum("nei,ei->ne", ap, ab) / np.einsum("ei,ei->e", ab, ab), 0, 1)
+            t = np.clip(np.einsum("nei,ei->ne", ap, ab) / self._ab2, 0.0, 1.0)
             closest = ap - t[..., None] * ab[None]
-            d = np.hypot(closest[..., 0], closest[..., 1])
-            # inside a convex polygon (counter-clockwise): left of every one of its edges
-            cross = ab[None, :, 0] * ap[..., 1] - ab[None, :, 1] * ap[..., 0]
-            outside_edge = cross < 0.0
-            inside = np.ones((len(p), len(self.polygons)), dtype=bool)
-            for k in range(len(self.polygons)):
-                inside[:, k] = ~outside_edge[:, self._owner == k].any(axis=1)
-            d = np.where(inside[:, self._owner], 0.0, d)
-            best = np.minimum(best, d.min(axis=1))
+            d = np.sqrt(np.einsum("nei,nei->ne", closest, closest))
+            # inside a convex polygon (counter-clockwise): left of every one of its edges;
+            # a point is outside polygon k iff it is right of at least one of k's edges
+            right_of = ab[None, :, 0] * ap[..., 1] - ab[None, :, 1] * ap[..., 0] < 0.0
+            outside = np.logical_or.reduceat(right_of, self._first_edge, axis=1)
+            best = np.minimum(best, np.where(outside, np.minimum.reduceat(d, self._first_edge,
+                                                                          axis=1), 0.0).min(axis=1))
         return best
+
+    def point_distance(self, x: float, y: float) -> float:
+        """`distance` of one point, with fewer array operations (a per-cycle query)."""
+        if not self._compiled:
+            self._compile()
+        x0, y0, x1, y1 = self.bounds
+        best = min(x - x0, x1 - x, y - y0, y1 - y)
+        if best <= 0.0:
+            return 0.0
+        if len(self._c):
+            c = self._c
+            best = min(best, float((np.hypot(x - c[:, 0], y - c[:, 1]) - c[:, 2]).min()))
+        if len(self._a):
+            ap = np.array((x, y)) - self._a
+            t = np.clip((ap * self._ab).sum(axis=1) / self._ab2, 0.0, 1.0)
+            closest = ap - t[:, None] * self._ab
+            d = np.hypot(closest[:, 0], closest[:, 1])
+            right_of = self._ab[:, 0] * ap[:, 1] < self._ab[:, 1] * ap[:, 0]
+            outside = np.logical_or.reduceat(right_of, self._first_edge)
+            if not outside.all():
+                return 0.0
+            best = min(best, float(d.min()))
+        return max(best, 0.0)
 
     def segment_clear(self, p, q, clearance: float, step: float = 0.02) -> bool:
         """True if every point of segment p-q keeps more than `clearance` from every obstacle."""
@@ -131,30 +156,35 @@ class ObstacleMap:
 
     def raycast(self, origin, angles: np.ndarray, max_range: float) -> np.ndarray:
         """Range along each ray from `origin` to the first obstacle surface (or max_range)."""
+        return self.raycast_directions(origin, np.cos(angles), np.sin(angles), max_range)
+
+    def raycast_directions(self, origin, dx: np.ndarray, dy: np.ndarray,
+                           max_range: float) -> np.ndarray:
+        """`raycast` with unit direction components given (a scanner rotates fixed beams)."""
         if not self._compiled:
             self._compile()
-        o = np.asarray(origin, dtype=float)
-        d = np.stack((np.cos(angles), np.sin(angles)), axis=1)  # R x 2
-        best = np.full(len(angles), float(max_range))
+        ox, oy = float(origin[0]), float(origin[1])
+        best = np.full(len(dx), float(max_range))
         if len(self._a):
-            e = self._b - self._a  # E x 2
-            ao = self._a - o  # E x 2
-            denom = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]  # R x E
+            ex, ey = self._ab[:, 0], self._ab[:, 1]
+            aox, aoy = self._a[:, 0] - ox, self._a[:, 1] - oy
+            denom = dx[:, None] * ey[None, :] - dy[:, None] * ex[None, :]
             with np.errstate(divide="ignore", invalid="ignore"):
-                t = (ao[None, :, 0] * e[None, :, 1] - ao[None, :, 1] * e[None, :, 0]) / denom
-                u = (ao[None, :, 0] * d[:, None, 1] - ao[None, :, 1] * d[:, None, 0]) / denom
-            hit = (np.abs(denom) > 1e-12) & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
+                inv = 1.0 / denom
+                t = (aox * ey - aoy * ex)[None, :] * inv
+                u = (aox[None, :] * dy[:, None] - aoy[None, :] * dx[:, None]) * inv
+            hit = (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
             best = np.minimum(best, np.where(hit, t, np.inf).min(axis=1))
         if len(self._c):
-            oc = o[None, :] - self._c[:, :2]  # C x 2
-            b = d @ oc.T  # R x C
-            c = np.einsum("ci,ci->c", oc, oc) - self._c[:, 2] ** 2
+            ocx = ox - self._c[:, 0]
+            ocy = oy - self._c[:, 1]
+            b = dx[:, None] * ocx[None, :] + dy[:, None] * ocy[None, :]  # R x C
+            c = ocx * ocx + ocy * ocy - self._c[:, 2] ** 2
             disc = b * b - c[None, :]
             with np.errstate(invalid="ignore"):
                 root = np.sqrt(disc)
             t1 = -b - root
-            t2 = -b + root
-            t = np.where(t1 >= 0.0, t1, np.where(c[None, :] < 0.0, 0.0, np.inf))
-            t = np.where((disc >= 0.0) & (t2 >= 0.0), t, np.inf)
+            t = np.where(t1 >= 0.0, t1, np.where(c[None, :] < 0.0, 0.0, -b + root))
+            t = np.where((disc >= 0.0) & (t >= 0.0), t, np.inf)
             best = np.minimum(best, t.min(axis=1))
         return best

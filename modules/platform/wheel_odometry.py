@@ -1,10 +1,8 @@
-"""WheelOdometry: the platform pose from the driven wheels' measured rates.
+"""WheelOdometry: the platform pose from the driven wheels' angles (exact arc integration).
 
-Integrates the reported wheel velocities (trapezoidal rule) rather than differencing encoder
-angles, because continuous wheels leave the position range a CAN STATE frame carries (+-8.39
-rad at 1 µrad resolution) after about one and a third turns. Also reports the passive support
-wheels' rolling angles (they roll with the forward motion), so that all 23 joints of the model
-have a value.
+The angles come from the WheelController (`angle_<wheel>`, unbounded: continuous wheels leave
+the range a CAN STATE frame carries). Also reports the passive support wheels' rolling angles
+(they roll with the forward motion), so that all 23 joints of the model have a value.
 """
 
 from __future__ import annotations
@@ -38,8 +36,7 @@ class WheelOdometry(Module):
         self.passive = tuple(passive_wheels)
         super().__init__(
             name,
-            sensor_inputs=(f"dq_{left_wheel}", f"dq_{right_wheel}", f"stale_{left_wheel}",
-                           f"stale_{right_wheel}"),
+            sensor_inputs=(f"angle_{left_wheel}", f"angle_{right_wheel}"),
             sensor_outputs=POSE_ELEMENTS + tuple(f"q_{n}" for n, _ in self.passive),
             **parameter_values,
         )
@@ -57,22 +54,22 @@ class WheelOdometry(Module):
         self._init_run_state()
 
     def sense(self) -> None:
-        si = self.si
-        so = self.so
+        si, so = self.si, self.so
         left, right = float(si[0]), float(si[1])
-        if si[2] > 0.5 or si[3] > 0.5:  # no fresh measurement: dead-reckon with the last rates
-            left, right = self._last or (0.0, 0.0)
-        v, omega = self.drive.body_rates(left, right)
+        v = omega = 0.0
         if self._last is not None:
-            v0, w0 = self.drive.body_rates(*self._last)
-            dt = self.time.dt
-            ds = 0.5 * (v + v0) * dt
-            dth = 0.5 * (omega + w0) * dt
-            mid = self.theta + 0.5 * dth
-            self.x += ds * math.cos(mid)
-            self.y += ds * math.sin(mid)
+            ds, dth = self.drive.body_rates(left - self._last[0], right - self._last[1])
+            if abs(dth) < 1e-9:
+                self.x += ds * math.cos(self.theta + 0.5 * dth)
+                self.y += ds * math.sin(self.theta + 0.5 * dth)
+            else:
+                radius = ds / dth
+                self.x += radius * (math.sin(self.theta + dth) - math.sin(self.theta))
+                self.y -= radius * (math.cos(self.theta + dth) - math.cos(self.theta))
             self.theta = wrap_angle(self.theta + dth)
             self.distance += ds
+            dt = self.time.dt if self.time.dt > 0 else 0.01
+            v, omega = ds / dt, dth / dt
         self._last = (left, right)
         so[0] = self.x
         so[1] = self.y
