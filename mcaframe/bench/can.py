@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import gc
 import json
+import os
 import statistics
 import time
 
@@ -136,10 +137,40 @@ def measure(joints: int = 23, cycles: int = 2000, board_timing: str = "thread",
     return result
 
 
+def _realtime_on():
+    """The set-up a deployed controller gets (SCHED_FIFO, mlockall, short GIL switch interval),
+    tried before the boards' thread starts so it inherits the policy; refusals are reported."""
+    from mcaframe.executor.realtime import (
+        ProcessSetup,
+        RealtimeConfig,
+        apply_thread_setup,
+        summary_line,
+    )
+
+    config = RealtimeConfig(priority=70, freeze_gc=False)
+    process = ProcessSetup(config)
+    process.apply_before_start()
+    thread = apply_thread_setup(config, "bench", 0)
+    return process, summary_line(process.results, {"bench": thread})
+
+
+def _realtime_off(process) -> None:
+    process.undo()
+    try:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    except (OSError, AttributeError):
+        pass
+
+
 def run(args) -> int:
-    threaded = measure(args.joints, args.cycles, "thread")
-    step = measure(args.joints, max(200, args.cycles // 4), "step")
-    single = _round_trip_us(max(200, args.cycles // 4))
+    process, realtime = _realtime_on() if args.realtime else (None, "realtime: off")
+    try:
+        threaded = measure(args.joints, args.cycles, "thread")
+        step = measure(args.joints, max(200, args.cycles // 4), "step")
+        single = _round_trip_us(max(200, args.cycles // 4))
+    finally:
+        if process is not None:
+            _realtime_off(process)
     result = dict(threaded)
     result["target_p99_us"] = 1000.0
     result["meets_target"] = threaded["p99_us"] < 1000.0
@@ -147,11 +178,13 @@ def run(args) -> int:
     result["cycle_vs_single_round_trip"] = round(threaded["p50_us"] / single, 2)
     result["step_mode"] = {k: step[k] for k in ("p50_us", "p99_us", "cpu_us_per_joint",
                                                 "board_cpu_us")}
+    result["realtime"] = realtime
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
-    print(f"CAN request/reply cycle, {result['joints']} joints, virtual bus, "
+    print(f"CAN request/reply cycle, {result['joints']} joints on 8 boards, virtual bus, "
           f"boards in their own thread ({result['cycles']} cycles at 1 kHz)")
+    print(f"  {realtime}")
     print(f"  full cycle     p50 {result['p50_us']:8.1f} µs   p99 {result['p99_us']:8.1f} µs"
           f"   (target p99 < 1000 µs: {'met' if result['meets_target'] else 'NOT met'})")
     print(f"  driver CPU     {result['cpu_us_per_joint']:.2f} µs per joint")
@@ -168,4 +201,6 @@ def register(subparsers) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.add_argument("--joints", type=int, default=23, help="joints on the bus (<= 32)")
     parser.add_argument("--cycles", type=int, default=2000, help="measured cycles")
+    parser.add_argument("--no-realtime", dest="realtime", action="store_false",
+                        help="skip SCHED_FIFO/mlockall (measure as an ordinary process)")
     parser.set_defaults(func=run)

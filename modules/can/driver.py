@@ -32,8 +32,9 @@ _KIND_OF_STATUS = {
     p.JointStatus.HEARTBEAT_LOST: FaultKind.HEARTBEAT_LOST,
 }
 _channel_numbers = itertools.count(1)
-_KNOWN_STATUS = p.KNOWN_STATUS
+_HIGHEST_STATUS = max(p.KNOWN_STATUS)
 _DISABLED = int(p.JointStatus.DISABLED)
+_STALE = FaultKind.STALE
 _POSITION_SCALE = p.POSITION_SCALE
 _VELOCITY_SCALE = p.VELOCITY_SCALE
 _CURRENT_SCALE = p.CURRENT_SCALE
@@ -223,6 +224,7 @@ class JointDriver(Module):
         so[4 * n:5 * n] = 1.0  # nothing measured yet
         so[5 * n + 1] = -1.0
         so[5 * n + 2] = -1.0
+        self._values = so[:5 * n].tolist()  # q, dq, i, status, stale: written back each sense
 
     # ---- lifecycle ----
     def start(self) -> None:
@@ -305,16 +307,16 @@ class JointDriver(Module):
                 if remaining <= 0.0 or not self._receive_one(remaining):
                     break
                 self._drain()
-        so = self.so
+        values = self._values
         if asked:
             missing = self._missing
             limit = self.stale_limit
             for k in range(n):
                 if fresh[k]:
                     missing[k] = 0
-                    so[4 * n + k] = 0.0
+                    values[4 * n + k] = 0.0
                     continue
-                so[4 * n + k] = 1.0
+                values[4 * n + k] = 1.0
                 missing[k] += 1
                 self.counters.missing += 1
                 if missing[k] == 1:
@@ -330,6 +332,7 @@ class JointDriver(Module):
                                   f"bus errors in {self._bus_error_cycles} consecutive cycles")
         else:
             self._bus_error_cycles = 0
+        self.so[:5 * n] = values  # one copy into the plan buffer instead of 5n element writes
         if self._armed:
             self._check_enabling()
         # the PC is alive whether or not this group's control pass runs
@@ -395,39 +398,45 @@ class JointDriver(Module):
         expected_seq = self._seq & 0x0F
         fresh = self._fresh
         bounds = self._bounds
-        so = self.so
+        values = self._values
+        problem = self._problem
         n = self._n
-        for slot, k in enumerate(indices):
-            base = 5 * slot
+        base = 0
+        for k in indices:
             position = ((raw[base + 1] << 16) | raw[base]) * _POSITION_SCALE
             velocity = raw[base + 2] * _VELOCITY_SCALE
             current = raw[base + 3] * _CURRENT_SCALE
-            status = raw[base + 4] & 0x0F
+            last = raw[base + 4]
+            base += 5
+            status = last & 0x0F
             low, high, v_max, i_max = bounds[k]
-            if status not in _KNOWN_STATUS or not (
+            if status > _HIGHEST_STATUS or not (
                     low <= position <= high and -v_max <= velocity <= v_max
                     and -i_max <= current <= i_max):
                 self._corrupt(k, f"implausible STATE q={position:.6f} dq={velocity:.3f} "
                                  f"i={current:.3f} status={status}")
                 continue
-            if raw[base + 4] >> 4 != expected_seq or fresh[k]:
+            problem[k] = _STALE
+            if last >> 4 != expected_seq or fresh[k]:
                 self.counters.late += 1
-                self._problem[k] = FaultKind.STALE
                 continue
             fresh[k] = True
-            self._problem[k] = FaultKind.STALE
-            so[k] = position
-            so[n + k] = velocity
-            so[2 * n + k] = current
-            so[3 * n + k] = status
-            if status == 0:
+            values[k] = position
+            values[n + k] = velocity
+            values[2 * n + k] = current
+            values[3 * n + k] = status
+            if status:
+                self._judge_status(k, status)
+            else:
                 self._confirmed[k] = True
-            elif status != _DISABLED:
-                self._enter_error(_KIND_OF_STATUS[p.JointStatus(status)], k,
-                                  f"board reports {p.JointStatus(status).name}")
-            elif self._armed and self._confirmed[k]:
-                self._enter_error(FaultKind.BOARD_RESET, k,
-                                  "joint reports DISABLED while armed (board lost its enable)")
+
+    def _judge_status(self, k: int, status: int) -> None:
+        if status != _DISABLED:
+            self._enter_error(_KIND_OF_STATUS[p.JointStatus(status)], k,
+                              f"board reports {p.JointStatus(status).name}")
+        elif self._armed and self._confirmed[k]:
+            self._enter_error(FaultKind.BOARD_RESET, k,
+                              "joint reports DISABLED while armed (board lost its enable)")
 
     def _board_status(self, node: int, data: bytes | bytearray) -> None:
         try:
@@ -458,12 +467,15 @@ class JointDriver(Module):
     def _check_enabling(self) -> None:
         """After arming, joints must report OK within stale_limit cycles; resend ENABLE
         to boards still disabled (an ENABLE frame can be lost like any other)."""
+        confirmed = self._confirmed
+        if all(confirmed):
+            return
         waited = self.time.cycle - self._arm_cycle
-        so = self.so
+        values = self._values
         n = self._n
         pending_nodes = set()
         for k in range(n):
-            if not self._confirmed[k] and so[3 * n + k] == p.JointStatus.DISABLED:
+            if not confirmed[k] and values[3 * n + k] == _DISABLED:
                 if waited >= self.stale_limit:
                     self._enter_error(FaultKind.ENABLE_TIMEOUT, k,
                                       f"still DISABLED {waited} cycles after enable")

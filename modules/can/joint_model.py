@@ -17,6 +17,8 @@ from .spec import JointSpec
 
 _STICK_VELOCITY = 1e-4  # rad/s: below this the joint sticks unless torque beats Coulomb friction
 _FEEDFORWARD_BAND = 0.01  # rad/s: tanh band of the Coulomb feed-forward
+_INV_BAND = 1.0 / _FEEDFORWARD_BAND
+_tanh = math.tanh
 
 
 class JointModel:
@@ -34,6 +36,12 @@ class JointModel:
         self.fault = JointStatus.OK  # latched fault, OK when none
         self.load = 0.0  # external torque opposing the motor (gravity, contact), Nm
         self._over_current_for = 0.0
+        self._constants = (  # unpacked once per step: attribute lookups dominate otherwise
+            spec.position_gain, spec.velocity_limit, spec.inertia * spec.velocity_gain,
+            spec.torque_limit, spec.viscous, spec.coulomb, 1.0 / spec.inertia,
+            1.0 / spec.torque_constant, spec.continuous_current, spec.lower, spec.upper,
+            spec.overcurrent_time,
+        )
 
     @property
     def status(self) -> JointStatus:
@@ -58,42 +66,39 @@ class JointModel:
 
     def step(self, h: float) -> JointStatus | None:
         """Integrate `h` seconds; returns a fault it latched in this step, else None."""
-        spec = self.spec
         if not self.follow:
-            self.brake()
+            if self.velocity or self.torque:
+                self.brake()
             self._over_current_for = 0.0
             return None
-        v_max = spec.velocity_limit
-        v_cmd = spec.position_gain * (self.setpoint - self.position) + self.velocity_ff
+        (kp, v_max, damping, tau_max, viscous, coulomb, inv_inertia, inv_kt, i_cont,
+         lower, upper, over_time) = self._constants
+        v_cmd = kp * (self.setpoint - self.position) + self.velocity_ff
         v_cmd = v_max if v_cmd > v_max else -v_max if v_cmd < -v_max else v_cmd
-        feedforward = spec.viscous * v_cmd + spec.coulomb * math.tanh(v_cmd / _FEEDFORWARD_BAND)
-        tau = spec.inertia * spec.velocity_gain * (v_cmd - self.velocity) + feedforward
-        tau_max = spec.torque_limit
+        v = self.velocity
+        tau = damping * (v_cmd - v) + viscous * v_cmd + coulomb * _tanh(v_cmd * _INV_BAND)
         tau = tau_max if tau > tau_max else -tau_max if tau < -tau_max else tau
 
-        v = self.velocity
-        drive = tau - self.load - spec.viscous * v
-        if abs(v) < _STICK_VELOCITY and abs(drive) <= spec.coulomb:
+        drive = tau - self.load - viscous * v
+        if -_STICK_VELOCITY < v < _STICK_VELOCITY and -coulomb <= drive <= coulomb:
             v_new = 0.0
         else:
-            direction = v if abs(v) >= _STICK_VELOCITY else drive
-            friction = spec.coulomb if direction > 0 else -spec.coulomb
-            v_new = v + h * (drive - friction) / spec.inertia
-            if v != 0.0 and (v_new > 0.0) != (v > 0.0) and abs(drive) <= spec.coulomb:
+            direction = v if (v >= _STICK_VELOCITY or v <= -_STICK_VELOCITY) else drive
+            friction = coulomb if direction > 0 else -coulomb
+            v_new = v + h * (drive - friction) * inv_inertia
+            if v != 0.0 and (v_new > 0.0) != (v > 0.0) and -coulomb <= drive <= coulomb:
                 v_new = 0.0  # friction stops the joint, it does not reverse it
         self.velocity = v_new
-        self.position += h * v_new
+        position = self.position = self.position + h * v_new
         self.torque = tau
-        self.current = tau / spec.torque_constant
+        current = self.current = tau * inv_kt
 
-        if (self.position >= spec.upper and v_new > 0.0) or (
-            self.position <= spec.lower and v_new < 0.0
-        ):
+        if (position >= upper and v_new > 0.0) or (position <= lower and v_new < 0.0):
             self.latch(JointStatus.POSITION_LIMIT)
             return JointStatus.POSITION_LIMIT
-        if abs(self.current) > spec.continuous_current:
+        if current > i_cont or current < -i_cont:
             self._over_current_for += h
-            if self._over_current_for > spec.overcurrent_time:
+            if self._over_current_for > over_time:
                 self.latch(JointStatus.OVERCURRENT)
                 return JointStatus.OVERCURRENT
         else:
