@@ -40,11 +40,13 @@ from mcaframe.nets import load_net
 from mcaframe.petri.pnml import write_pnml
 
 SCENARIO = "fetch-and-place"
+BOARD_DISABLED = 1.0  # JointStatus.DISABLED as the driver reports it
 DEFAULT_DURATION_S = 60.0
 PLACE_TOLERANCE_M = 0.03
 INTENDED = ["person_detected", "grasp_ok", "arrived", "placed"]
 INTENDED_WITH_RETRY = ["person_detected", "grasp_retry", "regrasp_ok", "arrived", "placed"]
 FAULTS = ("right_arm_board",)
+SAFE_STATE_HOLD_S = 0.5  # after an abort the run goes on this long, so the brakes act
 SHOULDER_OFFSET = 0.22  # the right shoulder sits this far right of the platform centre
 
 
@@ -70,7 +72,7 @@ def build(seed: int = 1, *, slips: int = 0, driver_options: dict | None = None):
     root = Group("fetch_and_place", doc="fetch a bottle from a person, place it on the table")
     robot = root.add(build_robot(known_map=world_map, world_map=world_map,
                                  driver_options=driver_options))
-    person = root.add(Person("person", person_script(), start=(3.0, -1.5)))
+    person = root.add(Person("person", person_script(), start=(2.4, -1.2)))
     bottle = root.add(Bottle("bottle", (table,), start_holder="person", slips=slips))
     root.add(Table("table", table, scene.place_target))
     field = root.add(ObstacleField("clearance", scene, movers=("person",)))
@@ -106,10 +108,21 @@ def build(seed: int = 1, *, slips: int = 0, driver_options: dict | None = None):
                                      "radius": "person_radius"})
     for group in ("right_arm", "platform", "head"):
         coordination.bind(root, group, robot.find(TASK_GROUPS[group]))
-    robot.find("platform/task/navigator").set_parameter("stop_distance", 0.15)
+    _brisk(robot)
     return root, {"scene": scene, "robot": robot, "person": person, "bottle": bottle,
                   "clearance": field, "coordination": coordination, "task": task, "net": net,
                   "camera": camera, "base_goal": base_goal}
+
+
+def _brisk(robot: Group) -> None:
+    """Scenario tuning through the robot's parameters: a brisker hand than the default (a
+    shorter demo), and the lasers' stop distance set for docking at a table."""
+    for side in ("left", "right"):
+        hand = robot.find(f"{side}_arm/task/hand")
+        hand.set_parameter("v_max", 0.5)
+        hand.set_parameter("a_max", 1.0)
+    navigator = robot.find("platform/task/navigator")
+    navigator.set_parameter("stop_distance", 0.15)
 
 
 class _BoardSilencer:
@@ -149,11 +162,15 @@ def run(sim: bool = True, record: str | None = None, duration: float | None = No
     coordination, task = parts["coordination"], parts["task"]
     silencer = _BoardSilencer(parts["robot"], task) if fault else None
 
+    aborted_at: list[float] = []
+
     def done() -> bool | str:
         if coordination.net_state.is_marked("finished"):
             return "bottle placed"
         if coordination.net_state.is_marked("aborted"):
-            return "task aborted by the net"
+            aborted_at[:] = aborted_at or [task.time.now]
+            if task.time.now - aborted_at[0] >= SAFE_STATE_HOLD_S:
+                return "task aborted by the net"
         if silencer is not None:
             silencer()
         return False
@@ -190,6 +207,10 @@ def _judge(outcome, parts, *, fault, silencer) -> dict:
         "wall_s": round(outcome.wall_s, 3),
         "missed_events": dict(coordination.missed_events),
     }
+    if marking.is_marked("aborted"):
+        driver = parts["robot"].find("right_arm/driver")
+        statuses = [driver.so[driver.SO[f"status_{j.name}"]] for j in driver.joints]
+        metrics["right_arm_braked_joints"] = sum(1 for s in statuses if s == BOARD_DISABLED)
     failures = []
     if fault is not None:
         metrics["fault_injected_at_s"] = round(silencer.at, 3) if silencer.at is not None \

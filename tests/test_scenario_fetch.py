@@ -1,0 +1,65 @@
+"""Scenario fetch-and-place on the simulated clock: the hand-over, the drive, the placing, a
+failed grasp retried and then reported, and a CAN board that stops answering mid-grasp."""
+
+from __future__ import annotations
+
+import pytest
+
+from mcaframe.groups import scenario_fetch
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    return scenario_fetch.run(sim=True, seed=1, quiet=True)
+
+
+def test_bottle_is_placed_on_target_without_touching_anything(nominal):
+    metrics = nominal["metrics"]
+    assert nominal["success"], nominal["reason"]
+    assert nominal["reason"] == ""
+    assert metrics["bottle_on_table"] is True
+    assert metrics["placement_error_m"] <= 0.03
+    assert metrics["placement_error_m"] <= 0.01  # what the run achieves, with margin
+    assert metrics["min_clearance_m"] > 0.0
+    assert metrics["grasp_attempts"] == 1 and metrics["failed_grasps"] == 0
+    assert metrics["final_phase"] == "finished"
+    assert metrics["missed_events"] == {}
+
+
+def test_firing_order_is_the_scenarios_intent(nominal):
+    assert nominal["firings"] == ["person_detected", "grasp_ok", "arrived", "placed"]
+    assert 10.0 < nominal["duration_s"] < scenario_fetch.DEFAULT_DURATION_S
+
+
+def test_failed_grasp_is_retried_and_then_reported_by_the_net():
+    result = scenario_fetch.run(sim=True, seed=1, quiet=True, slips=2)
+    assert result["firings"] == ["person_detected", "grasp_retry", "grasp_give_up"]
+    assert result["success"] is False
+    assert "grasp_give_up" in result["reason"]
+    metrics = result["metrics"]
+    assert metrics["grasp_attempts"] == 2 and metrics["failed_grasps"] == 2
+    assert metrics["bottle_holder"] == "person"  # nothing was dropped
+    assert metrics["final_phase"] == "aborted" and metrics["safe_state"] is True
+
+
+def test_board_that_stops_answering_mid_grasp_ends_in_the_nets_safe_state():
+    result = scenario_fetch.run(sim=True, seed=1, quiet=True, fault="right_arm_board")
+    metrics = result["metrics"]
+    assert result["success"] is False
+    assert result["firings"] == ["person_detected", "fault_grasp"]
+    assert metrics["final_phase"] == "aborted"
+    assert metrics["safe_state"] is True  # every subsystem gated back to ready
+    assert "safe state 'aborted'" in result["reason"]
+    assert "board 2" in result["reason"] and "STALE" in result["reason"]
+    # detected within the driver's stale limit (10 cycles at 100 Hz) of the injection; the
+    # run then holds the safe state for 0.5 s, in which the net's abort brakes the arm: the
+    # 4 joints on healthy boards report DISABLED, the 3 on the silent board 2 cannot
+    hold = scenario_fetch.SAFE_STATE_HOLD_S
+    assert 0.0 < result["duration_s"] - hold - metrics["fault_injected_at_s"] <= 0.2
+    assert metrics["right_arm_braked_joints"] == 4
+    assert metrics["bottle_holder"] == "person"
+
+
+def test_unknown_fault_is_refused():
+    with pytest.raises(ValueError, match="unknown fault"):
+        scenario_fetch.run(fault="meteor")
