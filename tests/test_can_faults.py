@@ -192,6 +192,7 @@ def test_a_failing_receive_does_not_raise_and_recovers(rig):
     rig.step(2)
     assert all(rig.out(f"stale_{j.name}") == 0.0 for j in rig.joints)
     assert rig.out("fault") == 0.0 and rig.driver.counters.late > 0
+    assert rig.driver.counters.rx_errors == 1
 
 
 def test_position_limit_reported_and_others_keep_running(rig):

@@ -1,11 +1,12 @@
 """JointDriver: the execution-level module that talks CAN to the joint controller boards.
 
 One driver per subsystem bus (head, arm, torso, ...), as MCA2's CAN modules on ARMAR's embedded
-PCs. Each cycle the control pass sends one SETPOINT per joint and a HEARTBEAT; the next sense
-pass takes whatever replies have arrived (never waiting longer than `reply_wait`), so a missing
-board costs nothing but a stale flag. Problems are judged per joint and per board and surface
-three ways: per-joint `status_*`/`stale_*` elements, the driver-level `fault*` elements a
-coordination net reads as events, and `FaultEvent`s (`driver.events`, `fault_listeners`).
+PCs. Each cycle the control pass sends one SETPOINT frame per board; the next sense pass takes
+whatever replies have arrived (never waiting longer than `reply_wait`) and sends the HEARTBEAT,
+so a missing board costs nothing but stale flags. Problems are judged per joint and per board
+and surface three ways: per-joint `status_*`/`stale_*` elements, the driver-level `fault*`
+elements a coordination net reads as events, and `FaultEvent`s (`driver.events`,
+`fault_listeners`).
 """
 
 from __future__ import annotations
@@ -306,7 +307,6 @@ class JointDriver(Module):
                 remaining = deadline - _time.monotonic()
                 if remaining <= 0.0 or not self._receive_one(remaining):
                     break
-                self._drain()
         values = self._values
         if asked:
             missing = self._missing
@@ -350,6 +350,7 @@ class JointDriver(Module):
             try:
                 message = recv(0.0)
             except can.CanError as error:
+                self.counters.rx_errors += 1
                 self._bus_error(f"receive failed: {error}")
                 return
             if message is None:
@@ -360,6 +361,7 @@ class JointDriver(Module):
         try:
             message = self.bus.recv(timeout)
         except can.CanError as error:
+            self.counters.rx_errors += 1
             self._bus_error(f"receive failed: {error}")
             return False
         if message is None:

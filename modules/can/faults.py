@@ -40,7 +40,7 @@ class FaultEvent:
     cycle: int
     time: float
     kind: FaultKind
-    severity: str  # "warning" or "error"
+    severity: str  # "warning" (counted, no state change), "error" (error state), "info"
     joint: str | None
     joint_index: int
     board: int
