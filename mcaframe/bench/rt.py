@@ -295,7 +295,7 @@ def run(args) -> int:
     plan = robot.compile()
     cpus = frozenset(int(c) for c in args.cpus.split(",")) if args.cpus else None
     realtime = RealtimeConfig(priority=args.priority, cpus=cpus)
-    clock = RealClock(spin_margin_s=args.spin_margin_us * 1e-6)
+    clock = RealClock(spin_margin_s=args.spin_margin_us * 1e-6, sleep=args.sleep)
     lines: list[str] = []
 
     def log(line: str) -> None:  # warnings go to stderr also with --json (stdout stays JSON)
@@ -329,6 +329,7 @@ def run(args) -> int:
         "exec_p50_us": round(stats["exec"]["p50_us"], 2),
         "exec_p99_us": round(stats["exec"]["p99_us"], 2),
         "priority": args.priority,
+        "clock": clock.describe(),
         "mode": "sequential" if args.sequential else "concurrent",
         "realtime": next((line for line in lines if line.startswith("realtime:")), None),
     }
@@ -353,7 +354,8 @@ def run(args) -> int:
 
 def _print_side_by_side(report: dict) -> None:
     print(f"\nwake-up latency at {report['rate']:g} Hz for {report['duration']:g} s, "
-          f"{report['modules']} modules, SCHED_FIFO {report['priority']} ({report['mode']})")
+          f"{report['modules']} modules, SCHED_FIFO {report['priority']} ({report['mode']}), "
+          f"{report['clock']}")
     has_ref = "cyclictest_p99_us" in report
     print(f"{'':<12}{'executor':>12}" + (f"{'cyclictest':>12}{'ratio':>8}" if has_ref else ""))
     for key, title in (("p50_us", "p50 us"), ("p99_us", "p99 us"), ("p999_us", "p99.9 us"),
@@ -387,6 +389,9 @@ def register(subparsers) -> None:
     parser.add_argument("--cpus", default=None, help="CPU affinity of the executor, e.g. 1")
     parser.add_argument("--spin-margin-us", type=float, default=0.0,
                         help="wake this early and busy-wait to the deadline")
+    parser.add_argument("--sleep", default="auto",
+                        choices=("auto", "clock_nanosleep", "time.sleep"),
+                        help="how the executor sleeps to the absolute deadline")
     parser.add_argument("--sample-every", type=int, default=None,
                         help="time every module on every k-th cycle (default: ~10 per second)")
     parser.add_argument("--sequential", action="store_true",
