@@ -12,8 +12,10 @@ How a bdsim user writes and steps them:
   command), a `SampledBlock` filter with `feedthrough=True` (output from state and input,
   `next` stores it), and `FunctionBlock`s for kinematics and controller.
 - stepping: `sim.run(bd, T=k * DT)` per batch of k steps. bdsim always runs from t = 0 and the
-  initial state, so a batch's fixed cost (run set-up, result arrays) is amortised over k steps
-  and the check compares one fresh run of k steps with mcaframe's k steps.
+  initial state, so the check compares one fresh run of k steps with mcaframe's k steps, and
+  each run has a fixed set-up cost (options, clocks, result structures: ~3 ms here, several
+  steps' worth at N = 10). The case says `restarts = True`, and the benchmark then reports the
+  slope between runs of k and 2k steps: the cost of a step, not of starting a simulation.
 """
 
 from __future__ import annotations
@@ -102,6 +104,8 @@ def _classes():
 
 
 class BdsimCase:
+    restarts = True
+
     def __init__(self, sim, bd, read):
         self.sim, self.bd, self._read = sim, bd, read
         with _quiet():

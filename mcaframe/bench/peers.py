@@ -172,12 +172,22 @@ def calibrate(timed: Timed, budget_s: float) -> None:
     timed.steps = max(1, int(steps * budget_s / max(elapsed, 1e-9)))
 
 
+def _sample_us(timed: Timed) -> float:
+    """µs per step of one batch; for peers whose every run restarts with a fixed set-up cost
+    (bdsim's `run` always starts at t = 0), the slope between a run of k and one of 2k steps."""
+    if getattr(timed.case, "restarts", False):
+        single = _seconds(timed.case, timed.steps)
+        double = _seconds(timed.case, 2 * timed.steps)
+        return max(double - single, 0.0) / timed.steps * 1e6
+    return _seconds(timed.case, timed.steps) / timed.steps * 1e6
+
+
 def measure(cases: list[Timed], rounds: int, budget_s: float) -> None:
     for timed in cases:
         calibrate(timed, budget_s)
     for _ in range(rounds):
         for timed in cases:
-            timed.samples.append(_seconds(timed.case, timed.steps) / timed.steps * 1e6)
+            timed.samples.append(_sample_us(timed))
 
 
 def summarise(cases: list[Timed]) -> list[dict]:
