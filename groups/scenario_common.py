@@ -11,8 +11,10 @@ monitors measured into the verdict: `scenario`, `success`, `metrics`, `firings`,
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Callable, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from mcaframe.coordination import CoordinationModule
@@ -43,6 +45,7 @@ class Outcome:
     stop_reason: str
     record: str | None = None
     stats: dict = field(default_factory=dict)
+    clock: str = "sim"
 
     @property
     def names(self) -> list[str]:
@@ -125,7 +128,41 @@ def run_scenario(plan, *, nets: Sequence[CoordinationModule], done: Callable[[],
     wall = time.perf_counter() - started
     return Outcome(result=result, firings=firing_log.firings,
                    duration_s=stopper.t, wall_s=wall, finished=stopper.finished,
-                   stop_reason=result.reason, record=record, stats=executor.stats())
+                   stop_reason=result.reason, record=record, stats=executor.stats(),
+                   clock="sim" if sim else "real")
+
+
+def compile_group(root, *, quiet: bool = False):
+    """Compile the scenario group. Scenarios leave some robot inputs unwritten on purpose (an
+    idle arm's targets); with `quiet` the kernel's note listing them is not printed."""
+    with _muted("mcaframe.plan", quiet):
+        return root.compile()
+
+
+@contextmanager
+def _muted(logger_name: str, enabled: bool):
+    logger = logging.getLogger(logger_name)
+    previous = logger.level
+    if enabled:
+        logger.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        logger.setLevel(previous)
+
+
+def timing(outcome: Outcome) -> dict:
+    """Cycles per container; on the real clock also execution times and overruns."""
+    result = {}
+    for name, summary in outcome.stats.get("containers", {}).items():
+        entry = {"cycles": summary["cycles"]}
+        if outcome.clock == "real":  # the simulated clock measures no execution time
+            entry["exec_p50_ms"] = round(summary["exec"]["p50_us"] / 1e3, 3)
+            entry["exec_p99_ms"] = round(summary["exec"]["p99_us"] / 1e3, 3)
+            entry["overruns"] = summary["overruns"]
+            entry["missed"] = summary["missed"]
+        result[name] = entry
+    return result
 
 
 def verdict(scenario: str, outcome: Outcome, metrics: dict, failures: Sequence[str]) -> dict:
@@ -138,7 +175,7 @@ def verdict(scenario: str, outcome: Outcome, metrics: dict, failures: Sequence[s
     return {
         "scenario": scenario,
         "success": not reasons,
-        "metrics": metrics,
+        "metrics": {**metrics, "timing": timing(outcome)},
         "firings": outcome.names,
         "duration_s": round(outcome.duration_s, 4),
         "reason": "; ".join(reasons),

@@ -23,7 +23,7 @@ from pathlib import Path
 from mcaframe import Group
 from mcaframe.coordination import CoordinationModule
 from mcaframe.groups.armar import TASK_GROUPS, build_robot
-from mcaframe.groups.scenario_common import run_scenario, verdict
+from mcaframe.groups.scenario_common import compile_group, run_scenario, verdict
 from mcaframe.groups.scenario_fetch_task import EVENTS, PHASES, SENSED, FetchTask
 from mcaframe.groups.scenario_perception import PointTracker
 from mcaframe.modules.world import (
@@ -46,6 +46,7 @@ PLACE_TOLERANCE_M = 0.03
 INTENDED = ["person_detected", "grasp_ok", "arrived", "placed"]
 INTENDED_WITH_RETRY = ["person_detected", "grasp_retry", "regrasp_ok", "arrived", "placed"]
 FAULTS = ("right_arm_board",)
+REPLAY_TARGET = "mcaframe.groups.scenario_fetch:build_group"
 SAFE_STATE_HOLD_S = 0.5  # after an abort the run goes on this long, so the brakes act
 SHOULDER_OFFSET = 0.22  # the right shoulder sits this far right of the platform centre
 
@@ -125,6 +126,11 @@ def _brisk(robot: Group) -> None:
     navigator.set_parameter("stop_distance", 0.15)
 
 
+def build_group() -> Group:
+    """The scenario's group alone: the factory `mcaframe replay FILE TARGET` rebuilds from."""
+    return build()[0]
+
+
 class _BoardSilencer:
     """Fault injection: wraps the right arm driver's bus in the CAN FaultyBus at start and
     silences one of its boards once the hand is on its way to the bottle."""
@@ -158,7 +164,7 @@ def run(sim: bool = True, record: str | None = None, duration: float | None = No
         raise ValueError(f"unknown fault {fault!r} (known: {', '.join(FAULTS)})")
     options = None if sim else {"board_timing": "thread"}
     root, parts = build(seed, slips=slips, driver_options=options)
-    plan = root.compile()
+    plan = compile_group(root, quiet=quiet)
     coordination, task = parts["coordination"], parts["task"]
     silencer = _BoardSilencer(parts["robot"], task) if fault else None
 
@@ -267,7 +273,8 @@ def demo(out: Path, sim: bool = False, quiet: bool = False) -> int:
         print(f"log:   {log_path}")
         print("       open it in Foxglove: File > Open local file..., or drag it into "
               "app.foxglove.dev")
-        print(f"       replay it: mcaframe replay {log_path}")
+        print(f"       inspect it: mcaframe log info {log_path}")
+        print(f"       replay it: mcaframe replay {log_path} {REPLAY_TARGET} --rate 1")
     if svg is not None:
         print(f"graph: {svg}")
     return 0 if result["success"] else 1
@@ -280,5 +287,5 @@ def _draw(path: Path):
     except ImportError:
         return None
     root, _ = build()
-    plan = root.compile()
+    plan = compile_group(root, quiet=True)
     return write_graph(structure_graph(plan.structure()), path)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from mcaframe import Group
 from mcaframe.coordination import CoordinationModule
-from mcaframe.groups.scenario_common import run_scenario, verdict
+from mcaframe.groups.scenario_common import compile_group, run_scenario, verdict
 from mcaframe.groups.scenario_tasks import ActivityMonitor, TaskExecutor, TaskPlanner
 from mcaframe.nets import load_net
 from mcaframe.petri.pnml import write_pnml
@@ -54,7 +54,7 @@ def run(sim: bool = True, record: str | None = None, duration: float | None = No
         seed: int = 1, quiet: bool = False) -> dict:
     """Run the Table 2 scenario and return its verdict."""
     root, parts = build(seed)
-    plan = root.compile()
+    plan = compile_group(root, quiet=quiet)
     coordination = parts["coordination"]
     fired: set[str] = set()
     coordination.add_listener(lambda firing: fired.add(firing.name))
