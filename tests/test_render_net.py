@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from test_render_support import parse_dot
 
@@ -112,3 +114,16 @@ def test_gates_into_groups_without_own_vectors_add_no_empty_node(capsys):
         (f"cluster_robot/{g}", f"robot/{g}/work", ("robot/coord", f"robot/{g}/work"))
         for g in "abc"
     ]
+
+
+@pytest.mark.parametrize("ports", [False, True])
+def test_inputs_no_edge_drives_are_marked_not_warned_about(capsys, ports):
+    assert main(["graph", TARGET, "-o", "-", *(["--ports"] if ports else [])]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == ""  # the kernel's unconnected-inputs warning is drawn instead
+    graph = parse_dot(captured.out)
+    label = graph.nodes["robot/coord"]["label"]
+    assert "a_done ∅" in label and "start_ab ∅" not in label
+    assert "si (10, 9 ∅)" in re.sub(r"<[^>]+>", "", label)
+    assert "input no edge drives" in graph.attrs["label"]
+    assert "∅" not in graph.nodes["robot/events"]["label"]

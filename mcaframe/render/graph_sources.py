@@ -6,8 +6,10 @@ the net marking, so the drawing cannot depend on which one it came from.
 
 from __future__ import annotations
 
+import logging
 import sys
 from collections.abc import Callable, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -82,7 +84,8 @@ def source_from_group(group: Any, *, origin: str = "") -> GraphSource:
     A group that does not compile is drawn as declared, after one note saying why.
     """
     try:
-        structure = group.compile(strict=False).structure()
+        with _quiet_plan_warnings():  # unconnected inputs: the drawing marks them itself
+            structure = group.compile(strict=False).structure()
     except StructureError as error:
         print(f"mcaframe: note: {group.path} does not compile, drawing it as declared: {error}",
               file=sys.stderr)
@@ -93,6 +96,17 @@ def source_from_group(group: Any, *, origin: str = "") -> GraphSource:
         load_nets=lambda: _nets_of(group),
         origin=origin or structure["root"],
     )
+
+
+@contextmanager
+def _quiet_plan_warnings():
+    plan_log = logging.getLogger("mcaframe.plan")
+    level = plan_log.level
+    plan_log.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        plan_log.setLevel(level)
 
 
 def _resolve_target(target: str) -> Any:

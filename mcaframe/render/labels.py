@@ -16,6 +16,7 @@ element names, because DOT port names must be plain identifiers whatever the ele
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from html import escape
 
 from mcaframe.render import style
@@ -23,6 +24,8 @@ from mcaframe.render.structure_view import ModuleInfo
 
 TOP = ("ci", "so")  # left to right, as seen on the node
 BOTTOM = ("co", "si")
+UNCONNECTED_MARK = "∅"  # after an input element no edge drives: it reads 0
+NOTHING: Mapping[str, set[str]] = {}
 
 
 def element_port(vector: str, index: int) -> str:
@@ -36,8 +39,12 @@ def module_label(
     inactive: bool,
     subtitle: str,
     collapsed: bool = False,
+    unconnected: Mapping[str, set[str]] = NOTHING,
 ) -> str:
-    """Label of a leaf module, or of a group drawn as one node (`collapsed`)."""
+    """Label of a leaf module, or of a group drawn as one node (`collapsed`).
+
+    `unconnected`: vector -> input elements no edge drives, marked with UNCONNECTED_MARK.
+    """
     border = "2" if collapsed else "1"
     line = style.INACTIVE_COLOR if inactive else "#444444"
     title_fill = style.COLLAPSED_FILL if collapsed else style.TITLE_FILL
@@ -46,9 +53,11 @@ def module_label(
     font = style.INACTIVE_COLOR if inactive else "#000000"
     title = f'<B>{escape(info.name)}</B><BR/><FONT POINT-SIZE="8">{escape(subtitle)}</FONT>'
     rows = [
-        _vector_rows(info, TOP, ports=ports, inactive=inactive, outer_first=True),
+        _vector_rows(info, TOP, ports=ports, inactive=inactive, outer_first=True,
+                     unconnected=unconnected),
         f'<TR><TD COLSPAN="2" BGCOLOR="{title_fill}"><FONT COLOR="{font}">{title}</FONT></TD></TR>',
-        _vector_rows(info, BOTTOM, ports=ports, inactive=inactive, outer_first=False),
+        _vector_rows(info, BOTTOM, ports=ports, inactive=inactive, outer_first=False,
+                     unconnected=unconnected),
     ]
     return (
         f'<<TABLE BORDER="{border}" CELLBORDER="1" CELLSPACING="0" CELLPADDING="3" '
@@ -56,7 +65,14 @@ def module_label(
     )
 
 
-def interface_label(info: ModuleInfo, side: str, *, ports: bool, inactive: bool) -> str:
+def interface_label(
+    info: ModuleInfo,
+    side: str,
+    *,
+    ports: bool,
+    inactive: bool,
+    unconnected: Mapping[str, set[str]] = NOTHING,
+) -> str:
     """The inside view of a drawn group's own vectors: `top` holds ci/so, `bottom` co/si."""
     vectors = TOP if side == "top" else BOTTOM
     line = style.INACTIVE_COLOR if inactive else "#666666"
@@ -64,7 +80,8 @@ def interface_label(info: ModuleInfo, side: str, *, ports: bool, inactive: bool)
         f'<TR><TD COLSPAN="2" BORDER="0"><FONT POINT-SIZE="8"><I>{escape(info.name)}'
         "</I></FONT></TD></TR>"
     )
-    body = _vector_rows(info, vectors, ports=ports, inactive=inactive, outer_first=side == "top")
+    body = _vector_rows(info, vectors, ports=ports, inactive=inactive, outer_first=side == "top",
+                        unconnected=unconnected)
     rows = body + caption if side == "top" else caption + body
     return (
         f'<<TABLE BORDER="0" CELLBORDER="1" CELLSPACING="0" CELLPADDING="2" '
@@ -73,14 +90,26 @@ def interface_label(info: ModuleInfo, side: str, *, ports: bool, inactive: bool)
 
 
 def _vector_rows(
-    info: ModuleInfo, vectors: tuple[str, str], *, ports: bool, inactive: bool, outer_first: bool
+    info: ModuleInfo,
+    vectors: tuple[str, str],
+    *,
+    ports: bool,
+    inactive: bool,
+    outer_first: bool,
+    unconnected: Mapping[str, set[str]],
 ) -> str:
     """One row of two vector cells; with ports, a header row plus one row per element index
     (the header on the node's outer edge: above for ci/so, below for co/si)."""
     if not ports:
-        cells = "".join(_vector_cell(info, v, inactive=inactive) for v in vectors)
+        cells = "".join(
+            _vector_cell(info, v, inactive=inactive, unconnected=unconnected.get(v, set()))
+            for v in vectors
+        )
         return f"<TR>{cells}</TR>"
-    header = "".join(_vector_header(info, v, inactive=inactive) for v in vectors)
+    header = "".join(
+        _vector_header(info, v, inactive=inactive, unconnected=unconnected.get(v, set()))
+        for v in vectors
+    )
     count = max(len(info.vectors[v]) for v in vectors)
     rows = []
     for index in range(count):
@@ -90,9 +119,10 @@ def _vector_rows(
             if index < len(names):
                 fill = style.INACTIVE_FILL if inactive else style.vector_fill(vector)
                 align = "LEFT" if vector in ("ci", "co") else "RIGHT"
+                name = _marked(names[index], unconnected.get(vector, set()))
                 cells += (
                     f'<TD PORT="{element_port(vector, index)}" BGCOLOR="{fill}" ALIGN="{align}">'
-                    f'<FONT POINT-SIZE="9">{escape(names[index])}</FONT></TD>'
+                    f'<FONT POINT-SIZE="9">{name}</FONT></TD>'
                 )
             else:
                 cells += '<TD BORDER="0"></TD>'
@@ -101,16 +131,25 @@ def _vector_rows(
     return "".join(ordered)
 
 
-def _vector_header(info: ModuleInfo, vector: str, *, inactive: bool) -> str:
+def _marked(name: str, unconnected: set[str]) -> str:
+    return escape(name) + (f" {UNCONNECTED_MARK}" if name in unconnected else "")
+
+
+def _count(names: tuple[str, ...], unconnected: set[str]) -> str:
+    open_inputs = sum(1 for n in names if n in unconnected)
+    return f"({len(names)}" + (f", {open_inputs} {UNCONNECTED_MARK}" if open_inputs else "") + ")"
+
+
+def _vector_header(info: ModuleInfo, vector: str, *, inactive: bool, unconnected: set[str]) -> str:
     names = info.vectors[vector]
     fill = style.EMPTY_FILL if not names or inactive else style.vector_fill(vector)
     font = style.INACTIVE_COLOR if inactive else style.vector_color(vector)
-    text = f"({len(names)})" if names else "–"
+    text = _count(names, unconnected) if names else "–"
     head = f'<FONT COLOR="{font}"><B>{vector}</B></FONT>'
     return f'<TD PORT="{vector}" BGCOLOR="{fill}">{head} {text}</TD>'
 
 
-def _vector_cell(info: ModuleInfo, vector: str, *, inactive: bool) -> str:
+def _vector_cell(info: ModuleInfo, vector: str, *, inactive: bool, unconnected: set[str]) -> str:
     names = info.vectors[vector]
     fill = style.EMPTY_FILL if not names or inactive else style.vector_fill(vector)
     font = style.INACTIVE_COLOR if inactive else style.vector_color(vector)
@@ -118,10 +157,11 @@ def _vector_cell(info: ModuleInfo, vector: str, *, inactive: bool) -> str:
     if not names:
         return f'<TD PORT="{vector}" BGCOLOR="{fill}">{head} –</TD>'
     listed = names[: style.MAX_LISTED_ELEMENTS]
-    text = "<BR/>".join(escape(n) for n in listed)
+    text = "<BR/>".join(_marked(n, unconnected) for n in listed)
     if len(names) > len(listed):
         text += f"<BR/><I>… +{len(names) - len(listed)} more</I>"
+    count = _count(names, unconnected)
     return (
-        f'<TD PORT="{vector}" BGCOLOR="{fill}" BALIGN="LEFT">{head} ({len(names)})<BR/>'
+        f'<TD PORT="{vector}" BGCOLOR="{fill}" BALIGN="LEFT">{head} {count}<BR/>'
         f'<FONT POINT-SIZE="8">{text}</FONT></TD>'
     )

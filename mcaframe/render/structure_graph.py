@@ -202,9 +202,15 @@ class _GraphBuilder:
         for dot_edge in edges:
             graph.edge(dot_edge.tail, dot_edge.head, **dot_edge.attrs)
         present = {kind for e in edges for kind in e.attrs.get("class", "").split()}
+        if any(self._drawn_with_vectors(p) for p in self.view.unconnected):
+            present.add("unconnected")
         if present:
             graph.attr(label=_legend(present), labelloc="b", labeljust="l")
         return graph
+
+    def _drawn_with_vectors(self, path: str) -> bool:
+        """Is `path` drawn with its own element cells (a node, or an open group's interface)?"""
+        return path in self.drawn and (self._expanded(path) or self._is_node(path))
 
     def _emit_group(self, graph: graphviz.Digraph, path: str) -> None:
         info = self.view.modules[path]
@@ -229,7 +235,8 @@ class _GraphBuilder:
                     cluster.node(
                         _interface_id(path, side),
                         label=labels.interface_label(
-                            info, side, ports=self.ports, inactive=greyed
+                            info, side, ports=self.ports, inactive=greyed,
+                            unconnected=self.view.unconnected.get(path, labels.NOTHING),
                         ),
                         tooltip=f"{info.path}: the group's own "
                         + ("ci, so" if side == "top" else "co, si"),
@@ -262,6 +269,7 @@ class _GraphBuilder:
                 inactive=self._greyed(path),
                 subtitle=subtitle,
                 collapsed=info.is_group,
+                unconnected=self.view.unconnected.get(path, labels.NOTHING),
             ),
             tooltip=_tooltip(info),
         )

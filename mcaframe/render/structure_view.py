@@ -61,6 +61,11 @@ class StructureView:
             if parent is None:
                 raise RenderError(f"module {info.path!r} names unknown parent {info.parent!r}")
             parent.children.append(info.path)
+        # inputs no edge drives (they read 0): path -> vector -> element names
+        self.unconnected: dict[str, dict[str, set[str]]] = {}
+        for entry in structure.get("unconnected") or ():
+            path, vector, element = entry.rsplit(".", 2)
+            self.unconnected.setdefault(path, {}).setdefault(vector, set()).add(element)
         self.edges: list[Mapping[str, Any]] = list(structure.get("edges", []))
         self.gates: list[Mapping[str, Any]] = list(structure.get("gates", []))
         for number, edge in enumerate(self.edges):

@@ -70,4 +70,5 @@ LEGEND = (
     ("delay", "#555555", "···▷", f"one-cycle delay ({DELAY_MARK})"),
     ("gate", GATE_COLOR, "━━┫", "gate: group runs its control pass while > 0.5"),
     ("cross-container", "#555555", "━━━", "thick: crosses thread containers"),
+    ("unconnected", "#555555", "∅", "input no edge drives (reads 0)"),
 )
