@@ -120,3 +120,22 @@ def test_unknown_topic_and_closed_recorder_are_errors(tmp_path):
     with pytest.raises(LogError, match="not an MCAP file"):
         (tmp_path / "x.mcap").write_bytes(b"hello world, not mcap")
         mlog.open(str(tmp_path / "x.mcap"))
+
+
+def test_recording_under_the_simulated_executor(tmp_path):
+    from mcaframe.executor import Executor
+
+    path = tmp_path / "executor.mcap"
+    plan = build(containers=True).compile()
+    recorder = mlog.Recorder(str(path), plan)
+    executor = Executor(plan, {"main": 1000.0, "coord": 500.0}, "sim", observers=[recorder],
+                        print_table=False)
+    executor.run(cycles=200)
+    with mlog.open(str(path)) as log:
+        assert not log.truncated
+        arm, planner = log.read("/robot/arm"), log.read("/robot/planner")
+        assert np.allclose(np.diff(arm.times), 0.001) and np.allclose(np.diff(planner.times),
+                                                                     0.002)
+        stats = log.read_json("/mcaframe/stats")
+        assert stats and "containers" in stats[-1][1]  # the executor's statistics, at close
+        assert planner.sequences.tolist() == list(range(len(planner)))

@@ -94,7 +94,7 @@ class Recorder:
     def __init__(self, path: str, plan, *, flush_period_s: float = 0.1,
                  config: dict | None = None, net_pnml: str | None = None,
                  granularity: str = DEFAULT_GRANULARITY, writer_thread: bool = True,
-                 compression: str = DEFAULT_COMPRESSION):
+                 compression: str = DEFAULT_COMPRESSION, stats_period_s: float = 1.0):
         if granularity not in GRANULARITIES:
             raise LogError(f"unknown granularity '{granularity}' (choose from {GRANULARITIES})")
         if not flush_period_s > 0:
@@ -108,10 +108,14 @@ class Recorder:
         self._lock = threading.Lock()
         self._json_channels: dict[str, int] = {}
         self._json_sequence: dict[str, int] = {}
-        self._pending: list[tuple[int, int, int, bytes]] = []
+        self._pending: list[tuple[str, int, int, bytes]] = []
+        self._pending_lock = threading.Lock()
         self._closed = False
         self._error: BaseException | None = None
         self.firings = 0
+        self.stats_period_s = stats_period_s
+        self._executor = None
+        self._stats_logged = time.monotonic()
         self.writer_cpu_s = 0.0  # CPU time the writer thread spent (benchmarks report it)
         self._json_flushed = time.monotonic()
         self._describe(config, net_pnml)
@@ -200,24 +204,40 @@ class Recorder:
         self._by_partition_id[id(partition)] = tap
         return tap
 
+    def on_start(self, executor) -> None:
+        """Called by the executor before the first cycle: its timing statistics get recorded
+        on `/mcaframe/stats` every `stats_period_s` (writer thread) and once at close."""
+        self._executor = executor
+
+    def _latest_time(self) -> float:
+        latest = 0
+        for tap in self._taps.values():
+            if tap.written:
+                latest = max(latest, int(tap.times[(tap.written - 1) % tap.capacity]))
+        return latest / 1e9
+
+    def _record_executor_stats(self) -> None:
+        if self._executor is None:
+            return
+        try:
+            stats = self._executor.stats()
+        except Exception:  # noqa: BLE001 - statistics are best effort, never fatal
+            return
+        self._stats_logged = time.monotonic()
+        self.log_stats(self._latest_time(), stats)
+
     # ---- side topics -------------------------------------------------------------------------
     def log_json(self, topic: str, t: float, obj: Any) -> None:
         """A JSON message on any topic (Foxglove decodes `json` channels natively)."""
         data = json.dumps(obj, default=str).encode()
         t_ns = int(round(t * 1e9))
-        with self._lock:
+        # only a short lock here: the loop thread must never wait for a chunk being written
+        with self._pending_lock:
             if self._closed:
                 raise LogError(f"recorder for '{self.path}' is closed")
-            cid = self._json_channels.get(topic)
-            if cid is None:
-                schema_id = self._file.add_schema(topic.strip("/").replace("/", ".") or "json",
-                                                  "jsonschema", _JSON_SCHEMA)
-                cid = self._file.add_channel(topic, "json", schema_id, {meta.KIND_KEY: "json"})
-                self._json_channels[topic] = cid
-                self._json_sequence[topic] = 0
-            sequence = self._json_sequence[topic]
+            sequence = self._json_sequence.get(topic, 0)
             self._json_sequence[topic] = sequence + 1
-            self._pending.append((cid, t_ns, sequence, data))
+            self._pending.append((topic, t_ns, sequence, data))
 
     def log_firing(self, t: float, net_path: str, transition: str, event: str | None,
                    marking: dict | list | None = None) -> None:
@@ -256,6 +276,9 @@ class Recorder:
     def _flush_tap_locked(self, tap: _Tap) -> None:
         end = tap.written
         start = tap.taken
+        if not tap.layouts:  # a partition without recorded elements
+            tap.taken = end
+            return
         while start < end:
             a = start % tap.capacity
             n = min(end - start, tap.capacity - a)
@@ -272,13 +295,27 @@ class Recorder:
         self._flush_json_locked()
 
     def _flush_json_locked(self) -> None:
-        if self._pending:
+        with self._pending_lock:
             pending, self._pending = self._pending, []
-            self._file.write_messages(pending)
+        if pending:
+            messages = []
+            for topic, t_ns, sequence, data in pending:
+                cid = self._json_channels.get(topic)
+                if cid is None:
+                    name = topic.strip("/").replace("/", ".") or "json"
+                    schema_id = self._file.add_schema(name, "jsonschema", _JSON_SCHEMA)
+                    cid = self._file.add_channel(topic, "json", schema_id,
+                                                 {meta.KIND_KEY: "json"})
+                    self._json_channels[topic] = cid
+                messages.append((cid, t_ns, sequence, data))
+            self._file.write_messages(messages)
         self._json_flushed = time.monotonic()
 
     def _flush_due(self, tap: _Tap) -> None:
         """In-loop arrangement: this partition's rows (and side messages) are due."""
+        if self._executor is not None and time.monotonic() - self._stats_logged >= \
+                self.stats_period_s:
+            self._record_executor_stats()
         with self._lock:
             self._flush_tap_locked(tap)
             if time.monotonic() - self._json_flushed >= 0.75 * self.flush_period_s:
@@ -299,6 +336,9 @@ class Recorder:
                     break
                 started = clock()
                 now = time.monotonic()
+                if self._executor is not None and now - self._stats_logged >= \
+                        self.stats_period_s:
+                    self._record_executor_stats()
                 with self._lock:
                     for tap in self._taps.values():
                         due = now - tap.last_flush >= 0.75 * self.flush_period_s
@@ -315,6 +355,7 @@ class Recorder:
         """Flush, write the summary and footer; safe to call twice."""
         if self._closed:
             return
+        self._record_executor_stats()
         self._closed = True
         atexit.unregister(self._atexit)
         if self._thread is not None:
