@@ -279,3 +279,16 @@ def test_gated_off_group_keeps_measuring_and_the_boards_stay_armed():
         assert driver.so[driver.SO.fault] == 0.0
     finally:
         plan.stop()
+
+
+def test_auto_boards_follow_the_driver_configuration():
+    driver = JointDriver("drv", joint_layout(["a", "b", "c", "d"], 2), board_period=0.0025)
+    driver.time.period = 0.02
+    driver.start()
+    try:
+        assert driver.boards.period == 0.0025
+        assert sorted(driver.boards.boards) == [1, 2]
+        assert driver.boards.board(1).heartbeat_timeout == pytest.approx(0.1)  # 5 periods
+    finally:
+        driver.stop()
+    assert driver.boards is None

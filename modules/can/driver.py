@@ -92,7 +92,9 @@ class JointDriver(Module):
     Simulated boards: `boards="auto"` (default) creates a SimulatedBoards set for `joints` when
     the interface is virtual; pass a SimulatedBoards to share one, or None for none.
     `board_timing="step"` advances them by `time.dt` inside sense() (simulated clock:
-    deterministic); `"thread"` runs their own 1 kHz loop from start() to stop() (real time).
+    deterministic), integrating in ticks of `board_period` (1 ms: the boards' 1 kHz firmware
+    loop; larger ticks cost less simulation time); `"thread"` runs their own loop at
+    `board_rate_hz` from start() to stop() (real time).
 
     Frames: every frame sent and received is passed to `frame_listeners` (callables or
     python-can Listeners, e.g. a recorder topic or can.BLFWriter) with the cycle time as
@@ -124,6 +126,7 @@ class JointDriver(Module):
         boards: SimulatedBoards | str | None = "auto",
         board_timing: str = "step",
         board_rate_hz: float = 1000.0,
+        board_period: float = 0.001,
         frame_listeners: Sequence[can.Listener | FrameCallback] = (),
         frame_timestamps: str = "cycle",
         log_file: str | None = None,
@@ -162,6 +165,7 @@ class JointDriver(Module):
         self._boards_option = boards
         self.board_timing = board_timing
         self.board_rate_hz = board_rate_hz
+        self.board_period = board_period
         self.frame_listeners: list[FrameCallback] = [as_callback(x) for x in frame_listeners]
         self.fault_listeners: list[Callable[[FaultEvent], None]] = []
         self.frame_timestamps = frame_timestamps
@@ -246,6 +250,7 @@ class JointDriver(Module):
             # the boards' heartbeat watchdog must outlast a few driver periods
             self.boards = SimulatedBoards(self.joints, interface="virtual",
                                           channel=self.bus_config["channel"],
+                                          period=self.board_period,
                                           heartbeat_timeout=max(0.05, 5 * self.time.period))
             self._own_boards = True
         if self.boards is not None and self.board_timing == "thread":
