@@ -78,10 +78,12 @@ def test_overrun_and_missed_counts_and_achieved_rate():
     clock = SimClock(cost_ns=lambda name, k: 15_000_000)
     root = Group("robot")
     root.add(Idle("idle"))
-    executor = Executor(root.compile(), 100.0, clock=clock, log=lambda line: None)
+    executor = Executor(root.compile(), 100.0, clock=clock, log=lambda line: None,
+                        module_sample_every=5)
     executor.run(duration=1.0)
     stats = executor.stats()["containers"]["main"]
     assert stats["cycles"] == 50 and stats["overruns"] == 50 and stats["missed"] == 50
+    assert stats["overruns_on_sampled_cycles"] == 10  # executed cycles 0, 5, ..., 45
     assert stats["achieved_rate_hz"] == pytest.approx(50.0)
     assert stats["exec"]["p99_us"] == pytest.approx(15000.0)
 

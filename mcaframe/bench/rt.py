@@ -325,6 +325,8 @@ def run(args) -> int:
         "max_us": round(latency["max_us"], 2),
         "overruns": stats["overruns"],
         "missed": stats["missed"],
+        "overruns_on_sampled_cycles": stats["overruns_on_sampled_cycles"],
+        "sampled_every": stats["sampled_every"],
         "cycles": stats["cycles"],
         "exec_p50_us": round(stats["exec"]["p50_us"], 2),
         "exec_p99_us": round(stats["exec"]["p99_us"], 2),
@@ -372,7 +374,8 @@ def _print_side_by_side(report: dict) -> None:
           + (f"{report['cyclictest_cycles']:>12}" if has_ref else ""))
     share = 100.0 * report["overruns"] / max(1, report["cycles"])
     print(f"{'overruns':<12}{report['overruns']:>12} ({share:.3f} % of cycles, "
-          f"{report['missed']} slots missed)")
+          f"{report['missed']} slots missed; {report['overruns_on_sampled_cycles']} on the "
+          f"cycles timing every module, 1 in {report['sampled_every']})")
     if "cyclictest_error" in report:
         print(f"cyclictest: {report['cyclictest_error']}")
     elif not has_ref:

@@ -60,8 +60,9 @@ class Container:
         t.missed = self.pending_missed
         t.cycle = partition.cycle_count  # the kernel's count, the one ModuleError reports
         stats.record_wake(intended, wake_ns)
+        sampled = stats.wants_module_sample()
         try:
-            if stats.wants_module_sample():
+            if sampled:
                 scratch = stats.scratch_for(partition)
                 scratch[:] = 0  # cycle_timed adds to it
                 partition.cycle_timed(scratch)
@@ -79,7 +80,7 @@ class Container:
                 self._drop_observer(observers, observer, error)
         end = self.clock.now_ns()
         decision = self.scheduler.after_cycle(self.slot, end)
-        stats.record_end(end, decision.overrun, decision.missed)
+        stats.record_end(end, decision.overrun, decision.missed, sampled)
         self.prev_wake_ns = wake_ns
         self.slot = decision.next_slot
         self.pending_missed = decision.missed

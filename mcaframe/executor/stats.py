@@ -75,6 +75,7 @@ class ContainerStats:
         self.module_max_ns = np.zeros(max(1, len(self.module_paths)), dtype=np.int64)
         self.cycles = 0
         self.overruns = 0
+        self.overruns_sampled = 0
         self.missed = 0
         self.escalations = 0
         self.errors = 0
@@ -131,9 +132,13 @@ class ContainerStats:
         v[3] = self.latency_max_ns / 1000.0
         v[7] = self.achieved_rate_hz()
 
-    def record_end(self, end_ns: int, overrun: bool, missed: int) -> None:
-        """After the cycle and its observers (their time counts: they run in this thread)."""
+    def record_end(self, end_ns: int, overrun: bool, missed: int, sampled: bool = False) -> None:
+        """After the cycle and its observers (their time counts: they run in this thread).
+        `sampled`: this cycle timed every module (slower); its overruns are also counted apart
+        so the cost of measuring shows."""
         execution = end_ns - self._wake_ns
+        if overrun and sampled:
+            self.overruns_sampled += 1
         self.exec.data[self.exec.slot()] = execution
         self.cycles += 1
         self.overruns += overrun
@@ -166,6 +171,8 @@ class ContainerStats:
             "achieved_rate_hz": self.achieved_rate_hz(),
             "cycles": self.cycles,
             "overruns": self.overruns,
+            "overruns_on_sampled_cycles": self.overruns_sampled,
+            "sampled_every": self.module_sample_every,
             "missed": self.missed,
             "escalations": self.escalations,
             "errors": self.errors,
