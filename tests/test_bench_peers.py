@@ -90,7 +90,7 @@ def test_missing_peer_is_skipped_with_an_install_hint(monkeypatch, capsys):
     assert code == 0
     assert "bdsim: skipped, 'bdsim' is not installed (pip install 'mcaframe[bench]'" in out
     assert "Traceback" not in out + err
-    assert "chain        3 mcaframe" in out
+    assert any(line.split()[:3] == ["chain", "3", "mcaframe"] for line in out.splitlines())
     assert not any(line.split()[2:3] == ["bdsim"] for line in out.splitlines())
 
 

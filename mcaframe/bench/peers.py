@@ -191,11 +191,13 @@ def measure(cases: list[Timed], rounds: int, budget_s: float) -> None:
 
 
 def summarise(cases: list[Timed]) -> list[dict]:
-    base = {(c.workload, c.n): statistics.median(c.samples) for c in cases
-            if c.framework == "mcaframe"}
+    mcaframe = {(c.workload, c.n): c for c in cases if c.framework == "mcaframe"}
+    base = {key: statistics.median(c.samples) for key, c in mcaframe.items()}
     rows = []
     for c in cases:
         median = statistics.median(c.samples)
+        paired = statistics.median(  # same-round ratios: cancels load drifts between rounds
+            s / b for s, b in zip(c.samples, mcaframe[(c.workload, c.n)].samples, strict=True))
         q1, _, q3 = statistics.quantiles(c.samples, n=4) if len(c.samples) > 1 else [median] * 3
         count = blocks(c.workload, c.n)
         rows.append({
@@ -204,6 +206,7 @@ def summarise(cases: list[Timed]) -> list[dict]:
             "framework": c.framework,
             "us_per_step": round(median, 3),
             "ratio_to_mcaframe": round(median / base[(c.workload, c.n)], 3),
+            "ratio_paired": round(paired, 3),
             "us_per_block": round(median / count, 4),
             "blocks": count,
             "iqr_us_per_step": [round(q1, 3), round(q3, 3)],
@@ -215,14 +218,17 @@ def summarise(cases: list[Timed]) -> list[dict]:
 
 def print_table(rows: list[dict], out=None) -> None:
     out = out or sys.stdout
-    print(f"{'workload':<8} {'N':>5} {'framework':<16} {'µs/step':>11} {'µs/block':>9} "
-          f"{'x mcaframe':>10} {'IQR µs/step':>19}", file=out)
+    print(f"{'workload':<8} {'N':>5} {'framework':<17} {'µs/step':>10} {'µs/block':>9} "
+          f"{'x mcaframe':>10} {'paired':>7} {'IQR µs/step':>19}", file=out)
     for r in rows:
         iqr = f"{r['iqr_us_per_step'][0]:.1f}-{r['iqr_us_per_step'][1]:.1f}"
-        print(f"{r['workload']:<8} {r['n']:>5} {r['framework']:<16} {r['us_per_step']:>11.2f} "
-              f"{r['us_per_block']:>9.3f} {r['ratio_to_mcaframe']:>10.2f} {iqr:>19}", file=out)
-    print("x mcaframe = framework µs per step / mcaframe µs per step, same workload and N "
-          "(> 1: mcaframe is faster); per block it is the same ratio.", file=out)
+        print(f"{r['workload']:<8} {r['n']:>5} {r['framework']:<17} {r['us_per_step']:>10.2f} "
+              f"{r['us_per_block']:>9.3f} {r['ratio_to_mcaframe']:>10.2f} "
+              f"{r['ratio_paired']:>7.2f} {iqr:>19}", file=out)
+    print("x mcaframe = framework's median µs per step / mcaframe's, same workload and N "
+          "(> 1: mcaframe is faster; per block it is the same ratio); paired = median over "
+          "rounds of the same-round ratio, less sensitive to load changing between rounds.",
+          file=out)
 
 
 def _parse_sizes(text: str) -> list[int]:
@@ -287,7 +293,7 @@ def register(subparsers) -> None:
                         help="also time the kernel prototypes " + ", ".join(EXTRAS)
                         + " (not part of the released kernel)")
     parser.add_argument("--workloads", default="chain,robot", help="chain, robot or both")
-    parser.add_argument("--rounds", type=int, default=9, help="interleaved timing rounds")
+    parser.add_argument("--rounds", type=int, default=15, help="interleaved timing rounds")
     parser.add_argument("--budget-ms", type=float, default=40.0,
                         help="target duration of one timed batch of steps")
     parser.set_defaults(func=run)
