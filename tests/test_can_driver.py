@@ -292,3 +292,29 @@ def test_auto_boards_follow_the_driver_configuration():
     finally:
         driver.stop()
     assert driver.boards is None
+
+
+def test_frames_land_in_the_runs_mcap_as_a_raw_frames_topic(tmp_path):
+    from mcaframe.log.reader import LogFile
+    from mcaframe.log.recorder import Recorder
+    from mcaframe.modules.can import RecorderFrames
+
+    joints = joint_layout(["a", "b", "c"], 2)
+    group = Group("robot")
+    source = group.add(StepSource("source"))
+    driver = group.add(JointDriver("driver", joints))
+    group.control_edge(source, driver, {"enable": "enable", "q_b": "q_b"})
+    plan = group.compile()
+    path = tmp_path / "run.mcap"
+    capture = FrameCapture()
+    with Recorder(str(path), plan) as recorder:
+        frames = RecorderFrames(recorder, bus="arm")
+        driver.frame_listeners += [frames, capture]
+        Executor(plan, 100.0, clock="sim", observers=[frames, recorder], log=lambda line: None,
+                 print_table=False).run(cycles=20)
+    with LogFile(str(path)) as log:
+        messages = log.read_json("/can/arm")
+    logged = [(f["id"], bytes.fromhex(f["data"]), f["rx"])
+              for _, message in messages for f in message["frames"]]
+    assert logged == [(f.arbitration_id, f.data, f.rx) for f in capture.frames]
+    assert len(messages) == 21  # one per cycle, plus stop()'s DISABLE

@@ -10,7 +10,7 @@ from .board import SimulatedBoard, SimulatedBoards
 from .driver import DriverCounters, JointDriver
 from .faults import CanDriverError, FaultEvent, FaultKind
 from .faulty_bus import FaultyBus
-from .frames import CapturedFrame, Frame, FrameCapture
+from .frames import CapturedFrame, Frame, FrameCapture, RecorderFrames
 from .joint_model import JointModel
 from .protocol import BoardState, Command, JointStatus, ProtocolError
 from .spec import JointSpec, joint_layout
@@ -34,6 +34,7 @@ __all__ = [
     "JointSpec",
     "JointStatus",
     "ProtocolError",
+    "RecorderFrames",
     "SimulatedBoard",
     "SimulatedBoards",
     "joint_layout",

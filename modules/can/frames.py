@@ -93,3 +93,37 @@ class FrameCapture:
 
     def __len__(self) -> int:
         return len(self.frames)
+
+
+class RecorderFrames:
+    """Driver frame listener that writes the bus into a run's MCAP, one message per cycle.
+
+    Each batch of frames goes to `recorder.log_frames(t, frames, bus)` (the Recorder's
+    raw-frames topic `/can/<bus>`). Pass it to the Executor as an observer too, listed before
+    the Recorder: it then flushes after every cycle and once more at the end of the run, after
+    the stop hooks (which brake the boards) and before the Recorder closes its file. Without
+    the executor a new frame timestamp (the cycle time) starts a new batch; call `flush()`.
+    """
+
+    def __init__(self, recorder, bus: str):
+        self.recorder = recorder
+        self.bus = bus
+        self._time: float | None = None
+        self._batch: list[tuple[int, bytes, bool]] = []
+
+    def __call__(self, message: can.Message) -> None:
+        if message.timestamp != self._time:
+            self.flush()
+            self._time = message.timestamp
+        self._batch.append((message.arbitration_id, bytes(message.data), message.is_rx))
+
+    def flush(self) -> None:
+        if self._batch:
+            self.recorder.log_frames(self._time, self._batch, self.bus)
+            self._batch = []
+
+    def on_cycle(self, partition, t_intended: float) -> None:
+        self.flush()
+
+    def close(self) -> None:
+        self.flush()
