@@ -241,7 +241,9 @@ def test_dumbbell_is_lifted_by_both_hands_and_reports_tilt_and_stretch():
     _tick(bell)
     span = math.hypot(0.302, 0.01)
     assert bell.so[bell.SO.tilt_deg] == pytest.approx(math.degrees(math.atan2(0.01, 0.302)))
+    assert bell.so[bell.SO.grasp_width] == pytest.approx(0.3)
     assert bell.so[bell.SO.stretch] == pytest.approx(span - 0.3)
+    assert bell.so[bell.SO.mass_per_hand] == pytest.approx(0.5)
     assert bell.so[bell.SO.z] == pytest.approx(1.005)
     bell.si[3] = 0.0  # let go with one hand away from the stand: it falls
     _tick(bell)

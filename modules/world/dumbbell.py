@@ -3,7 +3,8 @@
 While both grippers hold a handle the dumbbell is carried by the two hands: its centre is the
 midpoint of the grasp points and its axis the line between them, so the two quantities the
 experiment judges come straight out of the hands' positions: tilt (axis against the horizontal)
-and stretch (hand distance minus grasp width; a real bar would feel it as internal force). With
+and stretch (hand distance now minus hand distance when the second hand closed, the grasp
+width: a rigid bar would feel any change as internal force). With
 fewer than two hands it rests where it was put down (on its stand, or dropped on the floor).
 """
 
@@ -26,7 +27,8 @@ class Dumbbell(Module):
                      "right_tcp_x", "right_tcp_y", "right_tcp_z", "right_grip")
     sensor_outputs = ("x", "y", "z", "tilt_deg", "stretch", "held_left", "held_right", "lifted",
                       "dropped", "left_handle_x", "left_handle_y", "left_handle_z",
-                      "right_handle_x", "right_handle_y", "right_handle_z", "wrist_load")
+                      "right_handle_x", "right_handle_y", "right_handle_z", "wrist_load",
+                      "mass_per_hand", "grasp_width")
 
     width = Parameter(0.30, range=(0.05, 1.0), doc="distance between the two grasp points (m)")
     capture_radius = Parameter(0.03, range=(0.001, 0.2),
@@ -44,6 +46,7 @@ class Dumbbell(Module):
         self.held = {"left": False, "right": False}
         self.grip = {"left": False, "right": False}
         self.dropped = False
+        self.grasp_width = 0.0
 
     def handle(self, side: str) -> list[float]:
         sign = 0.5 if side == "left" else -0.5
@@ -62,6 +65,8 @@ class Dumbbell(Module):
                 self.held[side] = False
             self.grip[side] = grip[side]
         lifted = self.held["left"] and self.held["right"]
+        if lifted and not lifted_before:
+            self.grasp_width = math.dist(tcp["left"], tcp["right"])
         if lifted:
             left, right = tcp["left"], tcp["right"]
             self.centre = [(a + b) / 2.0 for a, b in zip(left, right, strict=True)]
@@ -75,9 +80,10 @@ class Dumbbell(Module):
                 self.dropped = True
                 self.centre[2] = 0.03
             self.axis = [self.axis[0], self.axis[1], 0.0]
-        stretch = math.dist(tcp["left"], tcp["right"]) - self.width if lifted else 0.0
+        stretch = math.dist(tcp["left"], tcp["right"]) - self.grasp_width if lifted else 0.0
         horizontal = math.hypot(self.axis[0], self.axis[1])
         tilt = math.degrees(math.atan2(abs(self.axis[2]), horizontal))
         self.so[:] = (*self.centre, tilt, stretch, self.held["left"], self.held["right"], lifted,
                       self.dropped, *self.handle("left"), *self.handle("right"),
-                      self.mass * GRAVITY / 2.0 if lifted else 0.0)
+                      self.mass * GRAVITY / 2.0 if lifted else 0.0,
+                      self.mass / 2.0 if lifted else 0.0, self.grasp_width)

@@ -109,8 +109,8 @@ def fetch_scene() -> Scene:
 
 def dumbbell_scene() -> Scene:
     """Dual-arm lifting: the dumbbell lies on a low stand in front of the robot."""
-    stand = Box("stand", x=0.55, y=0.0, z=0.4, half_x=0.15, half_y=0.3, half_z=0.4)
-    return Scene(stand, (), place_target=(0.55, 0.0), doc="lift the dumbbell with both arms")
+    stand = Box("stand", x=0.5, y=0.0, z=0.4, half_x=0.15, half_y=0.3, half_z=0.4)
+    return Scene(stand, (), place_target=(0.5, 0.0), doc="lift the dumbbell with both arms")
 
 
 def open_scene() -> Scene:
