@@ -11,6 +11,11 @@ name: `right_arm_target_x`, `head_gaze_mode`, `platform_goal_x`, `torso_move`, .
 added to this group (or to a parent) gates `<subsystem>/task` groups: gating a task holds its
 commands while servo and CAN driver keep the boards alive (gating a whole subsystem would stop
 its heartbeat and the boards would brake).
+
+Timing of status outputs: a new target reaches a task module in the control pass; its status
+outputs (sense pass) answer it from the next cycle on. A net that sends a target and then
+waits for `status == REACHED` should first see the status leave REACHED (PLANNING, MOVING),
+or compare the target it sent with the measured hand pose, rather than trust the first cycle.
 """
 
 from __future__ import annotations

@@ -61,8 +61,14 @@ class SimulatedRun:
             self.cycles += 1
 
     def run_until(self, condition, timeout: float) -> bool:
-        """Step until condition() is true (checked after each cycle) or `timeout` s pass."""
+        """Step until condition() is true or `timeout` s pass.
+
+        Checked from the second cycle on: inputs written by `set()` reach the modules in the
+        next control pass, so status outputs answer them one cycle later (until then they
+        still describe the previous request).
+        """
         end = self.cycles + int(round(timeout / self.period))
+        self.step()
         while self.cycles < end:
             self.step()
             if condition():
