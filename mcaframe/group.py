@@ -254,10 +254,11 @@ class Group(Module):
 
         return Plan(self, strict=strict)
 
-    def _repr_svg_(self) -> str:
-        from mcaframe.render import group_svg
+    def _repr_svg_(self) -> str | None:
+        """Inline drawing in Jupyter; None (text repr) when graphviz's `dot` is missing."""
+        from mcaframe.render.svg import repr_svg
 
-        return group_svg(self.compile().structure())
+        return repr_svg(self.compile().structure())
 
 
 def _contains(group: Module, module: Module) -> bool:

@@ -8,6 +8,8 @@ imports them by name.
 from __future__ import annotations
 
 import importlib
+import os
+import sys
 from collections.abc import Callable
 from importlib.metadata import entry_points
 from typing import Any
@@ -27,6 +29,8 @@ def load_factory(target: str) -> Callable[..., Any]:
     """The factory callable behind a TARGET string."""
     if ":" in target:
         module_name, _, attribute = target.partition(":")
+        if "" not in sys.path and os.getcwd() not in sys.path:
+            sys.path.insert(0, os.getcwd())  # like `python -m`: the user's own package here
         try:
             module = importlib.import_module(module_name)
         except ImportError as error:

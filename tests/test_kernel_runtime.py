@@ -165,3 +165,21 @@ def test_cycle_timed_attributes_time_to_each_module():
     partition.cycle_timed(ns)
     assert (ns > 0).all()
     assert partition.step_paths == ["robot/src", "robot/a"]
+
+
+def test_target_resolution_errors_and_local_factories(tmp_path, monkeypatch):
+    from mcaframe.errors import TargetError
+    from mcaframe.targets import resolve_target
+
+    with pytest.raises(TargetError, match="unknown TARGET 'nope'.*example"):
+        resolve_target("nope")
+    with pytest.raises(TargetError, match="has no attribute 'missing'"):
+        resolve_target("mcaframe.groups.example:missing")
+    (tmp_path / "my_robot.py").write_text(
+        "from mcaframe import Group\n\ndef build():\n    return Group('mine')\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr("sys.path", [p for p in __import__("sys").path if p not in ("", ".")])
+    assert resolve_target("my_robot:build").name == "mine"
+    with pytest.raises(TargetError, match="expected a Group"):
+        (tmp_path / "bad_robot.py").write_text("def build():\n    return 3\n")
+        resolve_target("bad_robot:build")
