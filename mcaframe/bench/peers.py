@@ -133,6 +133,10 @@ def prepare(frameworks, workloads, sizes, say) -> list[Timed]:
                     case.run(CHECK_STEPS)
                     result = np.asarray(case.result(), dtype=float)
                 except Exception as error:  # noqa: BLE001 - a broken peer is reported, not fatal
+                    if framework == "mcaframe":
+                        raise PeerBenchError(
+                            f"mcaframe's own {workload} workload (N={n}) failed: "
+                            f"{type(error).__name__}: {error}") from error
                     say(f"{framework}: skipped {workload} N={n}, it failed: "
                         f"{type(error).__name__}: {error}")
                     continue
@@ -253,8 +257,7 @@ def _parse_list(text: str, allowed: tuple[str, ...], option: str) -> list[str]:
 def run(args) -> int:
     sizes = _parse_sizes(args.n)
     frameworks = _parse_list(args.frameworks, FRAMEWORKS + EXTRAS, "--frameworks")
-    if "mcaframe" not in frameworks:
-        frameworks.insert(0, "mcaframe")
+    frameworks = ["mcaframe"] + [f for f in frameworks if f != "mcaframe"]  # the base first
     if args.prototypes:
         frameworks += [f for f in EXTRAS if f not in frameworks]
     workloads = _parse_list(args.workloads, ("chain", "robot"), "--workloads")
