@@ -53,6 +53,8 @@ class ForwardKinematics(Module):
         self._input = ConfigurationInput(robot, inputs)
 
     def sense(self) -> None:
+        if not self.changed("si"):
+            return  # same joint angles: same poses
         state = self.kin
         self._input.load(self.si, state)
         pin.forwardKinematics(state.model, state.data, state.q)

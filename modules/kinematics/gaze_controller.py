@@ -72,6 +72,8 @@ class GazeController(Module):
         self._looking = False
         self._within_limits = True
         self._target = np.zeros(3)
+        self._converged = False
+        self._solved_context: np.ndarray | None = None
 
     def start(self) -> None:
         self._init_run_state()
@@ -110,7 +112,14 @@ class GazeController(Module):
         ci = self.ci
         self._looking = ci[3] > 0.5
         if self._looking:
+            context = cmd.q[self._context_q]
+            if (self._converged and np.array_equal(ci[:3], self._target)
+                    and np.array_equal(context, self._solved_context)):
+                self.co[:] = cmd.q[self.solver.qi]
+                return  # same target, same torso and base: the same angles
             self._target = ci[:3].copy()
             result = self.solver.solve(cmd, self._target, max_iterations=self.iterations)
             self._within_limits = result.within_limits
+            self._converged = result.error <= self.solver.tolerance
+            self._solved_context = context
         self.co[:] = cmd.q[self.solver.qi]

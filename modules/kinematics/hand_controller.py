@@ -105,6 +105,8 @@ class HandController(Module):
         self._init_run_state()
 
     def _init_run_state(self) -> None:
+        self._tip: pin.SE3 | None = None
+        self._changed_snapshots.pop("si", None)
         self._initialized = False
         self._status = HandStatus.IDLE
         self._mode = HandMode.HOLD
@@ -128,16 +130,19 @@ class HandController(Module):
     # -- sense: where the hand is, how far from the target -----------------------------------
     def sense(self) -> None:
         m = self.measured
-        self._input.load(self.si, m)
-        if not self.world_frame:
-            m.q[0:3] = 0.0
-        pin.forwardKinematics(m.model, m.data, m.q)
-        tip = pin.updateFramePlacement(m.model, m.data, self.solver.tip_id)
         so = self.so
-        write_pose(so, 4, tip)
+        if self.changed("si") or self._tip is None:
+            self._input.load(self.si, m)
+            if not self.world_frame:
+                m.q[0:3] = 0.0
+            pin.forwardKinematics(m.model, m.data, m.q)
+            self._tip = pin.SE3(pin.updateFramePlacement(m.model, m.data, self.solver.tip_id))
+            write_pose(so, 4, self._tip)
+        tip = self._tip
         pos_err = rot_err = 0.0
         if self._mode != HandMode.HOLD:
-            pos_err = float(np.linalg.norm(self._target_p - tip.translation))
+            d = self._target_p - tip.translation
+            pos_err = math.sqrt(float(d @ d))
             if self._target_R is not None:
                 rot_err = float(np.linalg.norm(pin.log3(self._target_R @ tip.rotation.T)))
         so[2] = pos_err

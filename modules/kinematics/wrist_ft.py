@@ -88,10 +88,14 @@ class WristForceTorque(Module):
 
     def reset(self) -> None:
         self._last_tcp = None
+        self._changed_snapshots.pop("si", None)
 
     def sense(self) -> None:
-        st = self.kin
         si = self.si
+        if not self.changed("si") and not self.contacts and self.noise_force == 0.0 \
+                and self.noise_torque == 0.0:
+            return  # same joints, same external wrench: the same reading
+        st = self.kin
         self._input.load(si, st)
         pin.forwardKinematics(st.model, st.data, st.q)
         sensor = pin.updateFramePlacement(st.model, st.data, self.sensor_id)

@@ -72,12 +72,14 @@ class JointTrajectory(Module):
     def sense(self) -> None:
         so = self.so
         progress = 0.0
-        if self._segment is not None:
+        if self._segment is not None and self._status == TrajectoryStatus.MOVING:
             t = self.time.now - self._t0
             progress = min(1.0, t / self._segment.duration)
-            if progress >= 1.0 and self._status == TrajectoryStatus.MOVING and float(
+            if progress >= 1.0 and float(
                     np.abs(self.si - self._goal).max()) <= self.reach_tolerance:
                 self._status = TrajectoryStatus.REACHED
+        elif self._status == TrajectoryStatus.REACHED:
+            progress = 1.0
         so[0] = float(self._status)
         so[1] = progress
 

@@ -36,6 +36,7 @@ class LaserSensor(Module):
         self._n = n
         self._cone_mask = np.abs(scanner.beam_angles) <= self.cone
         self._scanned = False
+        self._scanned_at = None
 
     def parameters_changed(self, name: str) -> None:
         if name == "cone" and hasattr(self, "scanner"):
@@ -43,12 +44,17 @@ class LaserSensor(Module):
 
     def reset(self) -> None:
         self._scanned = False
+        self._scanned_at = None
 
     def sense(self) -> None:
         if self._scanned and (self.time.cycle - self.phase) % self.scan_every:
             return
-        self._scanned = True
         si = self.si
+        key = (float(si[0]), float(si[1]), float(si[2]), self.scanner.world.version)
+        if self._scanned and self.scanner.noise == 0.0 and key == self._scanned_at:
+            return  # same pose, same world: the same scan
+        self._scanned = True
+        self._scanned_at = key
         ranges = self.scanner.scan(si[0], si[1], si[2])
         so = self.so
         n = self._n

@@ -30,14 +30,25 @@ class ObstacleMap:
         self.circles: list[tuple[float, float, float]] = []
         self.polygons: list[np.ndarray] = []
         self._compiled = False
+        self.version = 0  # bumped on every change: users cache results per version
 
     # building ----------------------------------------------------------------------------
     def add_circle(self, x: float, y: float, radius: float) -> ObstacleMap:
         if radius <= 0:
             raise MapError(f"circle obstacle at ({x}, {y}) has radius {radius} <= 0")
         self.circles.append((float(x), float(y), float(radius)))
-        self._compiled = False
+        self._changed()
         return self
+
+    def move_circle(self, index: int, x: float, y: float, radius: float | None = None) -> None:
+        """Move circle obstacle `index` (e.g. a person the world simulation walks around)."""
+        old = self.circles[index]
+        self.circles[index] = (float(x), float(y), float(old[2] if radius is None else radius))
+        self._changed()
+
+    def _changed(self) -> None:
+        self._compiled = False
+        self.version += 1
 
     def add_polygon(self, vertices: Sequence[Sequence[float]]) -> ObstacleMap:
         """A convex polygon, vertices in either winding order."""
@@ -50,7 +61,7 @@ class ObstacleMap:
         if area < 0:
             v = v[::-1].copy()
         self.polygons.append(v)
-        self._compiled = False
+        self._changed()
         return self
 
     def add_box(self, cx: float, cy: float, length: float, width: float, yaw: float = 0.0):
