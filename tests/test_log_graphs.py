@@ -101,6 +101,23 @@ def build(gain: float = 2.0, containers: bool = False) -> Group:
     return robot
 
 
+class Switch(Module):
+    """Turns the arm's control pass on and off every 37 cycles (a coordination stand-in)."""
+
+    controller_outputs = ("arm_active",)
+
+    def control(self) -> None:
+        self.co[0] = 1.0 if (self.time.cycle // 37) % 2 == 0 else 0.0
+
+
+def build_gated() -> Group:
+    """`build()` plus a gate: the arm's control pass runs only while switch.co.arm_active."""
+    robot = build()
+    switch = robot.add(Switch("switch"))
+    robot.gate(robot.find("robot/arm"), switch, "arm_active")
+    return robot
+
+
 def build_changed() -> Group:
     """The same graph with a different gain: what `replay --check` must catch."""
     return build(gain=2.5)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_log_graphs import Gain, build, build_changed, run
+from test_log_graphs import Gain, build, build_changed, build_gated, run
 
 import mcaframe.log as mlog
 from mcaframe import Group
@@ -54,6 +54,19 @@ def test_check_fails_on_a_changed_gain(recording):
     # si comes from the recorded wave: unchanged; so = gain * si differs
     assert result.errors["robot/arm/gain.si"] == 0.0
     assert result.errors["robot/arm/gain.so"] > 0.1
+
+
+def test_check_of_a_gated_group_switches_at_the_recorded_cycles(tmp_path):
+    path = tmp_path / "gated.mcap"
+    plan = build_gated().compile()
+    with mlog.Recorder(str(path), plan) as recorder:
+        run(plan, recorder, 300)
+    with mlog.open(str(path)) as log:
+        arm = log.read("/robot/arm")
+        held = np.diff(arm["wave.co.applied"])[20:60]
+        assert (held == 0).any() and (held != 0).any()  # the gate really froze the outputs
+        result = check(log, rebuild_from_structure(log.structure), "robot/arm")
+    assert result.passed, result.errors
 
 
 def test_check_of_a_group_compares_every_inner_vector(recording):

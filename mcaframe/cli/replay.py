@@ -38,10 +38,11 @@ def _apply_sets(group, sets) -> None:
 def run_replay(args) -> int:
     from mcaframe.log import open_log
     from mcaframe.log.rebuild import build_graph
-    from mcaframe.log.replay import Replayer, check
+    from mcaframe.log.replay import Replayer, check, live_leaves
 
     with open_log(args.file) as log:
-        group = build_graph(log.structure, args.target)
+        live = live_leaves(log, check_path=args.check, topics=args.topics)
+        group = build_graph(log.structure, args.target, live)
         _apply_sets(group, _parse_sets(args.set))
         if args.check:
             result = check(log, group, args.check, tolerance=args.tolerance, start=args.start,

@@ -75,8 +75,23 @@ def _construct_leaf(info: dict):
                       "builds the graph")
 
 
-def rebuild_from_structure(structure: dict):
-    """A fresh Group equal to the recorded one (same paths, elements, edges, parameters)."""
+def _stand_in(info: dict):
+    """A module that only carries the recorded element names: replay writes its vectors from
+    the log and never calls it, so its real class (and constructor arguments) is not needed."""
+    from mcaframe.log.played import PlayedModule
+
+    keywords = {"si": "sensor_inputs", "so": "sensor_outputs", "ci": "controller_inputs",
+                "co": "controller_outputs"}
+    module = PlayedModule(info["name"], **{keywords[v]: info["vectors"][v] for v in VECTORS})
+    module.recorded_class = info["class"]
+    return module
+
+
+def rebuild_from_structure(structure: dict, live: set[str] | None = None):
+    """A fresh Group equal to the recorded one (same paths, elements, edges, parameters).
+
+    With `live` given, only those leaves are built from their classes; every other leaf is a
+    stand-in with the recorded element names (replay plays it from the log)."""
     from mcaframe.group import Group
 
     modules: dict[str, Any] = {}
@@ -84,10 +99,10 @@ def rebuild_from_structure(structure: dict):
     root = None
     for info in structure["modules"]:
         if info["kind"] == "group":
+            # a group's behaviour is its structure: a plain Group rebuilds any group class
             node = Group(info["name"], doc=info.get("doc", ""))
-            if info["class"] != "mcaframe.group.Group":
-                raise ReplayError(f"cannot rebuild '{info['path']}': group class "
-                                  f"'{info['class']}' is not the plain Group; give a TARGET")
+        elif live is not None and info["path"] not in live:
+            node = _stand_in(info)
         else:
             node = _construct_leaf(info)
         parent = info.get("parent")
@@ -141,8 +156,9 @@ def rebuild_from_structure(structure: dict):
     return root
 
 
-def build_graph(structure: dict, target: str | None = None):
-    """The Group to replay into: TARGET if given, else rebuilt from the structure."""
+def build_graph(structure: dict, target: str | None = None, live: set[str] | None = None):
+    """The Group to replay into: TARGET if given, else rebuilt from the structure (only the
+    `live` leaves from their classes, if given)."""
     if target:
         from mcaframe.targets import resolve_target
 
@@ -151,4 +167,4 @@ def build_graph(structure: dict, target: str | None = None):
             raise ReplayError(f"TARGET '{target}' builds root '{group.path}', the log's root is "
                               f"'{structure.get('root')}'")
         return group
-    return rebuild_from_structure(structure)
+    return rebuild_from_structure(structure, live)

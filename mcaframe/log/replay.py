@@ -12,8 +12,9 @@ plays everything outside the module/group at `path`, runs that subtree live in s
 and compares every one of its vectors with the recording: a re-simulation of a changed
 controller against an old run.
 
-Known limit: a gate whose source is played sees the source's recorded controller output of the
-same cycle, where the original run saw the previous cycle's value.
+Played values are written by a step the replayer puts first into each partition's cycle (after
+the kernel's gate evaluation), so gates driven by played modules switch at the same cycle as in
+the original run.
 """
 
 from __future__ import annotations
@@ -127,7 +128,16 @@ class Replayer:
         if compare_under is not None:
             self._errors = {key: 0.0 for key in self._compare_keys}
         self.plan.reset()
-        for partition in self.plan.partitions.values():
+        # Played values are written by a step at the very start of the cycle, after the cycle
+        # boundary's gate evaluation (kernel order: gates, then hand-over fetchers): a gate then
+        # sees its played source's previous-cycle output, as in the original run.
+        self._feeds: dict[str, _Feed] = {}
+        for name, partition in self.plan.partitions.items():
+            feed = _Feed(self)
+            fetchers = getattr(partition, "fetchers", None)
+            if isinstance(fetchers, list):
+                fetchers.insert(0, feed)
+                self._feeds[name] = feed
             partition.rebuild()
         self.plan.start()
 
@@ -258,7 +268,11 @@ class Replayer:
                         if delay > 0:
                             time.sleep(delay)
                     partition = partitions.get(name, default)
-                    self._apply(rows)
+                    feed = self._feeds.get(partition.name)
+                    if feed is not None:
+                        feed.rows = rows
+                    else:
+                        self._apply(rows)
                     clock = partition.time
                     clock.dt = t - previous[name] if name in previous else period
                     clock.now = t
@@ -314,6 +328,18 @@ class Replayer:
                     errors[keys[k]] = float(worst[k])
 
 
+class _Feed:
+    """First step of a replayed partition cycle: writes the played modules' recorded rows."""
+
+    def __init__(self, replayer: Replayer):
+        self.replayer = replayer
+        self.rows: list = []
+
+    def __call__(self) -> None:
+        self.replayer._apply(self.rows)
+        self.rows = []
+
+
 def _first_ns(block: dict[str, TopicData]) -> int:
     return int(min(int(d.log_time_ns[0]) for d in block.values()))
 
@@ -359,6 +385,30 @@ class _BlockCursor:
         return self.index < len(self.times)
 
 
+def live_leaves(log: LogFile, *, check_path: str | None = None,
+                topics: list[str] | None = None) -> set[str]:
+    """Leaves that will run (not be played): the checked subtree, or those no played topic
+    covers. Replay builds only these from their classes when rebuilding from the log."""
+    structure = log.structure
+    leaves = {m["path"] for m in structure["modules"] if m["kind"] != "group"}
+    if check_path is not None:
+        prefix = _full_path(structure, check_path)
+        return {p for p in leaves if p == prefix or p.startswith(prefix + "/")}
+    granularity = log.recording.get("granularity", "module")
+    layouts = {lay.topic: lay for lay in topic_layouts(structure, granularity)}
+    selected = topics if topics is not None else [t for t in layouts if t in log.topics]
+    covered = {n for t in selected if t in layouts for n in layouts[t].nodes}
+    return leaves - covered
+
+
+def _full_path(structure: dict, module_path: str) -> str:
+    prefix = module_path.strip("/")
+    root = structure.get("root")
+    if prefix != root and not prefix.startswith(f"{root}/"):
+        prefix = f"{root}/{prefix}"
+    return prefix
+
+
 def replay(log: LogFile, group, **options) -> ReplayResult:
     """Plain playback (see Replayer.run for options; `topics` selects what is played)."""
     topics = options.pop("topics", None)
@@ -370,10 +420,8 @@ def check(log: LogFile, group, module_path: str, *, tolerance: float = 1e-9,
           start: float | None = None, duration: float | None = None,
           progress: bool | None = False) -> ReplayResult:
     """Re-simulate the module/group at `module_path` against its recorded boundary inputs."""
-    prefix = module_path.strip("/")
+    prefix = _full_path(log.structure, module_path)
     root = log.structure.get("root")
-    if prefix != root and not prefix.startswith(f"{root}/"):
-        prefix = f"{root}/{prefix}"
     leaves = [m["path"] for m in log.structure["modules"] if m["kind"] != "group"]
     live = {p for p in leaves if p == prefix or p.startswith(prefix + "/")}
     if not live:
