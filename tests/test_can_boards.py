@@ -220,3 +220,8 @@ def test_thread_mode_answers_without_advance():
     finally:
         rig.close()
     assert not rig.boards.running
+
+
+def test_a_tick_too_long_for_the_joint_loops_is_refused():
+    with pytest.raises(protocol.ProtocolError, match="too long for joint 'a'"):
+        SimulatedBoards(joint_layout(["a"]), channel="test-boards-refused", period=0.005)

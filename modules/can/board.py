@@ -207,6 +207,13 @@ class SimulatedBoards:
             raise p.ProtocolError("SimulatedBoards needs a channel (or a bus)")
         if not period > 0:
             raise p.ProtocolError(f"board period must be > 0, got {period}")
+        for joint in joints:  # explicit integration of the velocity loop: keep it monotone
+            bandwidth = joint.velocity_gain + joint.viscous / joint.inertia
+            if period * bandwidth >= 1.0:
+                raise p.ProtocolError(
+                    f"board period {period * 1e3:g} ms is too long for joint '{joint.name}': "
+                    f"its velocity loop ({bandwidth:.0f} 1/s) needs a period below "
+                    f"{1e3 / bandwidth:.2f} ms; shorten the period or lower velocity_gain")
         self.joints = list(joints)
         self.period = period
         self.now = 0.0
