@@ -22,6 +22,7 @@ from mcaframe.groups.armar.sim import SimulatedRun
 from mcaframe.modules.platform.obstacle_map import ObstacleMap
 
 PERIOD = 0.01
+REFERENCE_COPYTO_NS = 200.0  # np.copyto of 7 floats on these machines when quiet (design.md)
 
 RIGHT_TARGETS = ((0.45, -0.30, 1.00), (0.35, -0.45, 0.80), (0.50, -0.10, 1.15))
 
@@ -58,7 +59,20 @@ def _script(run: SimulatedRun, k: int) -> None:
     run.set(inputs)
 
 
+def reference_ns(calls: int = 20000, rounds: int = 5) -> float:
+    """CPU ns of one np.copyto of 7 floats, median of rounds: the machine's speed right now."""
+    a, b = np.zeros(7), np.ones(7)
+    samples = []
+    for _ in range(rounds):
+        start = time.thread_time_ns()
+        for _ in range(calls):
+            np.copyto(a, b)
+        samples.append((time.thread_time_ns() - start) / calls)
+    return float(np.median(samples))
+
+
 def measure(cycles: int = 2000, warmup: int = 100) -> dict:
+    reference_before = reference_ns()
     world = busy_map()
     robot = build_robot(known_map=world, start=(-2.0, 0.0, 0.0))
     run = SimulatedRun(robot, PERIOD)
@@ -93,6 +107,7 @@ def measure(cycles: int = 2000, warmup: int = 100) -> dict:
         }
     finally:
         run.stop()
+    reference = 0.5 * (reference_before + reference_ns())
     total = float(per_module.sum())
     groups = {name: 0.0 for name in SUBSYSTEMS}
     for ns, name in zip(per_module, subsystem_of, strict=True):
@@ -108,6 +123,11 @@ def measure(cycles: int = 2000, warmup: int = 100) -> dict:
         "cpu_p50_us": round(float(np.percentile(cpu_us, 50)), 1),
         "cpu_p99_us": round(float(np.percentile(cpu_us, 99)), 1),
         "groups": shares,
+        # the shared machine's speed during the run, and the CPU p99 scaled to the speed the
+        # design notes measured on a quiet machine (np.copyto of 7 floats = 200 ns)
+        "reference_copyto_ns": round(reference, 1),
+        "cpu_p99_us_at_reference_speed": round(
+            float(np.percentile(cpu_us, 99)) * REFERENCE_COPYTO_NS / reference, 1),
         "cycles": cycles,
         "period_s": PERIOD,
         "budget_p99_us": 2000.0,
@@ -125,6 +145,9 @@ def run(args) -> int:
     print(f"  µs per robot cycle: p50 {result['p50_us']:.0f}  p99 {result['p99_us']:.0f}  "
           f"max {result['max_us']:.0f}  (target p99 <= 2000, period 10000)")
     print(f"  CPU µs per cycle:   p50 {result['cpu_p50_us']:.0f}  p99 {result['cpu_p99_us']:.0f}")
+    print(f"  machine speed: np.copyto(7 floats) {result['reference_copyto_ns']:.0f} ns "
+          f"(quiet: {REFERENCE_COPYTO_NS:.0f} ns); CPU p99 at that speed "
+          f"{result['cpu_p99_us_at_reference_speed']:.0f} µs")
     for name, share in result["groups"].items():
         print(f"  {name:<10} {100 * share:5.1f} % of the cycle")
     return 0
