@@ -306,3 +306,33 @@ def test_camera_takes_a_roll_pitch_yaw_pose_as_forward_kinematics_gives_it():
     assert camera.so[5] == pytest.approx(0.0, abs=1e-9)
     with pytest.raises(WorldError, match="pose"):
         StereoCamera("camera", ["head"], pose="quaternion")
+
+
+def test_camera_does_not_see_through_occluders():
+    wall = Box("divider", x=1.0, y=0.0, z=1.0, half_x=0.05, half_y=0.5, half_z=1.0)
+    pillar = Circle("pillar", x=1.0, y=1.0, radius=0.2, height=1.2)
+    camera = StereoCamera("camera", ["a", "b", "c"], occluders=(wall, pillar), dropout=0.0,
+                          fov_h_deg=120.0, fov_v_deg=120.0)
+    camera.si[0:9] = (0, 0, 1.5, 1, 0, 0, 0, 0, 1)
+    camera.si[9:18] = (2.0, 0.2, 1.5,    # behind the divider
+                       2.0, 2.0, 1.6,    # behind the pillar, but the line passes above it
+                       2.0, 0.8, 2.4)    # over the divider's top (2 m)? line at x=1: 1.95
+    _tick(camera)
+    assert camera.so[0] == 0.0
+    assert camera.so[6] == 1.0
+    assert camera.so[12] == 0.0  # at x = 1 the line is at 1.95 m: still inside the divider
+    camera.si[15:18] = (2.0, 0.8, 2.8)  # line at x = 1 now at 2.15 m: above the divider
+    _tick(camera)
+    assert camera.so[12] == 1.0
+    low = StereoCamera("camera", ["a"], occluders=(pillar,), dropout=0.0, fov_h_deg=120.0)
+    low.si[0:9] = (0, 0, 1.0, 1, 1, 0, 0, 0, 1)
+    low.si[9:12] = (2.0, 2.0, 1.0)  # straight through the 1.2 m pillar
+    _tick(low)
+    assert low.so[0] == 0.0
+
+
+def test_microphones_take_the_heading_as_a_yaw_angle():
+    mics = StereoMicrophones("mics", pose="yaw", sigma_deg=0.0, dropout=0.0)
+    mics.si[:] = (0.0, 0.0, math.pi / 2, -1.0, 1.0, 1.0)  # facing +y; voice at 45 deg left
+    _tick(mics)
+    assert mics.so[1] == pytest.approx(math.pi / 4)

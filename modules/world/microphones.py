@@ -16,11 +16,12 @@ import numpy as np
 
 from mcaframe import Module, Parameter
 
+from .errors import WorldError
+
 
 class StereoMicrophones(Module):
     """Direction of arrival of the person's voice, relative to the head's heading."""
 
-    sensor_inputs = ("head_x", "head_y", "fwd_x", "fwd_y", "speaker_x", "speaker_y", "speaking")
     sensor_outputs = ("valid", "azimuth", "distance")
 
     sigma_deg = Parameter(4.0, range=(0.0, 45.0), doc="azimuth noise straight ahead (deg)")
@@ -29,8 +30,15 @@ class StereoMicrophones(Module):
     dropout = Parameter(0.1, range=(0.0, 1.0), doc="probability a speech frame yields nothing")
     seed = Parameter(2, range=(0, 2**31 - 1), doc="noise generator seed (reset reseeds)")
 
-    def __init__(self, name: str, **parameters):
-        super().__init__(name, **parameters)
+    def __init__(self, name: str, *, pose: str = "axes", **parameters):
+        """pose "axes": inputs head_x, head_y, fwd_x, fwd_y (heading as a vector); "yaw":
+        head_x, head_y, head_yaw (rad, what forward kinematics gives)."""
+        if pose not in ("axes", "yaw"):
+            raise WorldError(f"microphones '{name}': pose must be 'axes' or 'yaw', got {pose!r}")
+        self.pose = pose
+        heading = ("fwd_x", "fwd_y") if pose == "axes" else ("head_yaw",)
+        super().__init__(name, sensor_inputs=("head_x", "head_y", *heading, "speaker_x",
+                                              "speaker_y", "speaking"), **parameters)
         self.reset()
 
     def reset(self) -> None:
@@ -41,14 +49,18 @@ class StereoMicrophones(Module):
             self.reset()
 
     def sense(self) -> None:
-        hx, hy, fx, fy, sx, sy, speaking = self.si
+        if self.pose == "axes":
+            hx, hy, fx, fy, sx, sy, speaking = self.si
+            heading = math.atan2(fy, fx)
+        else:
+            hx, hy, heading, sx, sy, speaking = self.si
         noise = self.rng.standard_normal()
         dropped = self.rng.random() < self.dropout
         distance = math.hypot(sx - hx, sy - hy)
         if speaking <= 0.5 or dropped or distance > self.max_range or distance < 1e-6:
             self.so[0] = 0.0
             return
-        azimuth = _wrap(math.atan2(sy - hy, sx - hx) - math.atan2(fy, fx))
+        azimuth = _wrap(math.atan2(sy - hy, sx - hx) - heading)
         sigma = min(math.radians(self.max_sigma_deg),
                     math.radians(self.sigma_deg) / max(abs(math.cos(azimuth)), 1e-3))
         self.so[:] = (1.0, _wrap(azimuth + sigma * noise), distance)

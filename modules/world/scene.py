@@ -114,7 +114,9 @@ def dumbbell_scene() -> Scene:
 
 
 def open_scene() -> Scene:
-    """Person tracking: an empty room with a side table, nothing to drive around."""
-    table = Box("side_table", x=-1.5, y=2.5, z=0.375, half_x=0.3, half_y=0.3, half_z=0.375)
-    return Scene(table, (), bounds=(-5.0, -5.0, 5.0, 5.0), place_target=(-1.5, 2.5),
+    """Person tracking: a room with a side table and a tall room divider to the robot's left,
+    behind which a person can walk out of the cameras' sight."""
+    table = Box("side_table", x=2.5, y=-2.0, z=0.375, half_x=0.3, half_y=0.3, half_z=0.375)
+    divider = Box("divider", x=0.25, y=2.3, z=1.1, half_x=1.75, half_y=0.1, half_z=1.1)
+    return Scene(table, (divider,), bounds=(-5.0, -5.0, 5.0, 5.0), place_target=(2.5, -2.0),
                  doc="follow the person with head, arms and platform")

@@ -1,7 +1,8 @@
 """Simulated stereo-camera detections: what the head's cameras would report about 3D points.
 
-A point is seen when it lies inside the field of view and the depth range, and the detector
-does not drop it this frame (dropout probability). A seen point is reported with stereo
+A point is seen when it lies inside the field of view and the depth range, no occluder (a tall
+box or pillar of the scene) blocks the line of sight, and the detector does not drop it this
+frame (dropout probability). A seen point is reported with stereo
 triangulation noise: lateral error grows linearly with depth, depth error with its square
 (sigma_z = z^2 * sigma_px / (f * baseline)), which is why a person far away jitters more in
 depth than sideways. Noise comes from the module's own seeded generator: reproducible runs.
@@ -24,6 +25,7 @@ import numpy as np
 from mcaframe import Module, Parameter
 
 from .errors import WorldError
+from .scene import Box, Circle
 
 POSE = ("cam_x", "cam_y", "cam_z", "fwd_x", "fwd_y", "fwd_z", "up_x", "up_y", "up_z")
 POSE_RPY = ("cam_x", "cam_y", "cam_z", "cam_roll", "cam_pitch", "cam_yaw")
@@ -43,11 +45,13 @@ class StereoCamera(Module):
     dropout = Parameter(0.02, range=(0.0, 1.0), doc="probability a visible point is missed")
     seed = Parameter(1, range=(0, 2**31 - 1), doc="noise generator seed (reset reseeds)")
 
-    def __init__(self, name: str, points: Sequence[str], *, pose: str = "axes", **parameters):
+    def __init__(self, name: str, points: Sequence[str], *, pose: str = "axes",
+                 occluders: Sequence[Box | Circle] = (), **parameters):
         if pose not in ("axes", "rpy"):
             raise WorldError(f"camera '{name}': pose must be 'axes' or 'rpy', got {pose!r}")
         self.points = tuple(points)
         self.pose = pose
+        self.occluders = tuple(occluders)
         self._first = len(POSE) if pose == "axes" else len(POSE_RPY)
         inputs = (POSE if pose == "axes" else POSE_RPY) + tuple(
             f"{p}_{a}" for p in self.points for a in "xyz")
@@ -86,6 +90,9 @@ class StereoCamera(Module):
             elevation = math.atan2(vertical, math.hypot(depth, lateral))
             visible = (self.min_range <= depth <= self.max_range and abs(azimuth) <= half_h
                        and abs(elevation) <= half_v)
+            if visible and self.occluders:
+                target = position + rel
+                visible = not any(blocks(shape, position, target) for shape in self.occluders)
             draws = self.rng.standard_normal(3)
             dropped = self.rng.random() < self.dropout
             if not visible or dropped:
@@ -97,6 +104,34 @@ class StereoCamera(Module):
             measured = position + d * forward + lat * left + ver * up
             so[base:base + 6] = (1.0, measured[0], measured[1], measured[2],
                                  math.atan2(lat, d), math.atan2(ver, math.hypot(d, lat)))
+
+
+def blocks(shape: Box | Circle, start: np.ndarray, end: np.ndarray) -> bool:
+    """True if the segment start -> end passes through the shape (a box, or a pillar standing
+    on the floor up to its height)."""
+    d = end - start
+    if isinstance(shape, Circle):
+        dx, dy = float(d[0]), float(d[1])
+        length2 = dx * dx + dy * dy
+        t = 0.0 if length2 < 1e-12 else ((shape.x - start[0]) * dx + (shape.y - start[1]) * dy) \
+            / length2
+        t = min(max(t, 0.0), 1.0)
+        px, py, pz = start + t * d
+        return math.hypot(px - shape.x, py - shape.y) < shape.radius and 0.0 <= pz <= shape.height
+    low = (shape.x - shape.half_x, shape.y - shape.half_y, shape.z - shape.half_z)
+    high = (shape.x + shape.half_x, shape.y + shape.half_y, shape.z + shape.half_z)
+    t0, t1 = 0.0, 1.0
+    for axis in range(3):
+        if abs(d[axis]) < 1e-12:
+            if not low[axis] <= start[axis] <= high[axis]:
+                return False
+            continue
+        a = (low[axis] - start[axis]) / d[axis]
+        b = (high[axis] - start[axis]) / d[axis]
+        t0, t1 = max(t0, min(a, b)), min(t1, max(a, b))
+        if t0 > t1:
+            return False
+    return True
 
 
 def _rpy_axes(roll: float, pitch: float, yaw: float) -> tuple[np.ndarray, np.ndarray]:
