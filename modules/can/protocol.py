@@ -16,11 +16,15 @@ Frame identifiers (11-bit, CANopen-like: function code + node, lower id wins arb
 Boards are nodes 1..16 with up to 8 joints each (slots 0..7). STATE and SETPOINT carry all
 joints of a board in one CAN FD frame of `frame_length(joints)` bytes (8 per joint, rounded up
 to a valid FD length); the DBC describes the full 8-slot, 64-byte layout. Why FD and per board:
-a 23-joint cycle as classic per-joint frames is 47 frames (~6 Mbit/s at 1 kHz: more than a
+a 23-joint cycle as classic per-joint frames is 47 frames (~6 Mbit/s at 1 kHz, six times what a
 1 Mbit/s bus carries) and, on python-can's virtual bus, ~0.5 ms of frame handling alone; per
-board it is 17 frames. SETPOINT slot: int32 position (1 urad), int16 velocity feed-forward
-(1 mrad/s), uint8 seq, uint8 flags (bit 0 enable). STATE slot: int24 position (1 urad), int16
-velocity (1 mrad/s), int16 current (1 mA), status:4 | seq:4 (seq mod 16 of the answered SETPOINT).
+board it is 17 frames. Bus time at 1 Mbit/s arbitration, 5 Mbit/s data: ~80 us per 3-joint FD
+frame, so one subsystem bus (an arm: 3 boards, 6 frames, ~0.5 ms) runs at 1 kHz, while all 23
+joints on one bus would top out near 700 Hz.
+
+SETPOINT slot: int32 position (1 urad), int16 velocity feed-forward (1 mrad/s), uint8 seq,
+uint8 flags (bit 0 enable). STATE slot: int24 position (1 urad), int16 velocity (1 mrad/s),
+int16 current (1 mA), status:4 | seq:4 (seq mod 16 of the answered SETPOINT).
 """
 
 from __future__ import annotations
@@ -59,7 +63,7 @@ ENABLE_FLAG = 0x01
 
 
 class ProtocolError(MCAFrameError):
-    """A frame or a protocol value is invalid (wrong length, unknown code, bad address)."""
+    """A frame or a protocol value is invalid (wrong length, unknown code, bad node or slot)."""
 
 
 class JointStatus(IntEnum):
@@ -262,7 +266,7 @@ def decode_command(data: bytes | bytearray) -> tuple[int, int]:
     return _COMMAND.unpack(data)
 
 
-# ---- BOARD_STATUS: state, error code, faulty joint address, counter, uptime ms -----------------
+# ---- BOARD_STATUS: state, error code, faulty slot + 1, counter, uptime ms -----------------------
 _BOARD_STATUS = struct.Struct("<BBBBI")
 
 

@@ -1,7 +1,7 @@
 """What the PC and the simulated boards both need to know about one joint.
 
 One immutable description serves both sides (pinocchio's Model/Data split): the driver uses the
-address, board and limits to route frames and judge replies as plausible; the simulated board
+board, slot and limits to route frames and judge replies as plausible; the simulated board
 uses the same limits and the dynamic parameters to integrate the joint.
 """
 
