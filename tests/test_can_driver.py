@@ -287,7 +287,7 @@ def test_auto_boards_follow_the_driver_configuration():
     driver.start()
     try:
         assert driver.boards.period == 0.0025
-        assert sorted(driver.boards.boards) == [1, 2]
+        assert sorted(driver.boards.boards) == list(driver.nodes) == [1, 2]
         assert driver.boards.board(1).heartbeat_timeout == pytest.approx(0.1)  # 5 periods
     finally:
         driver.stop()

@@ -125,6 +125,7 @@ def measure(joints: int = 23, cycles: int = 2000, board_timing: str = "thread",
                            f"{[str(e) for e in driver.errors()][:3]}")
     result = {
         "joints": joints,
+        "boards": len(driver.nodes),
         "p50_us": round(statistics.median(wall_us), 1),
         "p99_us": round(_percentile(wall_us, 0.99), 1),
         "cpu_us_per_joint": round(statistics.median(cpu_us) / joints, 2),

@@ -195,6 +195,12 @@ class JointDriver(Module):
         }
         self._init_state()
 
+    @property
+    def nodes(self) -> tuple[int, ...]:
+        """The board nodes this driver talks to, in frame order."""
+        return tuple(arbitration_id - p.SETPOINT_BASE
+                     for arbitration_id, _, _ in self._setpoint_frames)
+
     # ---- run-state ------------------------------------------------------------------------------
     def _init_state(self) -> None:
         n = self._n
