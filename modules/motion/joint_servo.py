@@ -112,10 +112,14 @@ class JointServo(Module):
             target = lo if target < lo else hi if target > hi else target
             sp = self._setpoint[k]
             error = target - sp
-            # fastest speed from which the joint can still stop at the target, then the
-            # acceleration limit on changing speed
+            # fastest speed from which the joint still stops at the target decelerating by
+            # a*dt per cycle (the discrete form of v = sqrt(2 a e): after k cycles at most
+            # a dt^2 k (k + 1) / 2 is covered), then the acceleration limit on changing speed
             a = self._a_max[k]
-            speed = min(self._v_max[k], sqrt(2.0 * a * abs(error)), abs(error) / dt)
+            e = abs(error)
+            step = a * dt
+            speed = min(self._v_max[k], 0.5 * step * (sqrt(1.0 + 8.0 * e / (step * dt)) - 1.0),
+                        e / dt)
             wanted = speed if error >= 0.0 else -speed
             v = self._velocity[k]
             dv = a * dt
