@@ -90,7 +90,8 @@ class JointDriver(Module):
     CAN_CHANNEL). Pass `bus` to use an open bus instead (a FaultyBus around one, in tests).
 
     Simulated boards: `boards="auto"` (default) creates a SimulatedBoards set for `joints` when
-    the interface is virtual; pass a SimulatedBoards to share one, or None for none.
+    the interface is virtual; pass a SimulatedBoards you made (to reach its joints and faults;
+    one driver per set, since the driver steps it), or None for none.
     `board_timing="step"` advances them by `time.dt` inside sense() (simulated clock:
     deterministic), integrating in ticks of `board_period` (1 ms: the boards' 1 kHz firmware
     loop; larger ticks cost less simulation time); `"thread"` runs their own loop at
@@ -141,6 +142,9 @@ class JointDriver(Module):
         if board_timing not in ("step", "thread"):
             raise CanDriverError(f"JointDriver '{name}': board_timing must be 'step' or "
                                  f"'thread', got {board_timing!r}")
+        if isinstance(boards, str) and boards != "auto":
+            raise CanDriverError(f"JointDriver '{name}': boards must be 'auto', None or a "
+                                 f"SimulatedBoards, got {boards!r}")
         if frame_timestamps not in ("cycle", "bus"):
             raise CanDriverError(f"JointDriver '{name}': frame_timestamps must be 'cycle' or "
                                  f"'bus', got {frame_timestamps!r}")
