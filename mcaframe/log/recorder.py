@@ -22,6 +22,7 @@ import json
 import threading
 import time
 import weakref
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -37,24 +38,36 @@ _JSON_SCHEMA = json.dumps({"type": "object"}).encode()
 _RING_BYTES = 8 << 20  # staging memory per partition; a full ring forces an in-loop flush
 
 
-def _copy_plan(buffer: np.ndarray, index: np.ndarray):
-    """Fastest copy of buffer[index] into a row: slice copies for few runs, else np.take."""
+def _row_copiers(buffer: np.ndarray, index: np.ndarray, values: np.ndarray) -> list:
+    """Per ring row, one call that copies buffer[index] into it (no view built per cycle):
+    a slice copy for a contiguous index (the plan lays subtrees out contiguously), a few slice
+    copies for a few runs, one np.take otherwise."""
     runs: list[list[int]] = []  # [row_start, buffer_start, length]
     for position, element in enumerate(index.tolist()):
         if runs and runs[-1][1] + runs[-1][2] == element:
             runs[-1][2] += 1
         else:
             runs.append([position, element, 1])
-    if len(runs) <= 3:
-        sources = [buffer[b:b + n] for _, b, n in runs]
-        spans = [(a, a + n) for a, _, n in runs]
+    copiers = []
+    for row in values:
+        if len(runs) == 1:
+            a, b, n = runs[0]
+            copiers.append(partial(np.copyto, row[a:a + n], buffer[b:b + n]))
+        elif len(runs) <= 3:
+            pairs = [(row[a:a + n], buffer[b:b + n]) for a, b, n in runs]
+            copiers.append(partial(_copy_pairs, pairs))
+        else:
+            copiers.append(partial(np.take, buffer, index, None, row))
+    return copiers
 
-        def copy(row: np.ndarray) -> None:
-            for (a, b), source in zip(spans, sources, strict=True):
-                row[a:b] = source
 
-        return copy
-    return lambda row: np.take(buffer, index, out=row)
+def _copy_pairs(pairs) -> None:
+    for dst, src in pairs:
+        np.copyto(dst, src)
+
+
+def _nothing() -> None:
+    """Copier of a partition that records no elements."""
 
 
 class _Tap:
@@ -74,10 +87,11 @@ class _Tap:
         self.block = BlockLayout.build(channel_ids, columns)
         self.capacity = int(max(64, min(65536, _RING_BYTES // max(1, self.block.row_bytes))))
         self.values = np.zeros((self.capacity, self.width))
-        self.times = np.zeros(self.capacity, dtype=np.uint64)
-        self.sequences = np.zeros(self.capacity, dtype=np.uint32)
+        self.times: list[float] = [0.0] * self.capacity  # seconds; ns computed per block
+        self.sequences: list[int] = [0] * self.capacity
         self.records = BlockBuffer(self.block, self.capacity)
-        self.copy = _copy_plan(buffer, index)
+        self.copiers = _row_copiers(buffer, index, self.values) if self.width else \
+            [_nothing] * self.capacity
         self.written = 0  # rows produced (loop thread only)
         self.taken = 0  # rows turned into chunks (writer side only)
         self.high_water = self.capacity // 2
@@ -181,12 +195,11 @@ class Recorder:
         if tap.written - tap.taken >= tap.capacity:
             self._flush_tap(tap)  # writer fell behind a whole ring: flush here, drop nothing
         row = tap.written % tap.capacity
-        tap.copy(tap.values[row])
-        t_ns = int(round(t_intended * 1e9))
-        if t_ns < 0:
+        tap.copiers[row]()
+        if t_intended < 0:
             raise LogError(f"log time must be >= 0 s (got {t_intended} for '{partition.name}')")
-        tap.times[row] = t_ns
-        tap.sequences[row] = max(partition.cycle_count - 1, 0)  # cycle() counted itself
+        tap.times[row] = t_intended
+        tap.sequences[row] = partition.cycle_count - 1  # cycle() has counted itself
         tap.written += 1
         if self._thread is not None:
             if tap.written - tap.taken >= tap.high_water:
@@ -210,11 +223,11 @@ class Recorder:
         self._executor = executor
 
     def _latest_time(self) -> float:
-        latest = 0
+        latest = 0.0
         for tap in self._taps.values():
             if tap.written:
-                latest = max(latest, int(tap.times[(tap.written - 1) % tap.capacity]))
-        return latest / 1e9
+                latest = max(latest, tap.times[(tap.written - 1) % tap.capacity])
+        return latest
 
     def _record_executor_stats(self) -> None:
         if self._executor is None:
@@ -282,7 +295,10 @@ class Recorder:
         while start < end:
             a = start % tap.capacity
             n = min(end - start, tap.capacity - a)
-            self._file.write_block(tap.records, tap.times[a:a + n], tap.sequences[a:a + n],
+            # same rounding as int(round(t * 1e9)) per cycle, done once per block
+            times = np.round(np.asarray(tap.times[a:a + n]) * 1e9).astype(np.uint64)
+            sequences = np.maximum(np.asarray(tap.sequences[a:a + n], dtype=np.int64), 0)
+            self._file.write_block(tap.records, times, sequences.astype(np.uint32),
                                    tap.values[a:a + n])
             start += n
         tap.taken = end
