@@ -266,7 +266,10 @@ def test_gated_off_group_keeps_measuring_and_the_boards_stay_armed():
         plan.set_active("robot/arm", False)  # the coordination layer holds the arm
         driver.ci[driver.CI.q_a] = -0.3  # not sent: the control pass is held
         driver.boards.joint("a").load = 10.0  # someone leans on the held joint
-        run(80)  # far longer than the boards' 50 ms heartbeat timeout
+        run(2)
+        replies = driver.counters.rx
+        run(78)  # far longer than the boards' 50 ms heartbeat timeout
+        assert driver.counters.rx - replies >= 78  # a STATE from the board every cycle
         out = driver.named("so")
         pushed = driver.boards.joint("a").position
         assert pushed < 0.3 - 0.02  # it gave way a little, the board holds it there

@@ -212,6 +212,7 @@ class JointDriver(Module):
         self._heartbeat = 0
         self._asked = False  # a SETPOINT round was sent since the last sense pass
         self._ever_asked = False
+        self._controlled = False  # control() ran since the last sense pass
         self._last_setpoints: list[float] = []
         self._fresh = [False] * n
         self._missing = [0] * n
@@ -353,10 +354,11 @@ class JointDriver(Module):
         # the PC is alive whether or not this group's control pass runs
         self._heartbeat = (self._heartbeat + 1) & 0xFFFF
         self._send_frame(p.HEARTBEAT_ID, p.encode_heartbeat(self._heartbeat))
-        if self._ever_asked and not asked:
+        if self._ever_asked and not self._controlled:
             # control() did not run last cycle (group gated off by the coordination layer):
             # keep measuring, with the setpoints held at their last values
             self._send_round(self._last_setpoints)
+        self._controlled = False
 
     def _drain(self) -> None:
         recv = self.bus.recv
@@ -518,6 +520,7 @@ class JointDriver(Module):
                 self._send_frame(p.COMMAND_ID, p.encode_command(p.Command.ENABLE, node))
         self._resend_enable = []
         self._send_round(self.ci.tolist())
+        self._controlled = True
 
     def _send_round(self, setpoints: list[float]) -> None:
         """One SETPOINT frame per board; the next sense pass expects their replies."""
