@@ -61,7 +61,7 @@ class DlsIkSolver:
         elbow_low_gain: float = 0.0,
         position_tolerance: float = 5e-4,
         orientation_tolerance: float = math.radians(0.5),
-        restarts: int = 8,
+        restarts: int = 12,
         seed: int = 7,
     ):
         self.robot = robot

@@ -60,7 +60,7 @@ class HandController(Module):
     dw_max = Parameter(2.0, range=(0.01, 50.0), doc="hand angular acceleration limit, rad/s^2")
     joint_speed = Parameter(1.5, range=(0.01, 10.0),
                             doc="cap on commanded joint speed (rad/s): keeps TRACK smooth")
-    plan_iterations = Parameter(2, range=(1, 200),
+    plan_iterations = Parameter(3, range=(1, 200),
                                 doc="IK iterations per cycle while checking reachability")
     track_iterations = Parameter(1, range=(1, 20), doc="DLS steps per cycle while moving")
     reach_tolerance = Parameter(0.01, range=(1e-4, 0.5),
