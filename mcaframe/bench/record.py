@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import os
-import statistics
 import tempfile
 import time
 
@@ -213,7 +212,55 @@ def measure(n_modules: int = 100, cycles: int = 10_000, granularity: str = "grou
         }
 
 
+def paced(n_modules: int, period_s: float, seconds: float, arrangement: str) -> dict:
+    """A real-time loop (absolute-time sleeps) with the recorder in-loop, threaded or absent:
+    how often the recorder makes a cycle overrun its period, and on_cycle's tail latency."""
+    from mcaframe.log import Recorder
+
+    with tempfile.TemporaryDirectory() as tmp:
+        plan = _plan(n_modules)
+        partition = next(iter(plan.partitions.values()))
+        recorder = None
+        if arrangement != "none":
+            recorder = Recorder(os.path.join(tmp, "paced.mcap"), plan,
+                                writer_thread=arrangement == "writer thread")
+        cycles = int(seconds / period_s)
+        overruns = 0
+        samples = []
+        start = time.monotonic() + 0.05
+        for k in range(cycles):
+            deadline = start + k * period_s
+            delay = deadline - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            partition.time.now = k * period_s
+            partition.cycle()
+            if recorder is not None:
+                t0 = time.perf_counter_ns()
+                recorder.on_cycle(partition, k * period_s)
+                samples.append(time.perf_counter_ns() - t0)
+            if time.monotonic() > deadline + period_s:
+                overruns += 1
+        if recorder is not None:
+            recorder.close()
+    samples.sort()
+    return {"arrangement": arrangement, "modules": n_modules, "period_ms": period_s * 1e3,
+            "cycles": cycles, "overruns": overruns,
+            "on_cycle_p99_us": round(samples[int(len(samples) * 0.99)] / 1e3, 1)
+            if samples else None,
+            "on_cycle_max_us": round(samples[-1] / 1e3, 1) if samples else None}
+
+
 def run(args) -> int:
+    if args.paced:
+        rows = [paced(args.modules, 0.002, 3.0, arrangement)
+                for _ in range(2) for arrangement in ("none", "in loop", "writer thread")]
+        if args.json:
+            print(json.dumps(rows, indent=2))
+        else:
+            for row in rows:
+                print("  ".join(f"{k}={v}" for k, v in row.items()))
+        return 0
     if args.compare:
         rows = []
         for granularity in ("vector", "module", "group", "partition"):
@@ -236,10 +283,11 @@ def run(args) -> int:
     results = [measure(args.modules, args.cycles, args.granularity, not args.in_loop,
                        args.compression)
                for _ in range(args.repeat)]
-    best = min(results, key=lambda r: r["overhead_us"])
+    # the median run (by wall-clock overhead): one noisy run neither flatters nor condemns
+    best = sorted(results, key=lambda r: r["overhead_us"])[len(results) // 2]
     if args.repeat > 1:
-        best["overhead_us_all"] = [r["overhead_us"] for r in results]
-        best["overhead_us_median"] = statistics.median(r["overhead_us"] for r in results)
+        for key in ("overhead_us", "overhead_cpu_us", "replay_x_realtime"):
+            best[f"{key}_all"] = [r[key] for r in results]
     if args.json:
         print(json.dumps(best, indent=2))
     else:
@@ -248,7 +296,8 @@ def run(args) -> int:
         print(f"  plain        {best['plain_us']:9.2f} µs/cycle")
         print(f"  recording    {best['recording_us']:9.2f} µs/cycle")
         print(f"  overhead     {best['overhead_us']:9.2f} µs/cycle   (target <= 50)")
-        print(f"  overhead CPU {best['overhead_cpu_us']:9.2f} µs/cycle   (loop + writer thread)")
+        print(f"  overhead CPU {best['overhead_cpu_us']:9.2f} µs/cycle   (loop + writer thread "
+              f"CPU time, less sensitive to machine load)")
         print(f"  on_cycle     p50 {best['on_cycle_p50_us']} µs, p99 {best['on_cycle_p99_us']} "
               f"µs, max {best['on_cycle_max_us']} µs (loop thread)")
         print(f"  bytes/cycle  {best['bytes_per_cycle']:9.1f}")
@@ -268,7 +317,11 @@ def register(subparsers) -> None:
     parser.add_argument("--in-loop", action="store_true",
                         help="build chunks in the loop thread instead of the writer thread")
     parser.add_argument("--compression", default="lz4", choices=("zstd", "lz4", "none"))
-    parser.add_argument("--repeat", type=int, default=1, help="runs; the best is reported")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="runs; the median is reported, all values listed")
+    parser.add_argument("--paced", action="store_true",
+                        help="real-time 500 Hz loop: overruns and on_cycle tail per writer "
+                        "arrangement (use --modules 50 on a 2-core machine)")
     parser.add_argument("--compare", action="store_true",
                         help="every granularity x arrangement, plus mcap.Writer per message")
     parser.set_defaults(func=run)
