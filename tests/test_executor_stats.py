@@ -6,6 +6,8 @@ import time
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from mcaframe import Group, Module
 from mcaframe.executor import VECTOR_FIELDS, Executor, SimClock
@@ -185,3 +187,14 @@ def test_timing_monitor_publishes_the_container_statistics_as_a_port():
     field = {name: i for i, name in enumerate(VECTOR_FIELDS)}
     assert monitor.so[field["cycle"]] == 3  # at the start of the last cycle, three had run
     assert executor.stats_vectors["fast"][field["cycle"]] == 50
+
+
+@given(st.lists(st.integers(min_value=0, max_value=10**9), min_size=1, max_size=300),
+       st.sampled_from([(50.0,), (50.0, 99.0, 99.9), (0.0, 100.0), (12.5, 87.5)]))
+def test_partition_percentiles_agree_with_numpy(values, ps):
+    from mcaframe.executor.stats import percentiles
+
+    samples = np.array(values, dtype=np.int64)
+    assert np.allclose(percentiles(samples, ps), np.percentile(samples, ps))
+    table = np.stack([samples, samples[::-1] * 2], axis=1)
+    assert np.allclose(percentiles(table, ps, axis=0), np.percentile(table, ps, axis=0))

@@ -31,11 +31,28 @@ V = {name: i for i, name in enumerate(VECTOR_FIELDS)}
 PERCENTILES = (50.0, 99.0, 99.9)
 
 
+def percentiles(samples: np.ndarray, ps: tuple[float, ...], axis: int = 0) -> np.ndarray:
+    """numpy's default (linear) percentiles through one np.partition: several times cheaper
+    than np.percentile, which matters because the caller may hold the GIL against a
+    container while this runs."""
+    n = samples.shape[axis]
+    positions = [p / 100.0 * (n - 1) for p in ps]
+    below = [int(np.floor(x)) for x in positions]
+    above = [min(b + 1, n - 1) for b in below]
+    ordered = np.partition(samples, sorted(set(below + above)), axis=axis)
+    low = np.take(ordered, below, axis=axis).astype(np.float64)
+    high = np.take(ordered, above, axis=axis).astype(np.float64)
+    fraction = np.array([x - b for x, b in zip(positions, below, strict=True)])
+    if samples.ndim > 1 and axis == 0:
+        fraction = fraction[:, None]
+    return low + (high - low) * fraction
+
+
 def _percentiles_us(samples_ns: np.ndarray) -> dict[str, float]:
     if samples_ns.size == 0:
         return {"p50_us": float("nan"), "p99_us": float("nan"), "p999_us": float("nan"),
                 "max_us": float("nan")}
-    p50, p99, p999 = np.percentile(samples_ns, PERCENTILES) / 1000.0
+    p50, p99, p999 = percentiles(samples_ns, PERCENTILES) / 1000.0
     return {"p50_us": float(p50), "p99_us": float(p99), "p999_us": float(p999),
             "max_us": float(samples_ns.max()) / 1000.0}
 
@@ -181,20 +198,23 @@ class ContainerStats:
         }
 
     def module_summary(self) -> dict[str, dict]:
-        """Per module path: p50/p99/max execution time over the sampled cycles (us)."""
+        """Per module path: p50/p99/max execution time over the sampled cycles (us).
+
+        One vectorised percentile over all modules: this runs on whatever thread asks (a
+        recorder's writer thread, say) and holds the GIL against the containers meanwhile."""
         samples = self.module_ns.valid().copy()
         result = {}
+        if samples.shape[0]:
+            p50, p99 = percentiles(samples, (50.0, 99.0), axis=0) / 1000.0
         for i, path in enumerate(self.module_paths):
-            column = samples[:, i]
-            if column.size == 0:
+            if samples.shape[0] == 0:
                 stats = {"p50_us": float("nan"), "p99_us": float("nan"),
                          "max_us": float("nan")}
             else:
-                p50, p99 = np.percentile(column, (50.0, 99.0)) / 1000.0
-                stats = {"p50_us": float(p50), "p99_us": float(p99),
+                stats = {"p50_us": float(p50[i]), "p99_us": float(p99[i]),
                          "max_us": float(self.module_max_ns[i]) / 1000.0}
             stats["container"] = self.name
-            stats["samples"] = int(column.size)
+            stats["samples"] = int(samples.shape[0])
             result[path] = stats
         for path, stats in self.retired_modules.items():
             result.setdefault(path, dict(stats, removed=True))
