@@ -34,8 +34,9 @@ class NavStatus(IntEnum):
 
 
 class Navigator(Module):
-    expansions_per_cycle = Parameter(600, range=(10, 1_000_000),
-                                     doc="A* node expansions per cycle while planning")
+    expansions_per_cycle = Parameter(60, range=(10, 1_000_000),
+                                     doc="planning work per cycle (A* expansions; a shortcut "
+                                         "check counts as 30): bounds the cycle time")
     stop_distance = Parameter(0.45, range=(0.0, 5.0),
                               doc="laser range (m from the scanner) that stops the base")
 

@@ -157,13 +157,55 @@ class ObstacleMap:
             best = min(best, float(d.min()))
         return max(best, 0.0)
 
-    def segment_clear(self, p, q, clearance: float, step: float = 0.02) -> bool:
+    def segment_clear(self, p, q, clearance: float) -> bool:
         """True if every point of segment p-q keeps more than `clearance` from every obstacle."""
-        p = np.asarray(p, dtype=float)
-        q = np.asarray(q, dtype=float)
-        n = max(2, int(math.ceil(float(np.linalg.norm(q - p)) / step)) + 1)
-        s = np.linspace(0.0, 1.0, n)[:, None]
-        return bool(np.all(self.distance(p + s * (q - p)) > clearance))
+        return self.segment_distance(p, q) > clearance
+
+    def segment_distance(self, p, q) -> float:
+        """Smallest distance between segment p-q and any obstacle (or the map edge); 0 if the
+        segment touches one. Exact, and the same cost for a long segment as for a short one."""
+        if not self._compiled:
+            self._compile()
+        px, py = float(p[0]), float(p[1])
+        qx, qy = float(q[0]), float(q[1])
+        x0, y0, x1, y1 = self.bounds
+        # the bounds are convex: the distance to their edges is smallest at an end point
+        best = min(px - x0, x1 - px, py - y0, y1 - py, qx - x0, x1 - qx, qy - y0, y1 - qy)
+        if best <= 0.0:
+            return 0.0
+        dx, dy = qx - px, qy - py
+        length2 = dx * dx + dy * dy
+        if len(self._c):
+            c = self._c
+            cx, cy = c[:, 0] - px, c[:, 1] - py
+            t = np.clip((cx * dx + cy * dy) / length2, 0.0, 1.0) if length2 > 0 else 0.0 * cx
+            d = np.hypot(cx - t * dx, cy - t * dy) - c[:, 2]
+            best = min(best, float(d.min()))
+            if best <= 0.0:
+                return 0.0
+        if len(self._a):
+            a, e = self._a, self._ab
+            # proper crossing of p-q with an edge a-b: the end points lie on opposite sides
+            apx, apy = px - a[:, 0], py - a[:, 1]
+            aqx, aqy = qx - a[:, 0], qy - a[:, 1]
+            side_p = e[:, 0] * apy - e[:, 1] * apx
+            side_q = e[:, 0] * aqy - e[:, 1] * aqx
+            side_a = dx * (a[:, 1] - py) - dy * (a[:, 0] - px)
+            side_b = dx * (a[:, 1] + e[:, 1] - py) - dy * (a[:, 0] + e[:, 0] - px)
+            if np.any((side_p * side_q <= 0.0) & (side_a * side_b <= 0.0)):
+                return 0.0
+            # otherwise the closest pair involves an end point: p or q to the edges...
+            d = np.minimum(_point_segment(apx, apy, e), _point_segment(aqx, aqy, e))
+            # ... or an edge's end point to p-q
+            if length2 > 0:
+                for ex, ey in ((a[:, 0], a[:, 1]), (a[:, 0] + e[:, 0], a[:, 1] + e[:, 1])):
+                    rx, ry = ex - px, ey - py
+                    t = np.clip((rx * dx + ry * dy) / length2, 0.0, 1.0)
+                    d = np.minimum(d, np.hypot(rx - t * dx, ry - t * dy))
+            best = min(best, float(d.min()))
+            if self.point_distance(px, py) <= 0.0:  # inside a polygon without crossing it
+                return 0.0
+        return max(best, 0.0)
 
     def raycast(self, origin, angles: np.ndarray, max_range: float) -> np.ndarray:
         """Range along each ray from `origin` to the first obstacle surface (or max_range)."""
@@ -199,3 +241,9 @@ class ObstacleMap:
             t = np.where((disc >= 0.0) & (t >= 0.0), t, np.inf)
             best = np.minimum(best, t.min(axis=1))
         return best
+
+
+def _point_segment(rx: np.ndarray, ry: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Distance from points at (rx, ry) relative to each edge's start to that edge (vector e)."""
+    t = np.clip((rx * e[:, 0] + ry * e[:, 1]) / np.einsum("ei,ei->e", e, e), 0.0, 1.0)
+    return np.hypot(rx - t * e[:, 0], ry - t * e[:, 1])

@@ -68,6 +68,7 @@ class GridPlanner:
         ix, iy = np.meshgrid(np.arange(self.nx), np.arange(self.ny), indexing="ij")
         centres = self.origin + resolution * np.stack((ix.ravel(), iy.ravel()), axis=1)
         self.free = (obstacles.distance(centres) > self.clearance).reshape(self.nx, self.ny)
+        self._free_rows = self.free.tolist()  # nested lists: fast scalar lookups in A*
 
     def cell(self, point) -> tuple[int, int]:
         c = np.round((np.asarray(point, dtype=float) - self.origin) / self.resolution)
@@ -116,6 +117,7 @@ class PathSearch:
         self.goal = goal
         self.expansions = 0
         self._done: PlanResult | None = None
+        self._smoothing: np.ndarray | None = None
         if not planner.point_clear(goal):
             self._done = PlanResult(PlanStatus.NO_PATH, np.zeros((0, 2)),
                                     f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is within "
@@ -156,45 +158,84 @@ class PathSearch:
         dy = abs(c[1] - self._goal_cell[1])
         return (max(dx, dy) - min(dx, dy)) + SQRT2 * min(dx, dy)
 
+    SEGMENT_CHECK_COST = 30  # work units of one exact segment check (one expansion = 1)
+
     def advance(self, max_expansions: int) -> PlanResult:
+        """Up to `max_expansions` units of work: A* expansions, then shortcut checks."""
         if self._done is not None:
             return self._done
+        budget = int(max_expansions)
+        if self._smoothing is None:
+            self._expand(budget)  # smoothing starts in the next call, with a fresh budget
+            return self._done or PlanResult(PlanStatus.RUNNING, np.zeros((0, 2)))
+        self._smooth(budget)
+        return self._done or PlanResult(PlanStatus.RUNNING, np.zeros((0, 2)))
+
+    def _expand(self, budget: int) -> int:
         open_, g, parent, closed = self._open, self._g, self._parent, self._closed
         p = self.planner
-        free, nx, ny = p.free, p.nx, p.ny
-        for _ in range(max_expansions):
+        free, nx, ny = p._free_rows, p.nx, p.ny
+        while budget > 0:
+            budget -= 1
             if not open_:
                 self._done = PlanResult(PlanStatus.NO_PATH, np.zeros((0, 2)),
                                         "every route to the goal passes too close to obstacles")
-                return self._done
+                return budget
             _, gc, cur = heapq.heappop(open_)
             if cur in closed:
                 continue
             closed.add(cur)
             self.expansions += 1
             if cur == self._goal_cell:
-                self._done = self._finish(cur)
-                return self._done
+                self._start_smoothing(cur)
+                return budget
             cx, cy = cur
             for dx, dy, cost in NEIGHBOURS:
-                n = (cx + dx, cy + dy)
-                if not (0 <= n[0] < nx and 0 <= n[1] < ny) or not free[n] or n in closed:
+                x, y = cx + dx, cy + dy
+                if not (0 <= x < nx and 0 <= y < ny) or not free[x][y]:
                     continue
-                if dx and dy and not (free[cx + dx, cy] and free[cx, cy + dy]):
+                n = (x, y)
+                if n in closed:
+                    continue
+                if dx and dy and not (free[x][cy] and free[cx][y]):
                     continue  # no corner cutting
                 ng = gc + cost
                 if ng < g.get(n, math.inf):
                     g[n] = ng
                     parent[n] = cur
                     heapq.heappush(open_, (ng + self._h(n), ng, n))
-        return PlanResult(PlanStatus.RUNNING, np.zeros((0, 2)))
+        return budget
 
-    def _finish(self, cell) -> PlanResult:
+    def _start_smoothing(self, cell) -> None:
         cells = []
         while cell is not None:
             cells.append(cell)
             cell = self._parent[cell]
         cells.reverse()
         p = self.planner
-        points = [self.start] + [p.centre(c) for c in cells[1:-1]] + [self.goal]
-        return PlanResult(PlanStatus.FOUND, p.smooth(np.array(points)))
+        inner = p.origin + p.resolution * np.array(cells[1:-1], dtype=float).reshape(-1, 2)
+        self._smoothing = np.vstack((self.start, inner, self.goal))
+        self._kept = [self._smoothing[0]]
+        self._from = 0  # index of the last kept point
+        self._reach = 1  # farthest index known visible from it
+
+    def _smooth(self, budget: int) -> None:
+        """Greedy shortcutting, resumable: from the last kept point go as far along the path
+        as the exact clearance allows (forward extension: O(path length) checks)."""
+        points = self._smoothing
+        last = len(points) - 1
+        clear = self.planner.obstacles.segment_clear
+        clearance = self.planner.clearance
+        while budget > 0:
+            if self._from >= last:
+                self._done = PlanResult(PlanStatus.FOUND, np.array(self._kept))
+                return
+            nxt = self._reach + 1
+            if nxt <= last:
+                budget -= self.SEGMENT_CHECK_COST
+                if clear(points[self._from], points[nxt], clearance):
+                    self._reach = nxt
+                    continue
+            self._kept.append(points[self._reach])
+            self._from = self._reach
+            self._reach = self._from + 1
