@@ -28,6 +28,8 @@ class GazeResult:
 class GazeSolver:
     """Pointing solver for a pan/tilt head; works on a caller's `KinematicState`."""
 
+    NEWTON_RANGE = math.radians(1.0)  # below this error one more step is enough
+
     def __init__(
         self,
         robot: RobotModel,
@@ -123,6 +125,8 @@ class GazeSolver:
             q[i0], q[i1] = new0, new1
             if clamped and new0 == old0 and new1 == old1:
                 break
+            if err < self.NEWTON_RANGE:
+                break  # Gauss-Newton from this close leaves an error of order err^2
         # err is the error before the last step (an upper bound while converging); callers
         # that need the exact final error measure it (GazeController does, from the joints)
         return GazeResult(state.q[qi].copy(), err, not clamped or err <= self.tolerance)
