@@ -348,7 +348,9 @@ class SimulatedBoards:
                         message = None
                 now = self._clock()
                 if now >= next_tick:
-                    elapsed = min(now - last_tick, 100 * self.period)
+                    # after a stall, integrate at most two ticks: catching up on all of it
+                    # would cost more CPU than the stall and stall the next cycle in turn
+                    elapsed = min(now - last_tick, 2 * self.period)
                     steps = max(1, round(elapsed / self.period))
                     for _ in range(steps):
                         for board in self.boards.values():
