@@ -177,7 +177,7 @@ class LogFile:
         self.statistics: Statistics | None = None
         self.truncated = False
         self.missing = ""
-        self._decompressors: dict[str, object] = {}
+        self._local = threading.local()
         self._plans: dict = {}
         self._io_lock = threading.Lock()
         head = self._stream.read(8)
@@ -422,9 +422,13 @@ class LogFile:
         pos = 9 + 32 + clen
         (dlen,) = struct.unpack_from("<Q", data, pos)
         body = data[pos + 8:pos + 8 + dlen]
-        decompress = self._decompressors.get(compression)
+        # one decompressor per thread: zstd contexts must not be shared between threads
+        mine = getattr(self._local, "decompressors", None)
+        if mine is None:
+            mine = self._local.decompressors = {}
+        decompress = mine.get(compression)
         if decompress is None:
-            decompress = self._decompressors[compression] = _decompressor(compression)
+            decompress = mine[compression] = _decompressor(compression)
         return decompress(body, usize)
 
     def _index_region(self, ref: _ChunkRef) -> bytes:
@@ -498,13 +502,13 @@ class LogFile:
         by_id = {info.channel_id: info for info in infos}
         start_ns = None if start is None else int(round(start * 1e9))
         end_ns = None if end is None else int(round(end * 1e9))
-        wanted = np.asarray(sorted(by_id), dtype=np.uint16)
         for ref, records, region in self._loaded(self._chunks_for(set(by_id), start_ns, end_ns)):
             raw = np.frombuffer(records, dtype=np.uint8)
             index = _regular_index(region) if region is not None else None
             if index is not None:
                 cids, times, offsets = index
-                mask = np.isin(cids, wanted)
+                mask = np.fromiter((c in by_id for c in cids.tolist()), dtype=bool,
+                                   count=len(cids))
                 if not mask.any():
                     continue
                 block = _decode_regular(raw, cids[mask].tolist(), times[mask], offsets[mask],
@@ -524,15 +528,15 @@ class LogFile:
                 yield block
 
     def _loaded(self, refs) -> Iterator[tuple[_ChunkRef, bytes, bytes | None]]:
-        """(chunk, decompressed records, index region), read ahead on a helper thread so that
-        decompression (which releases the GIL) overlaps with decoding."""
+        """(chunk, decompressed records, index region), read ahead on two helper threads so
+        that decompression (which releases the GIL) overlaps with decoding, in file order."""
         def load(ref):
             records = self._records(ref)
             return ref, records, self._index_region(ref) if ref.index_complete else None
 
         refs = iter(refs)
-        with ThreadPoolExecutor(1, thread_name_prefix="mcaframe-log-read") as pool:
-            pending = deque(pool.submit(load, ref) for ref in islice(refs, 2))
+        with ThreadPoolExecutor(2, thread_name_prefix="mcaframe-log-read") as pool:
+            pending = deque(pool.submit(load, ref) for ref in islice(refs, 3))
             while pending:
                 result = pending.popleft().result()
                 following = next(refs, None)
@@ -621,16 +625,11 @@ def _decode_regular(raw, cids, times_all, offsets_all, by_id, start_ns, end_ns,
         if plan is None:
             return None
         plans[key] = plan
-    lattices, spans, total, seq_offset = plan
+    spans, seq_offset = plan
     if base + k * stride > len(raw):
         return None
-    parts = []
-    for residue, words in lattices:
-        view = np.ndarray(shape=(k, (stride - residue) // 8), dtype="<f8", buffer=raw,
-                          offset=base + residue, strides=(stride, 8))
-        parts.append(np.take(view, words, axis=1))
-    sequences = np.ndarray(shape=(k,), dtype="<u4", buffer=raw, offset=base + seq_offset,
-                           strides=(stride,)).copy()
+    rows = raw[base:base + k * stride].reshape(k, stride)
+    sequences = rows[:, seq_offset:seq_offset + 4].copy().view("<u4").ravel()
     if start_ns is not None or end_ns is not None:
         keep = np.ones(k, dtype=bool)
         if start_ns is not None:
@@ -639,12 +638,15 @@ def _decode_regular(raw, cids, times_all, offsets_all, by_id, start_ns, end_ns,
             keep &= times <= end_ns
         if not keep.any():
             return {}
-        times, sequences = times[keep], sequences[keep]
-        parts = [part[keep] for part in parts]
+        if not keep.all():
+            times, sequences, rows = times[keep], sequences[keep], rows[keep]
     seconds = times / 1e9
+    # each topic's doubles are one byte range of every row: a 2-D byte slice copy (rows of
+    # memcpy) gives an aligned array to view as float64, whatever the record alignment
     return {by_id[cid].topic: TopicData(by_id[cid].topic, seconds, times,
-                                        parts[part][:, a:b], by_id[cid].names, sequences)
-            for cid, (part, a, b) in spans.items()}
+                                        rows[:, a:b].copy().view("<f8"), by_id[cid].names,
+                                        sequences)
+            for cid, (a, b) in spans.items()}
 
 
 def _regular_index(region: bytes):
@@ -666,31 +668,18 @@ def _regular_index(region: bytes):
 
 
 def _regular_plan(raw, cids, firsts, base, stride, by_id):
-    positions, spans, total = [], {}, 0
+    """Byte range of each topic's doubles within a row, and of the sequence number."""
+    spans = {}
     for cid, first in zip(cids, firsts.tolist(), strict=True):
         n = len(by_id[cid].names)
         (length,) = struct.unpack_from("<Q", raw, first + 1)
         if raw[first] != Opcode.MESSAGE or length != 26 + 8 * n or raw[first + _PAYLOAD + 1] != 1:
             return None  # not a little-endian float64 struct of the expected size
         start = first - base + _PAYLOAD + 4
-        if start + 8 * n > stride + (first - base) + _PAYLOAD + 4:
+        if start + 8 * n > stride:
             return None
-        positions += [start + 8 * j for j in range(n)]
-        spans[cid] = (total, total + n)
-        total += n
-    # group each topic's payload words by alignment; a topic never straddles two groups
-    lattices, by_residue = [], {}
-    for cid, (a, b) in spans.items():
-        residue = positions[a] % 8
-        words = by_residue.setdefault(residue, [])
-        spans[cid] = (residue, len(words), len(words) + (b - a))
-        words += [(p - residue) // 8 for p in positions[a:b]]
-    order = sorted(by_residue)
-    for residue in order:
-        lattices.append((residue, np.asarray(by_residue[residue], dtype=np.int64)))
-    index = {residue: i for i, residue in enumerate(order)}
-    spans = {cid: (index[r], a, b) for cid, (r, a, b) in spans.items()}
-    return lattices, spans, total, int(firsts[0]) - base + 11
+        spans[cid] = (start, start + 8 * n)
+    return spans, int(firsts[0]) - base + 11
 
 
 def _decode_port(raw, times, offsets, info: TopicInfo, start_ns, end_ns, path) -> TopicData | None:
