@@ -8,6 +8,7 @@ import pytest
 
 from mcaframe.groups.armar.model import arm_joints, arm_rest_posture, load_model
 from mcaframe.modules.kinematics.hand_controller import HandController, HandStatus
+from mcaframe.modules.kinematics.wrist_ft import SurfaceContact, WristForceTorque
 
 JOINTS = arm_joints("right")
 
@@ -82,3 +83,29 @@ def test_hold_keeps_the_posture(robot):
     run(hand, [0.1, 0.1, 0.1, 0, 0, 0, 0, 0], 50, start=2000)
     np.testing.assert_array_equal(hand.co, held)
     assert hand.so[0] == HandStatus.IDLE
+
+
+def test_platform_frame_targets_ignore_the_base_pose(robot):
+    hand = controller(robot)
+    hand.set_parameter("world_frame", False)
+    hand.si[hand.SI.base_x], hand.si[hand.SI.base_y] = 3.0, -2.0
+    hand.si[hand.SI.base_theta] = 1.0
+    statuses = run(hand, [0.45, -0.3, 1.0, 0, 0, 0, 0, 1], 1000)
+    assert statuses[-1] == HandStatus.REACHED
+    np.testing.assert_allclose(hand.so[hand.SO.hand_x:hand.SO.hand_z + 1], [0.45, -0.3, 1.0],
+                               atol=1e-3)
+
+
+def test_wrist_sensor_feels_a_table_top(robot):
+    # arm hanging straight down: the TCP is at z = 0.45; a table top 1 cm higher pushes up
+    table = SurfaceContact(height=0.46, x_range=(-0.5, 0.5), y_range=(-0.5, 0.0),
+                           stiffness=5000.0, damping=0.0)
+    ft = WristForceTorque("ft", robot, "right_ft_sensor", "right_tcp", contacts=[table])
+    ft.time.dt = 0.01
+    ft.sense()
+    assert ft.so[ft.SO.fz] == pytest.approx(5000.0 * 0.01)
+    assert ft.so[ft.SO.fx] == pytest.approx(0.0, abs=1e-9)
+    assert ft.so[ft.SO.force] == pytest.approx(50.0)
+    ft.si[ft.SI.base_y] = 1.0  # platform moved: the hand is off the table
+    ft.sense()
+    assert ft.so[ft.SO.force] == pytest.approx(0.0, abs=1e-9)
