@@ -71,7 +71,7 @@ def reference_ns(calls: int = 20000, rounds: int = 5) -> float:
     return float(np.median(samples))
 
 
-def measure(cycles: int = 2000, warmup: int = 100) -> dict:
+def measure(cycles: int = 2000, warmup: int = 100, *, busy: bool = True) -> dict:
     reference_before = reference_ns()
     world = busy_map()
     robot = build_robot(known_map=world, start=(-2.0, 0.0, 0.0))
@@ -84,7 +84,8 @@ def measure(cycles: int = 2000, warmup: int = 100) -> dict:
         cycle_us = np.zeros(cycles)
         cpu_us = np.zeros(cycles)
         for k in range(warmup + cycles):
-            _script(run, k)
+            if busy:
+                _script(run, k)
             t = partition.time
             t.now, t.dt, t.cycle = run.now, PERIOD, partition.cycle_count
             scratch[:] = 0
@@ -138,6 +139,9 @@ def measure(cycles: int = 2000, warmup: int = 100) -> dict:
 
 def run(args) -> int:
     result = measure(cycles=args.cycles)
+    idle = measure(cycles=max(100, args.cycles // 4), busy=False)
+    # every subsystem ready and holding (what a coordination net leaves most of the time)
+    result["idle"] = {key: idle[key] for key in ("p50_us", "p99_us", "cpu_p50_us", "cpu_p99_us")}
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
@@ -150,6 +154,9 @@ def run(args) -> int:
           f"{result['cpu_p99_us_at_reference_speed']:.0f} µs")
     for name, share in result["groups"].items():
         print(f"  {name:<10} {100 * share:5.1f} % of the cycle")
+    idle = result["idle"]
+    print(f"  idle robot (all subsystems holding): p50 {idle['p50_us']:.0f}  "
+          f"p99 {idle['p99_us']:.0f} µs (CPU p99 {idle['cpu_p99_us']:.0f})")
     return 0
 
 

@@ -108,6 +108,7 @@ class HandController(Module):
         self._tip: pin.SE3 | None = None
         self._changed_snapshots.pop("si", None)
         self._initialized = False
+        self._holding = False
         self._status = HandStatus.IDLE
         self._mode = HandMode.HOLD
         self._request: np.ndarray | None = None
@@ -177,10 +178,16 @@ class HandController(Module):
         if mode != self._mode or self._request is None or not np.array_equal(request,
                                                                              self._request):
             self._new_request(mode, request)
+        if mode == HandMode.HOLD:
+            if not self._holding:
+                self.co[:] = cmd.q[self._arm_q]
+                self._holding = True
+            return  # the commanded posture stays as it is
+        self._holding = False
         previous = cmd.q[self._arm_q].copy()
         if mode == HandMode.MOVE:
             self._move()
-        elif mode == HandMode.TRACK:
+        else:
             self._track()
         self._cap_speed(previous)
         self.co[:] = cmd.q[self._arm_q]
