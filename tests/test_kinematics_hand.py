@@ -109,3 +109,12 @@ def test_wrist_sensor_feels_a_table_top(robot):
     ft.si[ft.SI.base_y] = 1.0  # platform moved: the hand is off the table
     ft.sense()
     assert ft.so[ft.SO.force] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_non_finite_target_holds_the_arm(robot):
+    hand = controller(robot)
+    run(hand, [0.45, -0.3, 1.0, 0, 0, 0, 0, 1], 1000)
+    held = hand.co.copy()
+    run(hand, [math.nan, -0.3, 1.0, 0, 0, 0, 0, 2], 20, start=2000)
+    np.testing.assert_array_equal(hand.co, held)
+    assert hand.so[0] == HandStatus.IDLE

@@ -110,7 +110,7 @@ class GazeController(Module):
             self._initialized = True
         cmd.q[self._context_q] = self.measured.q[self._context_q]
         ci = self.ci
-        self._looking = ci[3] > 0.5
+        self._looking = ci[3] > 0.5 and bool(np.isfinite(ci[:3]).all())  # no target: hold
         if self._looking:
             context = cmd.q[self._context_q]
             if (self._converged and np.array_equal(ci[:3], self._target)

@@ -173,8 +173,11 @@ class HandController(Module):
         if not self.world_frame:
             cmd.q[0:3] = 0.0
         ci = self.ci
-        mode = HandMode(min(max(int(round(ci[7])), 0), 2))
         request = ci[:7]
+        if not np.isfinite(ci).all():  # no valid target (e.g. an object not seen): hold
+            mode, request = HandMode.HOLD, np.zeros(7)
+        else:
+            mode = HandMode(min(max(int(round(ci[7])), 0), 2))
         if mode != self._mode or self._request is None or not np.array_equal(request,
                                                                              self._request):
             self._new_request(mode, request)

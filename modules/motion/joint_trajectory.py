@@ -89,7 +89,7 @@ class JointTrajectory(Module):
         now = self.time.now
         if self._hold is None:
             self._hold = self.si.copy()
-        if ci[n] <= 0.5:
+        if ci[n] <= 0.5 or not np.isfinite(ci[:n]).all():  # no (valid) target: hold
             if self._segment is not None:  # stop where the trajectory is now
                 self._hold = self._segment.sample(now - self._t0)[0]
                 self._segment = None

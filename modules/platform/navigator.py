@@ -95,7 +95,7 @@ class Navigator(Module):
         ci, si, co = self.ci, self.si, self.co
         dt = self.time.dt if self.time.dt > 0 else 0.01
         x, y, theta = float(si[0]), float(si[1]), float(si[2])
-        if ci[3] <= 0.5:
+        if ci[3] <= 0.5 or not np.isfinite(ci[:3]).all():  # no (valid) goal: stop
             if self._goal is not None:
                 self._goal = None
                 self._search = None
