@@ -131,7 +131,7 @@ class Executor:
             grid = Grid(rate_of[name])
             partition.time.period = grid.period_ns / NS_PER_S
             every = module_sample_every or max(1, round(rate_of[name] / SAMPLES_PER_S))
-            stats = ContainerStats(name, rate_of[name], tuple(partition.step_paths),
+            stats = ContainerStats(name, rate_of[name], tuple(m.path for m in partition.modules),
                                    capacity=stats_capacity, module_sample_every=every)
             self.containers[name] = Container(name, index, partition, grid, policy_of[name],
                                               stats, self.clock, self._emit)

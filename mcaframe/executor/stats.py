@@ -102,7 +102,6 @@ class ContainerStats:
         self.t0_ns = 0
         self._wake_ns = 0
         self.wakes = 0
-        self.retired_modules: dict[str, dict] = {}
         self.vector = np.zeros(len(VECTOR_FIELDS), dtype=np.float64)
 
     def wants_module_sample(self) -> bool:
@@ -114,22 +113,9 @@ class ContainerStats:
         np.maximum(self.module_max_ns, ns, out=self.module_max_ns)
 
     def scratch_for(self, partition) -> np.ndarray:
-        """ns_out for cycle_timed: one int64 per step path of the partition (re-made if the
-        partition lost steps after a module error)."""
-        paths = tuple(partition.step_paths)
-        if paths != self.module_paths:
-            self._rebind_modules(paths)
+        """ns_out for cycle_timed: one int64 per module of the partition, in
+        `partition.modules` order (the kernel's positions; fixed for a compiled plan)."""
         return self.module_scratch
-
-    def _rebind_modules(self, paths: tuple[str, ...]) -> None:
-        """A removed module keeps its numbers so far; the remaining ones start a new window."""
-        old = self.module_summary() if self.module_ns.count else {}
-        self.retired_modules.update({p: s for p, s in old.items() if p not in paths})
-        self.module_paths = paths
-        width = max(1, len(paths))
-        self.module_ns = _Ring(self.module_ns.capacity, width)
-        self.module_scratch = np.zeros(width, dtype=np.int64)
-        self.module_max_ns = np.zeros(width, dtype=np.int64)
 
     def record_wake(self, intended_ns: int, wake_ns: int) -> None:
         """Before the cycle: latency is known, so observers of this cycle already see it."""
@@ -198,7 +184,8 @@ class ContainerStats:
         }
 
     def module_summary(self) -> dict[str, dict]:
-        """Per module path: p50/p99/max execution time over the sampled cycles (us).
+        """Per module path: p50/p99/max execution time over the sampled cycles (us). A module
+        stopped after a failure has no steps any more and contributes zeros from then on.
 
         One vectorised percentile over all modules: this runs on whatever thread asks (a
         recorder's writer thread, say) and holds the GIL against the containers meanwhile."""
@@ -216,8 +203,6 @@ class ContainerStats:
             stats["container"] = self.name
             stats["samples"] = int(samples.shape[0])
             result[path] = stats
-        for path, stats in self.retired_modules.items():
-            result.setdefault(path, dict(stats, removed=True))
         return result
 
 
