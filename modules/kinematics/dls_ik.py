@@ -98,6 +98,9 @@ class DlsIkSolver:
         vi = self.vi
         consecutive = bool(np.all(np.diff(vi) == 1))
         self._columns = slice(int(vi[0]), int(vi[-1]) + 1) if consecutive else vi
+        qi = self.qi
+        self._q_index = slice(int(qi[0]), int(qi[-1]) + 1) \
+            if bool(np.all(np.diff(qi) == 1)) else qi
         self._damp6 = self.damping**2 * np.eye(6)
         self._damp3 = self.damping**2 * np.eye(3)
         rng = np.random.default_rng(seed)
@@ -122,8 +125,7 @@ class DlsIkSolver:
         """
         model, data = state.model, state.data
         full = pin.computeFrameJacobian(model, data, state.q, self.tip_id, pin.LOCAL_WORLD_ALIGNED)
-        pin.updateFramePlacement(model, data, self.tip_id)
-        tip = data.oMf[self.tip_id]
+        tip = pin.updateFramePlacement(model, data, self.tip_id)
         e_pos = target_p - tip.translation
         pos_err = math.sqrt(e_pos @ e_pos)
         cols = self._columns
@@ -138,7 +140,7 @@ class DlsIkSolver:
             rot_err = 0.0
             err = e_pos
             jac = full[:3, cols]
-        q = state.q[self.qi]
+        q = state.q[self._q_index]
         secondary = None
         if null_space and self.posture_gain > 0.0:
             secondary = self.posture_gain * (self.posture - q)
@@ -146,7 +148,7 @@ class DlsIkSolver:
                 elbow = pin.getFrameJacobian(model, data, self.elbow_id, pin.LOCAL_WORLD_ALIGNED)
                 secondary -= self.elbow_low_gain * elbow[2, cols]
         dq = self._solve(jac, err, q, secondary)
-        state.q[self.qi] = np.minimum(np.maximum(q + dq, self.lower), self.upper)
+        state.q[self._q_index] = np.minimum(np.maximum(q + dq, self.lower), self.upper)
         return pos_err, rot_err
 
     def _solve(self, jac, err, q, secondary) -> np.ndarray:
