@@ -21,6 +21,7 @@ SHOULDER_HALF_WIDTH = 0.20
 REST_HAND = (0.05, 0.22, 0.85)  # forward, lateral (positive = that hand's side), height
 OFFER_HAND = (0.40, 0.05, 1.00)  # right hand held out at chest height, towards the robot
 BODY_RADIUS = 0.25  # footprint of a standing person, for clearance
+HAND_SPEED = 0.6  # m/s: hands move to a new pose at most this fast (calmly; never teleport)
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,7 @@ class PersonMotion:
         self.step_time = 0.0
         self.time = 0.0
         self.speed = 0.0
+        self.hands = {side: self._pose_offset(side) for side in ("left", "right")}
 
     @property
     def step(self) -> Step:
@@ -108,6 +110,20 @@ class PersonMotion:
         if done:
             self.index += 1
             self.step_time = 0.0
+        self._move_hands(dt)
+
+    def _move_hands(self, dt: float) -> None:
+        """Hands approach the current step's pose at HAND_SPEED (in the body frame)."""
+        limit = HAND_SPEED * dt
+        for side, current in self.hands.items():
+            wanted = self._pose_offset(side)
+            delta = [w - c for w, c in zip(wanted, current, strict=True)]
+            distance = math.sqrt(sum(d * d for d in delta))
+            if distance <= limit or distance < 1e-12:
+                self.hands[side] = wanted
+            else:
+                k = limit / distance
+                self.hands[side] = tuple(c + k * d for c, d in zip(current, delta, strict=True))
 
     # -- body points in the world frame -------------------------------------------------------
     def _body_point(self, forward: float, left: float, up: float) -> tuple[float, float, float]:
@@ -118,25 +134,28 @@ class PersonMotion:
         return self._body_point(0.0, 0.0, HEAD_HEIGHT)
 
     def hand(self, side: str) -> tuple[float, float, float]:
-        """World position of the "left" or "right" hand for the current step's hand pose."""
+        """World position of the "left" or "right" hand (moving towards the step's pose)."""
+        return self._body_point(*self.hands[side])
+
+    def _pose_offset(self, side: str) -> tuple[float, float, float]:
+        """The current step's hand pose: (forward, left, up) in the person's body frame."""
         sign = 1.0 if side == "left" else -1.0
         step = self.step if not self.finished else Step(duration=1.0)
         pose = step.hands
         t = self.step_time
         if pose == "offer" and side == "right":
             f, l_, u = OFFER_HAND
-            return self._body_point(f, sign * l_, u)
+            return (f, sign * l_, u)
         if pose == "circle":
             phase = 2.0 * math.pi * t / step.period + (0.0 if side == "left" else math.pi)
             a = step.amplitude
-            return self._body_point(0.35 + a * math.cos(phase),
-                                    sign * (SHOULDER_HALF_WIDTH + 0.1 + a * math.sin(phase)),
-                                    SHOULDER_HEIGHT - 0.25 + a * math.sin(phase))
+            return (0.35 + a * math.cos(phase),
+                    sign * (SHOULDER_HALF_WIDTH + 0.1 + a * math.sin(phase)),
+                    SHOULDER_HEIGHT - 0.25 + a * math.sin(phase))
         if pose == "wave":
             lift = step.amplitude * math.sin(2.0 * math.pi * t / step.period)
-            return self._body_point(0.30, sign * (SHOULDER_HALF_WIDTH + 0.15),
-                                    SHOULDER_HEIGHT - 0.2 + lift)
+            return (0.30, sign * (SHOULDER_HALF_WIDTH + 0.15), SHOULDER_HEIGHT - 0.2 + lift)
         if pose == "reach":
-            return self._body_point(0.45, sign * SHOULDER_HALF_WIDTH, SHOULDER_HEIGHT - 0.1)
+            return (0.45, sign * SHOULDER_HALF_WIDTH, SHOULDER_HEIGHT - 0.1)
         f, l_, u = REST_HAND
-        return self._body_point(f, sign * l_, u)
+        return (f, sign * l_, u)

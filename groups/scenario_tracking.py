@@ -1,0 +1,196 @@
+"""Visual and acoustic person tracking (seed paper, Section 5).
+
+A person stands in front of the robot gesturing, then walks to the robot's left beyond the
+head's pan range, behind a room divider (out of the cameras' sight), round to the robot's back,
+and calls. While the person is seen, the head follows their head and both arms mimic their
+hands; beyond the head's range the platform turns after them; lost, every subsystem is gated
+back to ready until the microphones localise the voice, the platform turns to it, and the
+cameras find the person again (nets/person_tracking.py).
+
+Verdict (issue 9): gaze error <= 5 deg at the 95th percentile while the person is visible;
+visual reacquisition within 3 s after the person speaks while lost; mimicked hand position error
+<= 10 cm at the 95th percentile (arms judged after a settling time once they became active).
+"""
+
+from __future__ import annotations
+
+from mcaframe import Group
+from mcaframe.coordination import CoordinationModule
+from mcaframe.groups.armar import TASK_GROUPS, build_robot
+from mcaframe.groups.scenario_common import compile_group, percentile, run_scenario, verdict
+from mcaframe.groups.scenario_perception import PointTracker
+from mcaframe.groups.scenario_tracking_task import (
+    EVENTS,
+    PHASES,
+    SIDES,
+    TrackingMonitor,
+    TrackingTask,
+)
+from mcaframe.modules.world import (
+    Person,
+    Step,
+    StereoCamera,
+    StereoMicrophones,
+    open_scene,
+    scene_map,
+)
+from mcaframe.nets import load_net
+from mcaframe.petri.pnml import write_pnml
+
+SCENARIO = "person-tracking"
+DEFAULT_DURATION_S = 60.0
+GAZE_LIMIT_DEG = 5.0
+REACQUIRE_LIMIT_S = 3.0
+MIMIC_LIMIT_M = 0.10
+EXPECTED = ["seen", "out_of_range", "centred", "lost_tracking", "heard", "reacquired"]
+
+
+def person_script() -> list[Step]:
+    """Gesture in front, walk left past the head's range, hide behind the divider, come round
+    to the robot's back, call, gesture again."""
+    robot = (0.0, 0.0)
+    return [
+        Step(duration=4.0, face=robot, hands="circle", period=6.0, amplitude=0.1),
+        Step(walk_to=(1.6, 1.2), speed=0.6, face=robot, hands="wave", period=6.0, amplitude=0.1),
+        Step(walk_to=(0.6, 1.7), speed=0.6, face=robot, hands="wave", period=6.0, amplitude=0.1),
+        Step(duration=2.5, face=robot, hands="circle", period=6.0, amplitude=0.1),
+        Step(walk_to=(2.3, 2.0), speed=1.0),
+        Step(walk_to=(2.3, 2.9), speed=1.0),
+        Step(walk_to=(-1.9, 2.9), speed=1.2),
+        Step(walk_to=(-2.0, 0.4), speed=1.2),
+        Step(duration=0.5, face=robot),
+        Step(duration=4.0, face=robot, speak=True, hands="wave", period=6.0, amplitude=0.1),
+        Step(duration=5.0, face=robot, hands="circle", period=6.0, amplitude=0.1),
+    ]
+
+
+def build(seed: int = 1, *, driver_options: dict | None = None):
+    """The scenario group and its parts by role."""
+    scene = open_scene()
+    root = Group("person_tracking", doc="follow a person with head, arms and platform")
+    world_map = scene_map(scene)
+    robot = root.add(build_robot(known_map=world_map, world_map=world_map,
+                                 driver_options=driver_options))
+    person = root.add(Person("person", person_script(), start=(2.0, -0.2)))
+    points = ("person_head", "left_hand", "right_hand")
+    camera = root.add(StereoCamera("camera", points, pose="rpy", occluders=scene.obstacles,
+                                   seed=seed))
+    mics = root.add(StereoMicrophones("microphones", pose="yaw", seed=seed + 1))
+    # the hands' stereo depth noise at 2 m is ~4 cm per frame: smooth them harder than the head
+    trackers = {p: root.add(PointTracker(f"{p}_track", smoothing=0.2 if p == "person_head"
+                                         else 0.12)) for p in points}
+    net = load_net("person_tracking")
+    coordination = root.add(CoordinationModule("coordination", net))
+    task = root.add(TrackingTask("task"))
+    monitor = root.add(TrackingMonitor("monitor"))
+
+    xyz = "xyz"
+    pose = ("x", "y", "z", "roll", "pitch", "yaw")
+    root.sensor_edge(robot, camera, {f"head_camera_{a}": f"cam_{a}" for a in pose})
+    root.sensor_edge(person, camera, {f"{p if p != 'person_head' else 'head'}_{a}": f"{p}_{a}"
+                                      for p in points for a in xyz})
+    root.sensor_edge(robot, mics, {"head_camera_x": "head_x", "head_camera_y": "head_y",
+                                   "head_camera_yaw": "head_yaw"})
+    root.sensor_edge(person, mics, {"head_x": "speaker_x", "head_y": "speaker_y",
+                                    "speaking": "speaking"})
+    for p, tracker in trackers.items():
+        root.sensor_edge(camera, tracker, {f"{p}_{e}": e for e in ("seen", *xyz)})
+    root.sensor_edge(trackers["person_head"], task,
+                     {e: f"person_{e}" for e in ("visible", "lost", *xyz)})
+    for side in SIDES:
+        root.sensor_edge(trackers[f"{side}_hand"], task,
+                         {e: f"{side}_hand_{e}" for e in ("visible", *xyz)})
+    root.sensor_edge(robot, task, {n: n for n in (
+        "head_q_head_pan", "platform_base_x", "platform_base_y", "platform_base_theta",
+        "platform_base_omega", "platform_nav_status")})
+    root.sensor_edge(mics, task, {"valid": "voice_valid", "azimuth": "voice_azimuth"})
+    root.sensor_edge(coordination, task, {f"m_{p}": f"m_{p}" for p in PHASES})
+    root.control_edge(task, robot)
+    root.cross_edge(task, "co", coordination, "si", {e: e for e in EVENTS})
+    for group in ("head", "left_arm", "right_arm", "platform"):
+        coordination.bind(root, group, robot.find(TASK_GROUPS[group]))
+
+    root.sensor_edge(robot, monitor, {f"head_camera_{a}": f"cam_{a}" for a in pose})
+    root.sensor_edge(person, monitor, {f"{p}_{a}": f"true_{p}_{a}"
+                                       for p in ("head", "left_hand", "right_hand")
+                                       for a in xyz} | {"speaking": "speaking", "yaw": "true_yaw"})
+    root.sensor_edge(robot, monitor, {f"{s}_arm_hand_{a}": f"{s}_arm_hand_{a}"
+                                      for s in SIDES for a in xyz}
+                     | {f"platform_base_{a}": f"base_{a}" for a in ("x", "y", "theta")})
+    root.sensor_edge(trackers["person_head"], monitor, {"visible": "visible"})
+    root.sensor_edge(coordination, monitor, {f"m_{p}": f"m_{p}" for p in PHASES})
+    _tune(robot)
+    return root, {"robot": robot, "person": person, "coordination": coordination,
+                  "task": task, "monitor": monitor, "net": net, "camera": camera}
+
+
+def _tune(robot: Group) -> None:
+    """Scenario settings through the robot's parameters: the platform stops when the net gates
+    it off (its commands would otherwise be held), and turns in place without the laser guard
+    (nothing is close)."""
+    navigator = robot.find("platform/task/navigator")
+    navigator.safe_controller_outputs = {"cmd_v": 0.0, "cmd_omega": 0.0}
+    for side in SIDES:
+        hand = robot.find(f"{side}_arm/task/hand")
+        hand.set_parameter("track_iterations", 5)
+        hand.set_parameter("joint_speed", 3.0)
+
+
+def build_group() -> Group:
+    """The scenario's group alone (a factory for `mcaframe replay FILE TARGET`)."""
+    return build()[0]
+
+
+def run(sim: bool = True, record: str | None = None, duration: float | None = None,
+        seed: int = 1, quiet: bool = False) -> dict:
+    """Run person tracking and return its verdict."""
+    options = None if sim else {"board_timing": "thread"}
+    root, parts = build(seed, driver_options=options)
+    plan = compile_group(root, quiet=quiet)
+    person = parts["person"]
+
+    def done() -> bool | str:
+        return "the person's script ended" if person.motion.finished else False
+
+    outcome = run_scenario(
+        plan, nets=[parts["coordination"]], done=done, sim=sim, record=record, quiet=quiet,
+        duration=duration if duration is not None else DEFAULT_DURATION_S,
+        config={"scenario": SCENARIO, "seed": seed}, net_pnml=write_pnml(parts["net"]))
+    return _judge(outcome, parts)
+
+
+def _judge(outcome, parts) -> dict:
+    monitor = parts["monitor"]
+    gaze95 = percentile(monitor.gaze_errors, 95)
+    mimic95 = percentile(monitor.mimic_errors, 95)
+    reacquired = monitor.reacquisitions
+    names = outcome.names
+    metrics = {
+        "gaze_error_p95_deg": round(gaze95, 3),
+        "gaze_error_max_deg": round(max(monitor.gaze_errors), 3) if monitor.gaze_errors
+        else None,
+        "gaze_samples": len(monitor.gaze_errors),
+        "mimic_error_p95_m": round(mimic95, 4),
+        "mimic_samples": len(monitor.mimic_errors),
+        "reacquisition_s": [round(t, 3) for t in reacquired],
+        "phase_time_s": {p: round(t, 2) for p, t in monitor.phase_time.items()},
+        "wall_s": round(outcome.wall_s, 3),
+        "missed_events": dict(parts["coordination"].missed_events),
+    }
+    failures = []
+    if not monitor.gaze_errors:
+        failures.append("the person was never tracked")
+    elif gaze95 > GAZE_LIMIT_DEG:
+        failures.append(f"gaze error p95 {gaze95:.2f} deg > {GAZE_LIMIT_DEG} deg")
+    if not monitor.mimic_errors:
+        failures.append("the arms never mimicked the hands")
+    elif mimic95 > MIMIC_LIMIT_M:
+        failures.append(f"mimic error p95 {mimic95 * 100:.1f} cm > {MIMIC_LIMIT_M * 100:.0f} cm")
+    if not reacquired:
+        failures.append("the person spoke while lost but was not seen again")
+    elif max(reacquired) > REACQUIRE_LIMIT_S:
+        failures.append(f"reacquisition took {max(reacquired):.2f} s > {REACQUIRE_LIMIT_S} s")
+    for name in ("out_of_range", "centred", "lost_tracking", "heard", "reacquired"):
+        if name not in names:
+            failures.append(f"transition '{name}' never fired (firings: {names})")
+    return verdict(SCENARIO, outcome, metrics, failures)
