@@ -79,8 +79,8 @@ def measure(cycles: int = 2000, warmup: int = 100, *, busy: bool = True) -> dict
     try:
         partition = next(iter(run.plan.partitions.values()))
         subsystem_of = [m.path.split("/")[1] for m in partition.modules]
-        per_module = np.zeros(len(partition.modules), dtype=np.int64)
-        scratch = np.zeros(len(partition.modules), dtype=np.int64)
+        per_module = np.zeros(len(partition.modules))
+        scratch = np.zeros(len(partition.modules))
         cycle_us = np.zeros(cycles)
         cpu_us = np.zeros(cycles)
         for k in range(warmup + cycles):
