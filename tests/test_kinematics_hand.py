@@ -118,3 +118,12 @@ def test_a_non_finite_target_holds_the_arm(robot):
     run(hand, [math.nan, -0.3, 1.0, 0, 0, 0, 0, 2], 20, start=2000)
     np.testing.assert_array_equal(hand.co, held)
     assert hand.so[0] == HandStatus.IDLE
+
+
+def test_wrist_sensor_reads_zero_unloaded_and_again_when_loaded(robot):
+    ft = WristForceTorque("ft", robot, "right_ft_sensor", "right_tcp")
+    ft.time.dt = 0.01
+    for mass in (1.0, 0.0, 1.0):
+        ft.si[ft.SI.payload_mass] = mass
+        ft.sense()
+        assert ft.so[ft.SO.fz] == pytest.approx(-9.81 * mass)

@@ -85,16 +85,27 @@ class WristForceTorque(Module):
         self.kin = robot.new_state()
         self._rng = np.random.default_rng(seed)
         self._last_tcp: np.ndarray | None = None
+        self._reading = False
 
     def reset(self) -> None:
         self._last_tcp = None
+        self._reading = False
         self._changed_snapshots.pop("si", None)
 
     def sense(self) -> None:
         si = self.si
-        if not self.changed("si") and not self.contacts and self.noise_force == 0.0 \
-                and self.noise_torque == 0.0:
-            return  # same joints, same external wrench: the same reading
+        quiet = self.noise_force == 0.0 and self.noise_torque == 0.0
+        if not self.contacts and quiet:
+            k = self._n_config
+            if not si[k:k + 7].any():  # nothing held or touched: a tared sensor reads zero
+                if self._reading:
+                    self.so[:] = 0.0
+                    self._reading = False
+                    self._changed_snapshots.pop("si", None)  # recompute on the next load
+                return
+            if not self.changed("si"):
+                return  # same joints, same external wrench: the same reading
+        self._reading = True
         st = self.kin
         self._input.load(si, st)
         pin.forwardKinematics(st.model, st.data, st.q)
