@@ -8,9 +8,9 @@ joint angles feed the kinematics of head and arms, so their targets are world-fr
 The robot's own elements are the subsystems' task interfaces, prefixed with the subsystem
 name: `right_arm_target_x`, `head_gaze_mode`, `platform_goal_x`, `torso_move`, ... (inputs),
 `right_arm_status`, `head_camera_x`, `platform_base_x`, ... (outputs). A coordination net
-added to this group (or to a parent) gates `<subsystem>/task` groups: gating a task holds its
-commands while servo and CAN driver keep the boards alive (gating a whole subsystem would stop
-its heartbeat and the boards would brake).
+added to this group (or to a parent) gates `<subsystem>/task` groups (TASK_GROUPS): gating a
+task holds its commands while the servo keeps ramping to them and handles faults and the enable
+sequence (the CAN driver keeps its boards alive in either case).
 
 Timing of status outputs: a new target reaches a task module in the control pass; its status
 outputs (sense pass) answer it from the next cycle on. A net that sends a target and then
