@@ -86,8 +86,11 @@ class _Progress:
         sys.stderr.write(f"\r[{bar:<30}] {100 * fraction:5.1f}%  t={done_s:.3f} s")
         sys.stderr.flush()
 
-    def close(self) -> None:
+    def close(self, done_s: float | None = None) -> None:
         if self.enabled:
+            if done_s is not None:
+                self._last = 0.0
+                self.update(done_s)
             sys.stderr.write("\n")
 
 
@@ -291,7 +294,7 @@ class Replayer:
                 if not loop or result.steps == 0:
                     break
         finally:
-            bar.close()
+            bar.close(None if result.last_s is None else result.last_s - first)
             result.wall_s = time.monotonic() - wall_start
             for observer in self.observers:
                 if hasattr(observer, "close"):
