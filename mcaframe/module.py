@@ -68,7 +68,7 @@ class Module:
         self.parent = None
         self.time = CycleTime()
         self.container: str | None = None
-        self.state = "idle"
+        self.lifecycle = "idle"  # idle, running, stopped or error
         self.error: BaseException | None = None
         declared = {
             "si": sensor_inputs if sensor_inputs is not None else type(self).sensor_inputs,

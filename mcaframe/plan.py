@@ -23,6 +23,7 @@ import logging
 import threading
 from collections import defaultdict
 from functools import partial
+from time import perf_counter_ns
 from typing import Any
 
 import numpy as np
@@ -310,13 +311,13 @@ class Plan:
     def start(self) -> None:
         for leaf in self.leaves:
             leaf.start()
-            leaf.state = "running"
+            leaf.lifecycle = "running"
 
     def stop(self) -> None:
         for leaf in reversed(self.leaves):
-            if leaf.state == "running":
+            if leaf.lifecycle == "running":
                 _stop_quietly(leaf)
-                leaf.state = "stopped"
+                leaf.lifecycle = "stopped"
 
     def reset(self) -> None:
         """Zero all vectors, clear failures and activation overrides, call reset hooks."""
@@ -435,67 +436,80 @@ class Partition:
         starts = [plan.offsets[id(m)]["si"] for m in self.modules]
         self.buffer_ranges = _ranges(
             (start, start + _width(m)) for start, m in zip(starts, self.modules, strict=True))
+        self._ancestors = {i: [id(g) for g in _ancestors(plan.nodes[i])] for i in leaf_indices}
+        self._unit = {i: id(plan.unit_of(plan.nodes[i])) for i in leaf_indices}
         self._built_version = -1
         self._inactive: set[int] = set()
         self._steps: tuple = ()
-        self._timed_steps: list = []
+        self._owners: tuple = ()
+        self._blocks: list | None = None
 
     @property
     def step_paths(self) -> list[str]:
         return [m.path for m in self.modules]
 
-    def rebuild(self) -> None:
-        """Recompute the flat call tuple after an activation change or a failure."""
+    def _build_blocks(self) -> None:
+        """The copies and calls of every leaf, computed once; rebuilds only select among them."""
         plan = self.plan
-        inactive: set[int] = set()
-        failed: set[int] = set()
-        for index in self._leaf_indices:
-            leaf = plan.nodes[index]
-            node = leaf.parent
-            while node is not None:
-                if plan._requested_active.get(id(node), True) is False:
-                    inactive.add(index)
-                node = node.parent
-            if id(plan.unit_of(leaf)) in plan._failed_units:
-                failed.add(index)
+        by_dst: dict[tuple[int, str], list[Link]] = defaultdict(list)
+        views: dict[str, list[Link]] = defaultdict(list)
+        ends: dict[int, list[Link]] = defaultdict(list)
+        for link in plan.links:
+            dst_node = plan._node_of_slot(link.dst)
+            if plan.container_of[id(dst_node)] != self.name:
+                continue
+            if link.phase == "view":
+                vector = plan._slot_owner[link.dst][1]
+                views["sense" if vector in ("si", "so") else "control"].append(link)
+            elif link.phase == "end":
+                ends[plan._index_of[id(dst_node)]].append(link)
+            elif link.phase in ("sense", "control"):
+                by_dst[(plan._index_of[id(dst_node)], link.phase)].append(link)
+        blocks = []  # (phase, leaf index or -1, copy ops, method or None)
+        for phase, order in (("sense", self._sense_order), ("control", self._control_order)):
+            for index in order:
+                leaf = plan.nodes[index]
+                method = getattr(leaf, phase) if overrides(leaf, phase) else None
+                blocks.append((phase, index, _copy_ops(plan.buffer, by_dst.get((index, phase), [])),
+                               method))
+            blocks.append((phase, -1, _copy_ops(plan.buffer, views[phase]), None))
+        self._end_links = ends
+        self._blocks = blocks
+
+    def rebuild(self) -> None:
+        """Select this cycle's calls after an activation change or a failure (cheap: no copies
+        are recomputed, so a gate switching on a real-time thread costs little)."""
+        if self._blocks is None:
+            self._build_blocks()
+        plan = self.plan
+        requested = plan._requested_active
+        failed_units = plan._failed_units
+        inactive = {i for i in self._leaf_indices
+                    if any(requested.get(g, True) is False for g in self._ancestors[i])}
+        failed = {i for i in self._leaf_indices if self._unit[i] in failed_units}
         for index in sorted(inactive - self._inactive - failed):
             leaf = plan.nodes[index]
             for element, value in leaf.safe_controller_outputs.items():
                 leaf.co[leaf.CO[element]] = value
             leaf.on_deactivate()
         self._inactive = inactive
-        links_by_dst: dict[tuple[int, str], list[Link]] = defaultdict(list)
-        views: dict[str, list[Link]] = defaultdict(list)
-        ends: list[Link] = []
-        for link in plan.links:
-            dst_node = plan._node_of_slot(link.dst)
-            if plan.container_of[id(dst_node)] != self.name:
+        steps: list = [(-1, f) for f in self.fetchers]
+        for phase, index, copies, method in self._blocks:
+            if index in failed:
                 continue
-            if link.phase == "view":
-                views["sense" if plan._slot_owner[link.dst][1] in ("si", "so")
-                      else "control"].append(link)
-            elif link.phase == "end":
-                ends.append(link)
-            elif link.phase in ("sense", "control"):
-                links_by_dst[(plan._index_of[id(dst_node)], link.phase)].append(link)
-        timed: list = []
-        for phase, order in (("sense", self._sense_order), ("control", self._control_order)):
-            for index in order:
-                if index in failed:
-                    continue
-                position = self._position[index]
-                for op in _copy_ops(plan.buffer, links_by_dst.get((index, phase), [])):
-                    timed.append((position, op))
-                leaf = plan.nodes[index]
-                if overrides(leaf, phase) and not (phase == "control" and index in inactive):
-                    timed.append((position, getattr(leaf, phase)))
-            timed.extend((-1, op) for op in _copy_ops(plan.buffer, views[phase]))
-        live_ends = [lk for lk in ends
-                     if plan._index_of[id(plan._node_of_slot(lk.dst))] not in failed]
-        timed.extend((-1, op) for op in _copy_ops(plan.buffer, live_ends))
-        timed = [(-1, f) for f in self.fetchers] + timed + [(-1, f) for f in self.publishers]
-        self._timed_steps = timed
-        self._steps = tuple(op for _, op in timed)
+            position = self._position.get(index, -1)
+            steps.extend((position, op) for op in copies)
+            if method is not None and not (phase == "control" and index in inactive):
+                steps.append((position, method))
+        live_ends = [lk for index, links in self._end_links.items() if index not in failed
+                     for lk in links]
+        steps.extend((-1, op) for op in _copy_ops(plan.buffer, live_ends))
+        steps.extend((-1, f) for f in self.publishers)
+        self._owners = tuple(position for position, _ in steps)
+        self._steps = tuple(op for _, op in steps)
+        self._timing_owners = np.array([len(self.modules) if p < 0 else p for p in self._owners],
+                                       dtype=np.intp)
+        self._stamps = [0] * len(self._steps)
         self._built_version = plan._version
 
     def _apply_gates(self) -> None:
@@ -517,34 +531,70 @@ class Partition:
             for step in self._steps:
                 step()
         except Exception as exc:  # noqa: BLE001 - re-raised as ModuleError below
-            self._fail(exc)
+            self._recover(exc, self._steps, self._owners)
         self.cycle_count += 1
 
     def cycle_timed(self, ns_out: np.ndarray) -> None:
-        """Same as cycle(), adding each module's nanoseconds (its copies included) to ns_out."""
-        from time import perf_counter_ns
+        """Same as cycle(), adding each module's nanoseconds (its copies included) to ns_out.
 
+        One clock read per step into a preallocated list, summed per module at the end, so
+        sampling costs little more than the cycle itself.
+        """
         if self._gates:
             self._apply_gates()
         if self._built_version != self.plan._version:
             self.rebuild()
+        stamps = self._stamps
+        clock = perf_counter_ns
+        k = 0
+        start = clock()
         try:
-            for position, step in self._timed_steps:
-                if position < 0:
-                    step()
-                    continue
-                start = perf_counter_ns()
+            for step in self._steps:
                 step()
-                ns_out[position] += perf_counter_ns() - start
+                stamps[k] = clock()
+                k += 1
         except Exception as exc:  # noqa: BLE001
-            self._fail(exc)
+            self._recover(exc, self._steps, self._owners)
+        if k:
+            times = np.array(stamps[:k], dtype=np.int64)
+            durations = np.diff(times, prepend=start)
+            totals = np.zeros(len(self.modules) + 1, dtype=ns_out.dtype)
+            np.add.at(totals, self._timing_owners[:k], durations)
+            ns_out += totals[:-1]
         self.cycle_count += 1
 
-    def _fail(self, exc: Exception) -> None:
+    def _recover(self, exc: Exception, steps: tuple, owners: tuple) -> None:
+        """Stop the failing module's unit, finish the rest of this cycle, raise ModuleError."""
         plan = self.plan
-        module, phase = _failing_module(exc, self.modules)
-        if module is None:
-            raise exc
+        errors: list[ModuleError] = []
+        while True:
+            module, phase = _failing_module(exc, self.modules)
+            if module is None:
+                raise exc
+            errors.append(self._fail(module, phase, exc))
+            position = self._position[plan._index_of[id(module)]]
+            failed_index = _step_index(steps, owners, module, phase, position)
+            skip = {self._position[i] for i in self._leaf_indices
+                    if self._unit[i] in plan._failed_units}
+            exc = None
+            for step, owner in zip(steps[failed_index + 1:], owners[failed_index + 1:],
+                                   strict=True):
+                if owner in skip:
+                    continue
+                try:
+                    step()
+                except Exception as again:  # noqa: BLE001
+                    steps, owners = steps[steps.index(step):], owners[steps.index(step):]
+                    exc = again
+                    break
+            if exc is None:
+                break
+        self.cycle_count += 1  # the cycle did complete, minus the failed unit
+        first = errors[0]
+        raise first from first.cause
+
+    def _fail(self, module: Module, phase: str, exc: BaseException) -> ModuleError:
+        plan = self.plan
         error = ModuleError(module.path, phase, self.cycle_count, exc)
         module.error = exc
         unit = plan.unit_of(module)
@@ -553,12 +603,28 @@ class Partition:
         plan.errors.append(error)
         log.error("%s; stopping '%s'", error, unit.path)
         for leaf in _leaves(unit) if unit.is_group else [unit]:
-            if leaf.state == "running":
+            if leaf.lifecycle == "running":
                 _stop_quietly(leaf)
-                leaf.state = "stopped"
-        module.state = "error"
-        self.cycle_count += 1
-        raise error from exc
+                leaf.lifecycle = "stopped"
+        module.lifecycle = "error"
+        return error
+
+
+def _step_index(steps: tuple, owners: tuple, module: Module, phase: str, position: int) -> int:
+    for k, (step, owner) in enumerate(zip(steps, owners, strict=True)):
+        if owner == position and getattr(step, "__self__", None) is module and getattr(
+                step, "__name__", "") == phase:
+            return k
+    return len(steps) - 1
+
+
+def _ancestors(module: Module) -> list[Module]:
+    chain = []
+    node = module.parent
+    while node is not None:
+        chain.append(node)
+        node = node.parent
+    return chain
 
 
 def _failing_module(exc: BaseException, modules: list[Module]) -> tuple[Module | None, str]:

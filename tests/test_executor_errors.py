@@ -35,9 +35,9 @@ def test_failed_group_is_reported_and_the_others_keep_running():
     plan, a, b = two_arms(fail_left_at=5)
     lines = []
     result = Executor(plan, 100.0, log=lines.append).run(cycles=20)
-    # b runs every cycle but the failing one: the kernel cuts that cycle short for the whole
-    # partition (steps after the failing module are skipped once)
-    assert a.cycles == 5 and b.cycles in (19, 20)
+    # b runs every cycle, the failing one included: the kernel finishes that cycle without
+    # the failed group
+    assert a.cycles == 5 and b.cycles == 20
     assert a.stopped == 1 and b.stopped == 1  # a at failure, b at the end of the run
     assert [(e.path, e.phase, e.cycle) for e in result.errors] == [("robot/left/a", "sense", 5)]
     assert not result.failed and result.exit_code == 0
@@ -51,7 +51,7 @@ def test_run_stops_when_nothing_is_left_running():
     plan, a, b = two_arms(fail_left_at=3, fail_right_at=6)
     lines = []
     result = Executor(plan, 100.0, log=lines.append).run(cycles=50)
-    assert b.cycles in (5, 6)  # cycles 0..5, minus cycle 3 if the kernel cut it short
+    assert b.cycles == 6  # cycles 0..5, cycle 3 (left's failure) included
     assert result.failed and result.exit_code == 1
     assert "robot/right/b" in result.reason
     assert any("nothing left running: stopping the run" in line for line in lines)

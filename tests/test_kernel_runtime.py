@@ -34,8 +34,8 @@ def test_exception_stops_the_modules_group_and_names_path_and_cycle():
     assert error.value.cycle == 2
     assert error.value.phase == "sense"
     assert "sensor cable cut" in str(error.value)
-    assert bad.state == "error" and bad.stopped
-    assert after.state == "stopped"
+    assert bad.lifecycle == "error" and bad.stopped
+    assert after.lifecycle == "stopped"
     assert plan.errors and plan.errors[0] is error.value
     # the rest of the robot keeps running; the failed group stays out
     good.si[0] = 0.0

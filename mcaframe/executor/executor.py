@@ -239,7 +239,7 @@ class Executor:
         # the handlers stay installed through the stop hooks: a second signal still exits
         with ShutdownSignals(self._on_signal, enabled=self.handle_signals):
             try:
-                if not any(leaf.state == "running" for leaf in self.plan.leaves):
+                if not any(leaf.lifecycle == "running" for leaf in self.plan.leaves):
                     self.plan.start()
                 for observer in self.observers:
                     if hasattr(observer, "on_start"):
@@ -328,7 +328,7 @@ class Executor:
 
     def _every_unit_failed(self) -> bool:
         plan = self.plan
-        return all(leaf.state in ("error", "stopped") for leaf in plan.leaves)
+        return all(leaf.lifecycle in ("error", "stopped") for leaf in plan.leaves)
 
     def _safe_state(self, container: Container) -> list[str]:
         """safe_state() on the container's groups and modules, innermost first, failures
@@ -336,7 +336,7 @@ class Executor:
         plan = self.plan
         targets = [node for node in plan.nodes
                    if plan.container_of[id(node)] == container.name and node is not plan.root
-                   and node.state != "error"]
+                   and node.lifecycle != "error"]
         called = []
         for node in reversed(targets):
             try:
