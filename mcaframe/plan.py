@@ -35,6 +35,7 @@ from mcaframe.ports import VECTORS
 log = logging.getLogger("mcaframe.plan")
 
 DEFAULT_CONTAINER = "main"
+_WARN_LISTED = 6  # unconnected inputs named in the warning; Plan.unconnected has all
 
 
 class Link:
@@ -195,11 +196,15 @@ class Plan:
     def _check_unconnected(self, strict: bool) -> None:
         if not self.unconnected:
             return
-        listing = ", ".join(self.unconnected)
         if strict:
+            listing = ", ".join(self.unconnected)
             raise StructureError(f"{self.root.path}: unconnected inputs: {listing}")
-        log.warning("%s: unconnected inputs (0 unless written from outside): %s",
-                    self.root.path, listing)
+        shown = ", ".join(self.unconnected[:_WARN_LISTED])
+        hidden = len(self.unconnected) - _WARN_LISTED
+        more = f" (+{hidden} more)" if hidden > 0 else ""
+        log.warning("%s: %d inputs not driven by any edge, read as 0 unless written from "
+                    "outside: %s%s; Plan.unconnected lists them, compile(strict=True) refuses "
+                    "them", self.root.path, len(self.unconnected), shown, more)
 
     def _dependencies(self, phase: str) -> dict[int, list[Link]]:
         """Leaf -> links that must be produced before it runs in this pass."""
