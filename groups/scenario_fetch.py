@@ -23,7 +23,12 @@ from pathlib import Path
 from mcaframe import Group
 from mcaframe.coordination import CoordinationModule
 from mcaframe.groups.armar import TASK_GROUPS, build_robot
-from mcaframe.groups.scenario_common import compile_group, run_scenario, verdict
+from mcaframe.groups.scenario_common import (
+    compile_group,
+    run_scenario,
+    stop_platform_when_gated,
+    verdict,
+)
 from mcaframe.groups.scenario_fetch_task import EVENTS, PHASES, SENSED, FetchTask
 from mcaframe.groups.scenario_perception import PointTracker
 from mcaframe.modules.world import (
@@ -117,13 +122,15 @@ def build(seed: int = 1, *, slips: int = 0, driver_options: dict | None = None):
 
 def _brisk(robot: Group) -> None:
     """Scenario tuning through the robot's parameters: a brisker hand than the default (a
-    shorter demo), and the lasers' stop distance set for docking at a table."""
+    shorter demo), the lasers' stop distance set for docking at a table, and a platform that
+    stops when the net gates it off."""
     for side in ("left", "right"):
         hand = robot.find(f"{side}_arm/task/hand")
         hand.set_parameter("v_max", 0.5)
         hand.set_parameter("a_max", 1.0)
     navigator = robot.find("platform/task/navigator")
     navigator.set_parameter("stop_distance", 0.15)
+    stop_platform_when_gated(robot)
 
 
 def build_group() -> Group:

@@ -17,7 +17,13 @@ from __future__ import annotations
 from mcaframe import Group
 from mcaframe.coordination import CoordinationModule
 from mcaframe.groups.armar import TASK_GROUPS, build_robot
-from mcaframe.groups.scenario_common import compile_group, percentile, run_scenario, verdict
+from mcaframe.groups.scenario_common import (
+    compile_group,
+    percentile,
+    run_scenario,
+    stop_platform_when_gated,
+    verdict,
+)
 from mcaframe.groups.scenario_perception import PointTracker
 from mcaframe.groups.scenario_tracking_task import (
     EVENTS,
@@ -126,10 +132,9 @@ def build(seed: int = 1, *, driver_options: dict | None = None):
 
 def _tune(robot: Group) -> None:
     """Scenario settings through the robot's parameters: the platform stops when the net gates
-    it off (its commands would otherwise be held), and turns in place without the laser guard
-    (nothing is close)."""
-    navigator = robot.find("platform/task/navigator")
-    navigator.safe_controller_outputs = {"cmd_v": 0.0, "cmd_omega": 0.0}
+    it off (its commands would otherwise be held), and the arms track a moving target with
+    more IK steps per cycle and a higher joint speed cap than the defaults."""
+    stop_platform_when_gated(robot)
     for side in SIDES:
         hand = robot.find(f"{side}_arm/task/hand")
         hand.set_parameter("track_iterations", 5)

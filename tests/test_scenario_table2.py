@@ -63,3 +63,20 @@ def test_a_too_short_run_is_reported_not_passed():
     short = scenario_table2.run(sim=True, seed=1, duration=1.0, quiet=True)
     assert short["success"] is False
     assert "never fired" in short["reason"]
+
+
+def test_a_recorded_run_holds_the_net_its_firings_and_every_module(tmp_path):
+    import mcaframe.log
+
+    path = tmp_path / "table2.mcap"
+    result = scenario_table2.run(sim=True, seed=1, quiet=True, record=str(path))
+    log = mcaframe.log.open(str(path))
+    try:
+        firings = log.read_json("/table2/coordination/firings")
+        assert [obj["transition"] for _, obj in firings] == result["firings"]
+        assert log.firings() == len(result["firings"])
+        assert "table2" in log.net_pnml
+        assert log.config["scenario"] == "table2"
+        assert log.duration_s == pytest.approx(result["duration_s"], abs=0.02)
+    finally:
+        log.close()

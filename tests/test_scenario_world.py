@@ -336,3 +336,20 @@ def test_microphones_take_the_heading_as_a_yaw_angle():
     mics.si[:] = (0.0, 0.0, math.pi / 2, -1.0, 1.0, 1.0)  # facing +y; voice at 45 deg left
     _tick(mics)
     assert mics.so[1] == pytest.approx(math.pi / 4)
+
+
+def test_hands_move_to_a_new_pose_continuously():
+    from mcaframe.modules.world.person_script import HAND_SPEED
+
+    person = Person("person", [Step(duration=0.5), Step(duration=2.0, hands="reach")],
+                    start=(0.0, 0.0))
+    _tick(person, 0.01, 50)
+    previous = tuple(person.so[person.SO.left_hand_x:person.SO.left_hand_z + 1])
+    steps = []
+    for _ in range(100):
+        _tick(person)
+        now = tuple(person.so[person.SO.left_hand_x:person.SO.left_hand_z + 1])
+        steps.append(math.dist(now, previous))
+        previous = now
+    assert max(steps) <= HAND_SPEED * 0.01 + 1e-9
+    assert previous == pytest.approx((0.45, 0.2, 1.3))  # arrived at the reach pose

@@ -1,0 +1,51 @@
+"""`mcaframe run armar --scenario NAME --sim --json` reaches the scenarios through their entry
+points and prints the verdict with the documented keys."""
+
+from __future__ import annotations
+
+import json
+from importlib.metadata import entry_points
+
+import pytest
+
+from mcaframe.cli import main
+
+SCENARIOS = {
+    "armar.table2": "mcaframe.groups.scenario_table2:run",
+    "armar.fetch-and-place": "mcaframe.groups.scenario_fetch:run",
+    "armar.dual-arm": "mcaframe.groups.scenario_dual_arm:run",
+    "armar.person-tracking": "mcaframe.groups.scenario_tracking:run",
+}
+KEYS = {"scenario", "success", "metrics", "firings", "duration_s", "reason"}
+
+
+def _registered() -> dict[str, str]:
+    return {ep.name: ep.value for ep in entry_points(group="mcaframe.scenarios")}
+
+
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_scenario_entry_point_names_its_run_function(name):
+    registered = _registered()
+    if name not in registered:
+        pytest.skip(f"{name} not registered in this installation's entry points yet")
+    assert registered[name] == SCENARIOS[name]
+
+
+def test_run_scenario_json_verdict(capsys):
+    if "armar.table2" not in _registered():
+        pytest.skip("armar.table2 not registered in this installation's entry points yet")
+    code = main(["run", "armar", "--scenario", "table2", "--sim", "--json", "--seed", "3"])
+    verdict = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert KEYS <= set(verdict)
+    assert verdict["scenario"] == "table2" and verdict["success"] is True
+    assert verdict["metrics"]["transitions_fired"] == 10
+    assert all(name in [str(n) for n in range(1, 11)] for name in verdict["firings"])
+
+
+def test_unknown_scenario_is_a_clear_error(capsys):
+    if "armar.table2" not in _registered():
+        pytest.skip("no armar scenarios registered in this installation yet")
+    code = main(["run", "armar", "--scenario", "juggling", "--sim"])
+    assert code == 1
+    assert "no scenario 'juggling'" in capsys.readouterr().err
