@@ -112,20 +112,21 @@ class Replayer:
         if unknown:
             raise ReplayError(f"topics not recorded as port topics: {', '.join(unknown)} "
                               f"(recorded: {', '.join(self.layouts)})")
-        self.plan = group.compile()
         self.observers = list(observers or [])
         self._element_names = self._recorded_names(structure)
-        leaves = {m.path for m in self.plan.leaves}
+        by_path = {m.path: m for m in group.walk() if not m.is_group}
+        leaves = set(by_path)
         covered = {node for t in self.selected for node in self.layouts[t].nodes}
         if live is None:
             live = leaves - covered
         self.live = sorted(live & leaves)
         self.played = sorted((leaves & covered) - set(self.live))
+        # silenced before compiling: the plan takes each leaf's methods when it is built
         for path in self.played:
-            module = self.plan.find(path)
             for hook in ("sense", "control", "start", "stop", "reset", "on_deactivate",
                          "safe_state"):
-                setattr(module, hook, _noop)
+                setattr(by_path[path], hook, _noop)
+        self.plan = group.compile()
         self._write, self._compare = self._index_maps(compare_under)
         self._errors = None
         if compare_under is not None:
