@@ -139,3 +139,34 @@ def test_recording_under_the_simulated_executor(tmp_path):
         stats = log.read_json("/mcaframe/stats")
         assert stats and "containers" in stats[-1][1]  # the executor's statistics, at close
         assert planner.sequences.tolist() == list(range(len(planner)))
+
+
+def test_reads_files_of_the_reference_writer(tmp_path):
+    """An MCAP file from `mcap.Writer` (no mcaframe metadata, its own chunk layout) reads with
+    names taken from the ros2msg schema, through the per-message path."""
+    from mcap.writer import CompressionType, Writer
+
+    path = tmp_path / "foreign.mcap"
+    schema_text = ("mcaframe/Inner inner\nfloat64 top\n" + "=" * 80 +
+                   "\nMSG: mcaframe/Inner\nfloat64 a\nfloat64 b\n")
+    rows = np.random.default_rng(3).normal(size=(50, 3))
+    with open(path, "wb") as stream:
+        writer = Writer(stream, chunk_size=2000, compression=CompressionType.ZSTD)
+        writer.start()
+        sid = writer.register_schema("mcaframe/msg/Outer", "ros2msg", schema_text.encode())
+        cid = writer.register_channel("/outer", "cdr", sid)
+        other = writer.register_channel("/other", "cdr", sid)
+        for k, row in enumerate(rows):
+            data = b"\x00\x01\x00\x00" + row.tobytes()
+            writer.add_message(cid, k * 10_000_000, data, k * 10_000_000)
+            if k % 3 == 0:
+                writer.add_message(other, k * 10_000_000 + 1, data, 0)
+        writer.finish()
+    with mlog.open(str(path)) as log:
+        assert log.topics["/outer"].names == ("inner.a", "inner.b", "top")
+        data = log.read("/outer")
+        assert data.values.tobytes() == rows.tobytes()
+        assert log.read("/other").values.tobytes() == rows[::3].tobytes()
+        assert len(log.chunks) > 1
+        with pytest.raises(LogError, match="no mcaframe structure"):
+            log.structure
