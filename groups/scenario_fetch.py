@@ -197,6 +197,14 @@ def run(sim: bool = True, record: str | None = None, duration: float | None = No
     return _judge(outcome, parts, fault=fault, silencer=silencer)
 
 
+def run_board_fault(sim: bool = True, record: str | None = None, duration: float | None = None,
+                    seed: int = 1, quiet: bool = False) -> dict:
+    """Fetch-and-place with one of the right arm's CAN boards going silent during the grasp
+    (the injected-fault scenario): the verdict is a failure with the net's reason."""
+    return run(sim=sim, record=record, duration=duration, seed=seed, quiet=quiet,
+               fault="right_arm_board")
+
+
 def _judge(outcome, parts, *, fault, silencer) -> dict:
     scene, bottle, task = parts["scene"], parts["bottle"], parts["task"]
     coordination = parts["coordination"]
