@@ -41,7 +41,11 @@ def test_independent_decoder_agrees(tmp_path, granularity, compression):
     with open(path, "rb") as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
-        assert summary.statistics.message_count == 120 * len(expected) + 1
+        # port topics, one clock topic per partition, and the JSON note
+        assert summary.statistics.message_count == 120 * (len(expected) + 2) + 1
+        clock = [_flatten(decoded) for _, _, _, decoded in reader.iter_decoded_messages(
+            topics=["/mcaframe/clock/main"])]
+        assert clock[5] == {"now": 0.005, "dt": 0.001, "missed": 0.0, "cycle": 5.0}
         notes = [json.loads(m.data) for _, _, m in reader.iter_messages(topics=["/notes"])]
         assert notes == [{"text": "hello"}]
         for schema, channel, message, decoded in reader.iter_decoded_messages(

@@ -33,6 +33,9 @@ from mcaframe.log.mcap_file import BlockBuffer, BlockLayout, McapFileWriter
 from mcaframe.log.schema import GRANULARITIES, TopicLayout, topic_layouts
 
 DEFAULT_GRANULARITY = "group"
+CLOCK_TOPIC_PREFIX = "/mcaframe/clock/"
+CLOCK_FIELDS = ("now", "dt", "missed", "cycle")
+CLOCK_SCHEMA = "".join(f"float64 {name}\n" for name in CLOCK_FIELDS)
 DEFAULT_COMPRESSION = "lz4"
 _JSON_SCHEMA = json.dumps({"type": "object"}).encode()
 _RING_BYTES = 8 << 20  # staging memory per partition; a full ring forces an in-loop flush
@@ -74,7 +77,7 @@ class _Tap:
     """Staging ring of one partition: the loop thread writes rows, the writer reads them."""
 
     def __init__(self, name: str, layouts: list[TopicLayout], channel_ids: list[int],
-                 buffer: np.ndarray):
+                 buffer: np.ndarray, clock_channel: int):
         self.name = name
         self.layouts = layouts
         columns, start = [], 0
@@ -84,14 +87,18 @@ class _Tap:
         self.width = start
         index = (np.concatenate([lay.indices for lay in layouts]) if layouts
                  else np.zeros(0, dtype=np.int64))
-        self.block = BlockLayout.build(channel_ids, columns)
+        # the partition's clock as the modules saw it (now, dt, missed, cycle) rides along in
+        # every row: replay then gives modules the recorded dt, not one derived from log time
+        columns.append((start, start + len(CLOCK_FIELDS)))
+        self.block = BlockLayout.build(channel_ids + [clock_channel], columns)
         self.capacity = int(max(64, min(65536, _RING_BYTES // max(1, self.block.row_bytes))))
-        self.values = np.zeros((self.capacity, self.width))
+        self.values = np.zeros((self.capacity, self.width + len(CLOCK_FIELDS)))
+        self.clock_rows = [row[self.width:] for row in self.values]
         self.times: list[float] = [0.0] * self.capacity  # seconds; ns computed per block
         self.sequences: list[int] = [0] * self.capacity
         self.records = BlockBuffer(self.block, self.capacity)
-        self.copiers = _row_copiers(buffer, index, self.values) if self.width else \
-            [_nothing] * self.capacity
+        self.copiers = _row_copiers(buffer, index, self.values[:, :self.width]) \
+            if self.width else [_nothing] * self.capacity
         self.written = 0  # rows produced (loop thread only)
         self.taken = 0  # rows turned into chunks (writer side only)
         self.high_water = self.capacity // 2
@@ -144,7 +151,7 @@ class Recorder:
         for name in plan.partitions:
             mine = [lay for lay in layouts if lay.container == name]
             ids = [self._port_channel(lay) for lay in mine]
-            self._taps[name] = _Tap(name, mine, ids, plan.buffer)
+            self._taps[name] = _Tap(name, mine, ids, plan.buffer, self._clock_channel(name))
         self._by_partition_id: dict[int, _Tap] = {}
         self._wake = threading.Event()
         self._thread = None
@@ -186,6 +193,12 @@ class Recorder:
         self._channel_of[layout.topic] = cid
         return cid
 
+    def _clock_channel(self, partition: str) -> int:
+        schema_id = self._file.add_schema("mcaframe/msg/PartitionClock", "ros2msg",
+                                          CLOCK_SCHEMA.encode())
+        return self._file.add_channel(f"{CLOCK_TOPIC_PREFIX}{partition}", "cdr", schema_id, {
+            meta.KIND_KEY: "clock", meta.FIELDS_KEY: json.dumps(list(CLOCK_FIELDS))})
+
     # ---- hot path ----------------------------------------------------------------------------
     def on_cycle(self, partition, t_intended: float) -> None:
         """Record the partition's vectors as they are after this cycle, at log_time t."""
@@ -196,6 +209,12 @@ class Recorder:
             self._flush_tap(tap)  # writer fell behind a whole ring: flush here, drop nothing
         row = tap.written % tap.capacity
         tap.copiers[row]()
+        clock = partition.time
+        stamp = tap.clock_rows[row]
+        stamp[0] = clock.now
+        stamp[1] = clock.dt
+        stamp[2] = clock.missed
+        stamp[3] = clock.cycle
         if t_intended < 0:
             raise LogError(f"log time must be >= 0 s (got {t_intended} for '{partition.name}')")
         tap.times[row] = t_intended
@@ -289,9 +308,6 @@ class Recorder:
     def _flush_tap_locked(self, tap: _Tap) -> None:
         end = tap.written
         start = tap.taken
-        if not tap.layouts:  # a partition without recorded elements
-            tap.taken = end
-            return
         while start < end:
             a = start % tap.capacity
             n = min(end - start, tap.capacity - a)

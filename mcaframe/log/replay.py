@@ -29,6 +29,7 @@ import numpy as np
 
 from mcaframe.log.errors import ReplayError
 from mcaframe.log.reader import LogFile, TopicData
+from mcaframe.log.recorder import CLOCK_TOPIC_PREFIX
 from mcaframe.log.schema import VECTORS, topic_layouts
 
 
@@ -218,6 +219,8 @@ class Replayer:
                   (t in self._write or t in self._compare)]
         if not topics:
             return
+        clocks = {f"{CLOCK_TOPIC_PREFIX}{name}": name for name in self.plan.partitions}
+        topics += [t for t in clocks if t in self.log.topics]
         heap: list = []
         counter = 0
         # same log time in two containers: the recorded plan's partition order, as the
@@ -230,7 +233,8 @@ class Replayer:
             nonlocal counter
             by_partition: dict[str, list[TopicData]] = {}
             for topic, data in block.items():
-                by_partition.setdefault(self.layouts[topic].container, []).append(data)
+                name = clocks.get(topic) or self.layouts[topic].container
+                by_partition.setdefault(name, []).append(data)
             for name, datas in by_partition.items():
                 times = np.unique(np.concatenate([d.log_time_ns for d in datas]))
                 cursor = _BlockCursor(name, times, datas)
@@ -278,9 +282,15 @@ class Replayer:
                     else:
                         self._apply(rows)
                     clock = partition.time
-                    clock.dt = t - previous[name] if name in previous else period
-                    clock.now = t
-                    clock.cycle = sequence
+                    recorded = next((v for topic, v in rows if topic.startswith(
+                        CLOCK_TOPIC_PREFIX)), None)
+                    if recorded is not None:  # what the modules saw in the original run
+                        clock.now, clock.dt = float(recorded[0]), float(recorded[1])
+                        clock.missed, clock.cycle = int(recorded[2]), int(recorded[3])
+                    else:
+                        clock.dt = t - previous[name] if name in previous else period
+                        clock.now = t
+                        clock.cycle = sequence
                     previous[name] = t
                     partition.cycle()
                     if self._errors is not None:
@@ -296,6 +306,7 @@ class Replayer:
                     break
         finally:
             bar.close(None if result.last_s is None else result.last_s - first)
+            self.plan.stop()  # live modules' stop hooks (buses, devices)
             result.wall_s = time.monotonic() - wall_start
             for observer in self.observers:
                 if hasattr(observer, "close"):
