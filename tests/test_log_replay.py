@@ -167,3 +167,25 @@ def test_cli_replay_and_rerecord(recording, tmp_path):
             if original.topics[topic].kind == "port":
                 assert again.read(topic).values.tobytes() == \
                     original.read(topic).values.tobytes()
+
+
+def test_check_reproduces_the_recorded_clock(tmp_path):
+    """A real-time run's dt jitters; the integrator's state depends on it. Re-simulation uses
+    the recorded clock, so it is exact, where dt from log-time differences would not be."""
+    path = tmp_path / "jitter.mcap"
+    plan = build().compile()
+    partition = plan.partitions["main"]
+    jitter = np.random.default_rng(7).uniform(0.0008, 0.0013, size=300)
+    plan.start()
+    with mlog.Recorder(str(path), plan) as recorder:
+        for k in range(300):
+            partition.time.now = k * 0.001
+            partition.time.dt = float(jitter[k])
+            partition.time.cycle = k
+            partition.cycle()
+            recorder.on_cycle(partition, k * 0.001)
+    with mlog.open(str(path)) as log:
+        clock = log.read("/mcaframe/clock/main")
+        assert clock["dt"].tolist() == jitter.tolist()
+        result = check(log, rebuild_from_structure(log.structure), "robot/integrator")
+    assert result.passed and result.errors["robot/integrator.so"] == 0.0
