@@ -3,10 +3,10 @@
 Why not `mcap.writer.Writer.add_message` for port traffic: it costs ~4 µs of Python per message,
 so 100 modules x 1 kHz would need 40 % of a core. Every cycle of a partition produces the same
 message records (same channels, same sizes); only sequence, log_time and the doubles change. So
-a block of K cycles is one packed numpy structured array whose constant bytes (opcode, record
-length, channel id, CDR header) come from a template row, and whose variable fields are filled
-with one assignment per topic for all K cycles at once. Message index records are built the same
-way. Everything else (header, schemas, channels, metadata, attachments, summary, footer) uses
+a block of K cycles is a preallocated byte array whose constant bytes (opcode, record length,
+channel id, CDR header) come from a template row written once, and whose variable fields
+(values, times, sequence numbers) are filled for all K cycles and all topics through one strided
+view per byte alignment. Message index records are built the same way. Everything else (header, schemas, channels, metadata, attachments, summary, footer) uses
 the `mcap` package's own record classes, so the file layout follows the reference writer.
 
 Each chunk is followed by its message index records and written with a single write call, and
@@ -319,9 +319,6 @@ class McapFileWriter:
                                                                   strict=True)}
 
     # ---- end -------------------------------------------------------------------------------
-    def flush(self) -> None:
-        """Data reaches the OS with every write (unbuffered); fsync is the caller's choice."""
-
     def finish(self) -> None:
         """Summary (schemas, channels, statistics, indexes), footer and closing magic."""
         if self.finished:

@@ -1,10 +1,11 @@
 """Recorder: every port vector of every module, every cycle, into one self-describing MCAP file.
 
 The executor calls `on_cycle(partition, t_intended)` after each partition cycle. The loop thread
-only copies the partition's recorded elements into the next row of a preallocated ring (one or
-two slice copies, ~1 µs) and stores time and cycle number. Turning rows into MCAP happens per
-block of cycles (see mcap_file.py: one numpy assignment per topic for the whole block), either
-on a writer thread (default) or inside the loop at flush time (`writer_thread=False`). Which
+only copies the partition's recorded elements into the next row of a preallocated ring (one
+prebuilt slice copy for a DFS-contiguous plan) and stores the clock (now, dt, missed, cycle) and
+the intended time. Turning rows into MCAP happens per block of cycles (see mcap_file.py: a few
+numpy assignments for the whole block, whatever the number of topics), either on a writer
+thread (default) or inside the loop at flush time (`writer_thread=False`). Which
 arrangement and which topic granularity are the defaults was decided by measurement: see
 `mcaframe bench record` and mcaframe/log/README.md.
 
@@ -103,7 +104,6 @@ class _Tap:
         self.taken = 0  # rows turned into chunks (writer side only)
         self.high_water = self.capacity // 2
         self.last_flush = time.monotonic()
-        self.last_time_ns = -1
 
 
 class Recorder:
