@@ -6,8 +6,9 @@ message records (same channels, same sizes); only sequence, log_time and the dou
 a block of K cycles is a preallocated byte array whose constant bytes (opcode, record length,
 channel id, CDR header) come from a template row written once, and whose variable fields
 (values, times, sequence numbers) are filled for all K cycles and all topics through one strided
-view per byte alignment. Message index records are built the same way. Everything else (header, schemas, channels, metadata, attachments, summary, footer) uses
-the `mcap` package's own record classes, so the file layout follows the reference writer.
+view per byte alignment. Message index records are built the same way (one structured array).
+Everything else (header, schemas, channels, metadata, attachments, summary, footer) uses the
+`mcap` package's own record classes, so the file layout follows the reference writer.
 
 Each chunk is followed by its message index records and written with a single write call, and
 schemas/channels/metadata/attachments live in the data section ahead of the chunks: a file cut off
