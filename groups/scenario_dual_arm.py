@@ -71,7 +71,6 @@ class DumbbellPlan:
             Segment("lift", "track", centre, lifted, track_time),
             Segment("raise", "track", lifted, goal, track_time),
         )
-        assert tuple(s.name for s in self.segments) == SEGMENTS
 
     def hand(self, side: str, centre) -> list[float]:
         """A hand's grasp point for the object centre (the bar lies along the world y axis)."""

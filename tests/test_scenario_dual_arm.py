@@ -38,6 +38,14 @@ def test_both_arms_reach_every_synchronisation_point_within_two_cycles(nominal):
     assert sorted(names) == sorted(SYNC_ORDER)
 
 
+def test_object_trajectory_has_the_nets_segments_and_derives_both_hands():
+    plan = scenario_dual_arm.DumbbellPlan((0.5, 0.0, 0.83), 0.30, goal=(0.45, 0.0, 1.10))
+    assert tuple(s.name for s in plan.segments) == SEGMENTS
+    assert plan.segments[-1].end == (0.45, 0.0, 1.10)
+    assert plan.hand("left", (0.5, 0.0, 1.0)) == pytest.approx([0.5, 0.15, 1.0])
+    assert plan.hand("right", (0.5, 0.0, 1.0)) == pytest.approx([0.5, -0.15, 1.0])
+
+
 def test_a_slow_arm_makes_the_other_wait_at_the_synchronisation_point():
     result = scenario_dual_arm.run(sim=True, seed=1, quiet=True, slow_right=0.15)
     metrics = result["metrics"]

@@ -60,6 +60,15 @@ def test_board_that_stops_answering_mid_grasp_ends_in_the_nets_safe_state():
     assert metrics["bottle_holder"] == "person"
 
 
+def test_the_fault_run_is_repeatable():
+    first = scenario_fetch.run_board_fault(sim=True, seed=1, quiet=True)
+    again = scenario_fetch.run_board_fault(sim=True, seed=1, quiet=True)
+    assert first["firings"] == again["firings"]
+    assert first["duration_s"] == again["duration_s"]
+    assert first["metrics"]["fault_injected_at_s"] == again["metrics"]["fault_injected_at_s"]
+    assert first["reason"] == again["reason"]
+
+
 def test_unknown_fault_is_refused():
     with pytest.raises(ValueError, match="unknown fault"):
         scenario_fetch.run(fault="meteor")
