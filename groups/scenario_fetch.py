@@ -223,12 +223,12 @@ def _judge(outcome, parts, *, fault, silencer) -> dict:
         "grasp_attempts": obj.attempts,
         "failed_grasps": obj.failed_attempts,
         "final_phase": next((p for p in PHASES if marking.is_marked(p)), ""),
-        "safe_state": marking.is_marked("aborted") and not any(
-            marking.is_marked(f"{g}_active") for g in ("right_arm", "platform", "head")),
         "wall_s": round(outcome.wall_s, 3),
         "missed_events": dict(coordination.missed_events),
     }
     if marking.is_marked("aborted"):
+        metrics["safe_state"] = not any(
+            marking.is_marked(f"{g}_active") for g in ("right_arm", "platform", "head"))
         driver = parts["robot"].find("right_arm/driver")
         statuses = [driver.so[driver.SO[f"status_{j.name}"]] for j in driver.joints]
         metrics["right_arm_braked_joints"] = sum(1 for s in statuses if s == BOARD_DISABLED)
