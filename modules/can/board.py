@@ -21,9 +21,9 @@ from collections.abc import Callable, Sequence
 import can
 
 from . import protocol as p
-from .frames import new_frame
 from .joint_model import JointModel
 from .spec import JointSpec, check_layout
+from .virtual_link import poller, sender
 
 SendFrame = Callable[[int, bytes], None]
 _POSITION_SCALE = p.POSITION_SCALE
@@ -220,6 +220,7 @@ class SimulatedBoards:
         self._own_bus = bus is None
         self.bus = bus if bus is not None else can.Bus(interface=interface, channel=channel)
         self.send_errors = 0
+        self._link_bus: can.BusABC | None = None  # the bus _put and _poll_one were made for
         self._lock = threading.RLock()
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
@@ -289,9 +290,17 @@ class SimulatedBoards:
                 for board in self.boards.values():
                     board.tick(self.now, h)
 
+    def _relink(self) -> None:
+        bus = self.bus
+        self._put = sender(bus)
+        self._poll_one = poller(bus)
+        self._link_bus = bus
+
     def _poll(self, now: float) -> None:
-        recv = self.bus.recv
-        while (message := recv(0.0)) is not None:
+        if self.bus is not self._link_bus:
+            self._relink()
+        poll = self._poll_one
+        while (message := poll()) is not None:
             self._dispatch(message, now)
 
     def _dispatch(self, message: can.Message, now: float) -> None:
@@ -306,8 +315,10 @@ class SimulatedBoards:
                 board.handle(arbitration_id, message.data, now)
 
     def _send(self, arbitration_id: int, data: bytes) -> None:
+        if self.bus is not self._link_bus:
+            self._relink()
         try:
-            self.bus.send(new_frame(arbitration_id, data, self._clock(), fd=len(data) > 8))
+            self._put(arbitration_id, data, self._clock(), len(data) > 8)
         except can.CanError:
             self.send_errors += 1
 

@@ -26,6 +26,7 @@ from .board import SimulatedBoards
 from .faults import CanDriverError, FaultEvent, FaultKind
 from .frames import FrameCallback, as_callback, new_frame
 from .spec import JointSpec, board_joints, check_layout
+from .virtual_link import poller, sender
 
 _KIND_OF_STATUS = {
     p.JointStatus.POSITION_LIMIT: FaultKind.POSITION_LIMIT,
@@ -180,6 +181,7 @@ class JointDriver(Module):
         self.boards: SimulatedBoards | None = boards if isinstance(boards, SimulatedBoards) \
             else None
         self._own_bus = False
+        self._link_bus: can.BusABC | None = None  # the bus _put and _poll were made for
         self._own_boards = False
         self._logger: can.Listener | None = None
         n = len(joints)
@@ -294,6 +296,7 @@ class JointDriver(Module):
         if self.bus is not None and self._own_bus:
             self.bus.shutdown()
         self.bus = None
+        self._link_bus = None
         self._own_bus = False
 
     def reset(self) -> None:
@@ -360,12 +363,21 @@ class JointDriver(Module):
             self._send_round(self._last_setpoints)
         self._controlled = False
 
+    def _relink(self) -> None:
+        """Per-frame send/poll for the current bus (it may be swapped, e.g. for a FaultyBus)."""
+        bus = self.bus
+        self._put = sender(bus)
+        self._poll = poller(bus)
+        self._link_bus = bus
+
     def _drain(self) -> None:
-        recv = self.bus.recv
+        if self.bus is not self._link_bus:
+            self._relink()
+        poll = self._poll
         handle = self._handle
         for _ in range(4 * self._n + 64):  # bounded: a babbling bus cannot hold the cycle
             try:
-                message = recv(0.0)
+                message = poll()
             except can.CanError as error:
                 self.counters.rx_errors += 1
                 self._bus_error(f"receive failed: {error}")
@@ -568,15 +580,19 @@ class JointDriver(Module):
         self._send_frame(p.COMMAND_ID, p.encode_command(p.Command.ENABLE, 0))
 
     def _send_frame(self, arbitration_id: int, data: bytes, fd: bool = False) -> bool:
-        frame = new_frame(arbitration_id, data, self.time.now, fd)
+        if self.bus is not self._link_bus:
+            self._relink()
+        now = self.time.now
         try:
-            self.bus.send(frame)
+            frame = self._put(arbitration_id, data, now, fd)
         except can.CanError as error:
             self.counters.tx_errors += 1
             self._bus_error(f"send of 0x{arbitration_id:03x} failed: {error}")
             return False
         self.counters.tx += 1
         if self.frame_listeners:
+            if frame is None:  # the virtual shortcut made only the receivers' copies
+                frame = new_frame(arbitration_id, data, now, fd)
             for listener in self.frame_listeners:
                 listener(frame)
         return True
