@@ -81,6 +81,14 @@ class DumbbellPlan:
 class HandFromObject(Module):
     """One arm's hand target from the object trajectory, and its synchronisation points.
 
+    While both hands carry the dumbbell this is the object-level controller's share for one
+    hand: the hand's place on the desired object pose, plus a correction of the measured object
+    centre (midpoint of both measured hands) towards the desired centre, plus half the
+    correction of the measured bar (vector between the hands) towards the bar at the
+    grasp and level along the world y axis (which corrects stretch and tilt together). Both
+    followers compute the same corrections from the same measurements, so the object, not each
+    hand, is what is controlled.
+
     Runs in a group gated by the same net flag as the arm's task group, so its progress along a
     segment stops whenever the net holds the arm at a synchronisation point.
     """
@@ -88,6 +96,10 @@ class HandFromObject(Module):
     close_time = Parameter(0.4, range=(0.0, 5.0), doc="time the gripper takes to close (s)")
     sync_tolerance = Parameter(0.005, range=(1e-4, 0.1),
                                doc="hand within this distance of the segment end counts (m)")
+    centre_gain = Parameter(0.5, range=(0.0, 0.95),
+                            doc="share of the object-centre error corrected each cycle")
+    width_gain = Parameter(0.5, range=(0.0, 0.95),
+                           doc="share of the bar's error (length and level) corrected each cycle")
 
     def __init__(self, name: str, side: str, plan: DumbbellPlan, **parameters):
         self.side = side
@@ -97,7 +109,7 @@ class HandFromObject(Module):
         super().__init__(
             name,
             sensor_inputs=tuple(f"m_seg_{s}" for s in SEGMENTS) + (
-                "status", "hand_x", "hand_y", "hand_z"),
+                "status", "hand_x", "hand_y", "hand_z", "other_x", "other_y", "other_z"),
             controller_outputs=outputs + ("sync", "grip", "progress", "segment"),
             **parameters)
         self.reset()
@@ -108,6 +120,7 @@ class HandFromObject(Module):
         self.gripped = 0.0
         self.closing = 0.0
         self.issued = 0.0
+        self.grasp_width: float | None = None
         self.motion: MinJerkSegment | None = None
 
     def control(self) -> None:
@@ -129,6 +142,7 @@ class HandFromObject(Module):
         n = len(SEGMENTS)
         status = si[n]
         hand = (si[n + 1], si[n + 2], si[n + 3])
+        other = (si[n + 4], si[n + 5], si[n + 6])
         if seg.kind == "move":
             target = self.plan.hand(self.side, seg.end)
             mode = 1.0
@@ -138,7 +152,7 @@ class HandFromObject(Module):
         else:
             t = min(self.elapsed, seg.duration)
             centre, _, _ = self.motion.sample(t)
-            target = self.plan.hand(self.side, centre)
+            target = self._object_control(centre, hand, other)
             mode = 2.0
             progress = t / seg.duration if seg.duration > 0 else 1.0
             final = self.plan.hand(self.side, seg.end)
@@ -152,6 +166,17 @@ class HandFromObject(Module):
         co[self.CO.grip] = self.gripped
         co[self.CO.progress] = progress
         co[self.CO.segment] = float(k)
+
+    def _object_control(self, centre, hand, other) -> list[float]:
+        span = [h - o for h, o in zip(hand, other, strict=True)]  # from the other hand to mine
+        if self.grasp_width is None:
+            self.grasp_width = math.sqrt(sum(v * v for v in span))
+        sign = 1.0 if self.side == "left" else -1.0
+        wanted_span = [0.0, sign * self.grasp_width, 0.0]  # the bar level, along the world y
+        measured = [(h + o) / 2.0 for h, o in zip(hand, other, strict=True)]
+        place = self.plan.hand(self.side, centre)
+        return [p + self.centre_gain * (c - m) + self.width_gain * 0.5 * (w - v)
+                for p, c, m, w, v in zip(place, centre, measured, wanted_span, span, strict=True)]
 
 
 class LiftMonitor(Module):
@@ -205,8 +230,10 @@ def build(seed: int = 1, *, slow_right: float | None = None,
         followers[side] = follower
         arm = f"{side}_arm"
         root.sensor_edge(coordination, group, {f"m_seg_{s}": f"m_seg_{s}" for s in SEGMENTS})
+        other = "right_arm" if side == "left" else "left_arm"
         root.sensor_edge(robot, group, {f"{arm}_{e}": e
-                                        for e in ("status", "hand_x", "hand_y", "hand_z")})
+                                        for e in ("status", "hand_x", "hand_y", "hand_z")}
+                         | {f"{other}_hand_{a}": f"other_{a}" for a in "xyz"})
         root.control_edge(group, robot, {f"{arm}_target_{a}": f"{arm}_target_{a}"
                                          for a in ("x", "y", "z", "orient", "mode")})
         root.cross_edge(group, "co", coordination, "si", {"sync": f"{side}_sync"})

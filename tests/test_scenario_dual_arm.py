@@ -46,6 +46,24 @@ def test_object_trajectory_has_the_nets_segments_and_derives_both_hands():
     assert plan.hand("right", (0.5, 0.0, 1.0)) == pytest.approx([0.5, -0.15, 1.0])
 
 
+def test_object_level_correction_levels_the_bar_and_recentres_it():
+    plan = scenario_dual_arm.DumbbellPlan((0.5, 0.0, 0.83), 0.30, goal=(0.45, 0.0, 1.10))
+    left = scenario_dual_arm.HandFromObject("left", "left", plan)
+    right = scenario_dual_arm.HandFromObject("right", "right", plan)
+    level_l, level_r = (0.5, 0.15, 1.0), (0.5, -0.15, 1.0)
+    for follower, mine, other in ((left, level_l, level_r), (right, level_r, level_l)):
+        follower._object_control((0.5, 0.0, 1.0), mine, other)  # first call: grasp width
+        assert follower.grasp_width == pytest.approx(0.30)
+    tilted_l, tilted_r = (0.5, 0.15, 1.01), (0.5, -0.15, 0.99)  # left 2 cm higher
+    target_l = left._object_control((0.5, 0.0, 1.0), tilted_l, tilted_r)
+    target_r = right._object_control((0.5, 0.0, 1.0), tilted_r, tilted_l)
+    # half of the bar's error, times the gain 0.5, for each hand, in opposite directions
+    assert target_l == pytest.approx([0.5, 0.15, 0.995])
+    assert target_r == pytest.approx([0.5, -0.15, 1.005])
+    sunk_l, sunk_r = (0.5, 0.15, 0.98), (0.5, -0.15, 0.98)  # both 2 cm low: raise the centre
+    assert left._object_control((0.5, 0.0, 1.0), sunk_l, sunk_r)[2] == pytest.approx(1.01)
+
+
 def test_a_slow_arm_makes_the_other_wait_at_the_synchronisation_point():
     result = scenario_dual_arm.run(sim=True, seed=1, quiet=True, slow_right=0.15)
     metrics = result["metrics"]
