@@ -34,6 +34,18 @@ TARGET_ELEMENTS = (
     "target_orient", "target_mode",
 )
 STATUS_ELEMENTS = ("status", "reached", "position_error", "orientation_error")
+_isfinite = math.isfinite
+
+
+def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+    """np.array_equal for small float vectors (at least one given), without its ~4 us of
+    per-call overhead: Python float equality is numpy's (0.0 == -0.0, nan != nan)."""
+    return a is not None and b is not None and a.tolist() == b.tolist()
+
+
+def _finite(a: np.ndarray) -> bool:
+    """np.isfinite(a).all() for a small vector, a fraction of its per-call cost."""
+    return all(map(_isfinite, a.tolist()))
 
 
 class HandMode(IntEnum):
@@ -174,12 +186,11 @@ class HandController(Module):
             cmd.q[0:3] = 0.0
         ci = self.ci
         request = ci[:7]
-        if not np.isfinite(ci).all():  # no valid target (e.g. an object not seen): hold
+        if not _finite(ci):  # no valid target (e.g. an object not seen): hold
             mode, request = HandMode.HOLD, np.zeros(7)
         else:
             mode = HandMode(min(max(int(round(ci[7])), 0), 2))
-        if mode != self._mode or self._request is None or not np.array_equal(request,
-                                                                             self._request):
+        if mode != self._mode or self._request is None or not _same(request, self._request):
             self._new_request(mode, request)
         if mode == HandMode.HOLD:
             if not self._holding:
@@ -240,7 +251,7 @@ class HandController(Module):
             return
         if (self._command_error <= self.solver.position_tolerance
                 and t >= self._segment.duration
-                and np.array_equal(self._converged_context, self.command.q[self._context_q])):
+                and _same(self._converged_context, self.command.q[self._context_q])):
             return  # converged and neither torso nor base moved: nothing left to compute
         p, rot, _ = self._segment.sample(t)
         R = None if self._target_R is None else rot
@@ -265,7 +276,7 @@ class HandController(Module):
         context = self.command.q[self._context_q]
         if (self._command_error <= self.solver.position_tolerance
                 and self._converged_context is not None
-                and np.array_equal(self._converged_context, context)):
+                and _same(self._converged_context, context)):
             return  # target, torso and base unchanged and already converged
         for _ in range(self.track_iterations):
             pos_err, _ = self.solver.step(self.command, self._target_p, self._target_R)

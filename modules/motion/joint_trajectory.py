@@ -8,6 +8,7 @@ si `q_<joint>` measured; co `q_<joint>` desired; so `status` (0 idle, 2 moving, 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from enum import IntEnum
 
@@ -16,6 +17,19 @@ import numpy as np
 from mcaframe import Module, Parameter
 
 from .min_jerk import MinJerkSegment, plan_min_jerk
+
+_isfinite = math.isfinite
+
+
+def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+    """np.array_equal for small float vectors (at least one given), without its ~4 us of
+    per-call overhead: Python float equality is numpy's (0.0 == -0.0, nan != nan)."""
+    return a is not None and b is not None and a.tolist() == b.tolist()
+
+
+def _finite(a: np.ndarray) -> bool:
+    """np.isfinite(a).all() for a small vector, a fraction of its per-call cost."""
+    return all(map(_isfinite, a.tolist()))
 
 
 class TrajectoryStatus(IntEnum):
@@ -89,7 +103,7 @@ class JointTrajectory(Module):
         now = self.time.now
         if self._hold is None:
             self._hold = self.si.copy()
-        if ci[n] <= 0.5 or not np.isfinite(ci[:n]).all():  # no (valid) target: hold
+        if ci[n] <= 0.5 or not _finite(ci[:n]):  # no (valid) target: hold
             if self._segment is not None:  # stop where the trajectory is now
                 self._hold = self._segment.sample(now - self._t0)[0]
                 self._segment = None
@@ -97,7 +111,7 @@ class JointTrajectory(Module):
             self.co[:] = self._hold
             return
         goal = np.minimum(np.maximum(ci[:n], self.lower), self.upper)
-        if self._goal is None or self._segment is None or not np.array_equal(goal, self._goal):
+        if self._goal is None or self._segment is None or not _same(goal, self._goal):
             if self._segment is not None:
                 p, v, a = self._segment.sample(now - self._t0)
             else:
