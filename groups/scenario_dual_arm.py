@@ -252,6 +252,11 @@ def build(seed: int = 1, *, slow_right: float | None = None,
                   "coordination": coordination, "followers": followers, "net": net}
 
 
+def build_group() -> Group:
+    """The scenario's group alone (a factory for `mcaframe replay FILE TARGET`)."""
+    return build()[0]
+
+
 def run(sim: bool = True, record: str | None = None, duration: float | None = None,
         seed: int = 1, quiet: bool = False, *, slow_right: float | None = None) -> dict:
     """Run the dual-arm lift and return its verdict."""

@@ -50,6 +50,11 @@ def build(seed: int = 1) -> tuple[Group, dict]:
                   "monitor": monitor, "tasks": tasks}
 
 
+def build_group() -> Group:
+    """The scenario's group alone (a factory for `mcaframe replay FILE TARGET`)."""
+    return build()[0]
+
+
 def run(sim: bool = True, record: str | None = None, duration: float | None = None,
         seed: int = 1, quiet: bool = False) -> dict:
     """Run the Table 2 scenario and return its verdict."""
