@@ -168,5 +168,5 @@ def test_reads_files_of_the_reference_writer(tmp_path):
         assert data.values.tobytes() == rows.tobytes()
         assert log.read("/other").values.tobytes() == rows[::3].tobytes()
         assert len(log.chunks) > 1
-        with pytest.raises(LogError, match="no mcaframe structure"):
-            log.structure
+    with pytest.raises(LogError, match="no mcaframe structure"):
+        mlog.read_structure(str(path))
