@@ -28,6 +28,9 @@ from .virtual_link import poller, sender
 SendFrame = Callable[[int, bytes], None]
 _POSITION_SCALE = p.POSITION_SCALE
 _VELOCITY_SCALE = p.VELOCITY_SCALE
+_CURRENT_SCALE = p.CURRENT_SCALE
+_Q_LOW, _Q_HIGH = p.STATE_RAW_POSITION_RANGE
+_S_LOW, _S_HIGH = p.RAW_INT16_RANGE
 _ENABLE = p.ENABLE_FLAG
 _OK = p.JointStatus.OK
 _DISABLED = p.JointStatus.DISABLED
@@ -51,6 +54,8 @@ class SimulatedBoard:
         self.node = node
         self.models = [JointModel(spec) for spec in sorted(joints, key=lambda j: j.slot)]
         self.length = p.frame_length(len(self.models))
+        self._unpack_setpoints = p.setpoint_struct(len(self.models)).unpack
+        self._pack_states = p.state_struct(len(self.models)).pack
         self._state_id = p.state_id(node)
         self.heartbeat_timeout = heartbeat_timeout
         self.boot_time = boot_time
@@ -84,17 +89,30 @@ class SimulatedBoard:
         if len(data) != self.length:
             self.bad_frames += 1
             return
-        raw = p.unpack_setpoints(data, len(self.models))
+        raw = self._unpack_setpoints(data)
         armed = self.armed
-        reply = []
-        for slot, joint in enumerate(self.models):
-            base = 4 * slot
+        # the STATE reply is encoded in the same pass (protocol.encode_states, inlined)
+        reply: list[int] = []
+        base = 0
+        for joint in self.models:
             joint.setpoint = raw[base] * _POSITION_SCALE
             joint.velocity_ff = raw[base + 1] * _VELOCITY_SCALE
-            joint.follow = follow = armed and bool(raw[base + 3] & _ENABLE) and not joint.fault
-            status = joint.fault or (_OK if follow else _DISABLED)
-            reply.append((joint.position, joint.velocity, joint.current, status, raw[base + 2]))
-        self._send(self._state_id, p.encode_states(reply))
+            fault = joint.fault
+            joint.follow = follow = armed and bool(raw[base + 3] & _ENABLE) and not fault
+            status = fault or (_OK if follow else _DISABLED)
+            raw_q = round(joint.position / _POSITION_SCALE)
+            raw_q = _Q_LOW if raw_q < _Q_LOW else _Q_HIGH if raw_q > _Q_HIGH else raw_q
+            raw_v = round(joint.velocity / _VELOCITY_SCALE)
+            raw_i = round(joint.current / _CURRENT_SCALE)
+            reply += (
+                raw_q & 0xFFFF,
+                raw_q >> 16,
+                _S_LOW if raw_v < _S_LOW else _S_HIGH if raw_v > _S_HIGH else raw_v,
+                _S_LOW if raw_i < _S_LOW else _S_HIGH if raw_i > _S_HIGH else raw_i,
+                (status & 0x0F) | ((raw[base + 2] & 0x0F) << 4),
+            )
+            base += 4
+        self._send(self._state_id, self._pack_states(*reply))
 
     def _command(self, data: bytes | bytearray, now: float) -> None:
         try:

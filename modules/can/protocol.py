@@ -53,6 +53,8 @@ CURRENT_SCALE = 1e-3  # A per bit
 _INT24 = (-(1 << 23), (1 << 23) - 1)
 _INT32 = (-(1 << 31), (1 << 31) - 1)
 _INT16 = (-(1 << 15), (1 << 15) - 1)
+STATE_RAW_POSITION_RANGE = _INT24  # what a STATE slot's int24 position carries, in bits
+RAW_INT16_RANGE = _INT16  # velocity, current and feed-forward fields, in bits
 
 STATE_POSITION_RANGE = (_INT24[0] * POSITION_SCALE, _INT24[1] * POSITION_SCALE)
 SETPOINT_POSITION_RANGE = (_INT32[0] * POSITION_SCALE, _INT32[1] * POSITION_SCALE)
@@ -160,6 +162,11 @@ def encode_setpoints(slots: list[tuple[float, float, int, bool]]) -> bytes:
     return pack_setpoints(len(slots), raw)
 
 
+def setpoint_struct(joints: int) -> struct.Struct:
+    """The precompiled SETPOINT layout for `joints` slots (4 raw integers per slot)."""
+    return _SETPOINT_FRAMES[joints]
+
+
 def pack_setpoints(joints: int, raw: list[int]) -> bytes:
     """The driver's fast path: `raw` holds 4 integers per slot (see setpoint_raw)."""
     return _SETPOINT_FRAMES[joints].pack(*raw)
@@ -219,6 +226,11 @@ def encode_states(slots: list[tuple[float, float, float, int, int]]) -> bytes:
             (status & 0x0F) | ((seq & 0x0F) << 4),
         )
     return _STATE_FRAMES[len(slots)].pack(*raw)
+
+
+def state_struct(joints: int) -> struct.Struct:
+    """The precompiled STATE layout for `joints` slots (5 raw integers per slot)."""
+    return _STATE_FRAMES[joints]
 
 
 def unpack_states(data: bytes | bytearray, joints: int) -> tuple:

@@ -99,7 +99,8 @@ class DlsIkSolver:
         consecutive = bool(np.all(np.diff(vi) == 1))
         self._columns = slice(int(vi[0]), int(vi[-1]) + 1) if consecutive else vi
         qi = self.qi
-        self._q_index = slice(int(qi[0]), int(qi[-1]) + 1) \
+        # the joints' configuration entries: a slice (a view) when consecutive, else qi
+        self.q_index = self._q_index = slice(int(qi[0]), int(qi[-1]) + 1) \
             if bool(np.all(np.diff(qi) == 1)) else qi
         self._damp6 = self.damping**2 * np.eye(6)
         self._damp3 = self.damping**2 * np.eye(3)

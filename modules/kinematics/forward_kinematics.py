@@ -16,10 +16,28 @@ from mcaframe import Module
 from .robot_model import ConfigurationInput, RobotModel
 
 POSE_FIELDS = ("x", "y", "z", "roll", "pitch", "yaw")
+_SI_LIST = "si (list)"  # key of si_changed's snapshot, beside the kernel's own "si"
 
 
 def pose_elements(prefix: str) -> list[str]:
     return [f"{prefix}_{field}" for field in POSE_FIELDS]
+
+
+def si_changed(module: Module) -> bool:
+    """`module.changed("si")` by list equality instead of np.array_equal (a few us less per
+    call; same answers: 0.0 == -0.0, nan != nan, True the first time). The snapshot lives in
+    the module's own snapshot dict, so compiling and plan.reset() forget it just the same."""
+    snapshots = module._changed_snapshots
+    current = module.si.tolist()
+    if snapshots.get(_SI_LIST) == current:
+        return False
+    snapshots[_SI_LIST] = current
+    return True
+
+
+def forget_si(module: Module) -> None:
+    """The next `si_changed(module)` answers True."""
+    module._changed_snapshots.pop(_SI_LIST, None)
 
 
 def write_pose(out: np.ndarray, start: int, placement: pin.SE3) -> None:
@@ -53,7 +71,7 @@ class ForwardKinematics(Module):
         self._input = ConfigurationInput(robot, inputs)
 
     def sense(self) -> None:
-        if not self.changed("si"):
+        if not si_changed(self):
             return  # same joint angles: same poses
         state = self.kin
         self._input.load(self.si, state)

@@ -26,7 +26,7 @@ from mcaframe.modules.motion.cartesian import CartesianSegment
 from mcaframe.modules.motion.min_jerk import MinJerkSegment, plan_min_jerk
 
 from .dls_ik import DlsIkSolver, IkStatus
-from .forward_kinematics import pose_elements, write_pose
+from .forward_kinematics import forget_si, pose_elements, si_changed, write_pose
 from .robot_model import ConfigurationInput, RobotModel, rpy_to_matrix
 
 TARGET_ELEMENTS = (
@@ -52,6 +52,9 @@ class HandMode(IntEnum):
     HOLD = 0
     MOVE = 1
     TRACK = 2
+
+
+_MODES = (HandMode.HOLD, HandMode.MOVE, HandMode.TRACK)  # HandMode(k) without Enum's call
 
 
 class HandStatus(IntEnum):
@@ -111,14 +114,16 @@ class HandController(Module):
         self.measured = robot.new_state()
         self.command = robot.new_state()
         self._arm_q = self.solver.qi
+        self._arm = self.solver.q_index  # the same joints as a slice when consecutive
         context = np.ones(robot.model.nq, dtype=bool)
         context[self._arm_q] = False
         self._context_q = np.flatnonzero(context)
+        self._context_mask = context
         self._init_run_state()
 
     def _init_run_state(self) -> None:
         self._tip: pin.SE3 | None = None
-        self._changed_snapshots.pop("si", None)
+        forget_si(self)
         self._initialized = False
         self._holding = False
         self._status = HandStatus.IDLE
@@ -144,7 +149,7 @@ class HandController(Module):
     def sense(self) -> None:
         m = self.measured
         so = self.so
-        if self.changed("si") or self._tip is None:
+        if si_changed(self) or self._tip is None:
             self._input.load(self.si, m)
             if not self.world_frame:
                 m.q[0:3] = 0.0
@@ -181,7 +186,7 @@ class HandController(Module):
         if not self._initialized:
             cmd.q[:] = self.measured.q
             self._initialized = True
-        cmd.q[self._context_q] = self.measured.q[self._context_q]
+        np.copyto(cmd.q, self.measured.q, where=self._context_mask)  # torso, base, ... as measured
         if not self.world_frame:
             cmd.q[0:3] = 0.0
         ci = self.ci
@@ -189,22 +194,22 @@ class HandController(Module):
         if not _finite(ci):  # no valid target (e.g. an object not seen): hold
             mode, request = HandMode.HOLD, np.zeros(7)
         else:
-            mode = HandMode(min(max(int(round(ci[7])), 0), 2))
+            mode = _MODES[min(max(int(round(ci[7])), 0), 2)]
         if mode != self._mode or self._request is None or not _same(request, self._request):
             self._new_request(mode, request)
         if mode == HandMode.HOLD:
             if not self._holding:
-                self.co[:] = cmd.q[self._arm_q]
+                self.co[:] = cmd.q[self._arm]
                 self._holding = True
             return  # the commanded posture stays as it is
         self._holding = False
-        previous = cmd.q[self._arm_q].copy()
+        previous = cmd.q[self._arm].copy()
         if mode == HandMode.MOVE:
             self._move()
         else:
             self._track()
         self._cap_speed(previous)
-        self.co[:] = cmd.q[self._arm_q]
+        self.co[:] = cmd.q[self._arm]
 
     def _new_request(self, mode: HandMode, request: np.ndarray) -> None:
         self._mode = mode
@@ -247,7 +252,7 @@ class HandController(Module):
         t = self.time.now - self._t0
         if self._joint_segment is not None:
             q, _, _ = self._joint_segment.sample(t)
-            self.command.q[self._arm_q] = q
+            self.command.q[self._arm] = q
             return
         if (self._command_error <= self.solver.position_tolerance
                 and t >= self._segment.duration
@@ -262,7 +267,7 @@ class HandController(Module):
             self._converged_context = self.command.q[self._context_q].copy()
             if pos_err > 0.02:
                 # the straight line ran into joint limits: finish in joint space instead
-                q0 = self.command.q[self._arm_q].copy()
+                q0 = self.command.q[self._arm].copy()
                 speed = np.full(len(q0), 0.5 * self.joint_speed)
                 self._joint_segment = plan_min_jerk(q0, self._solution, speed, 2.0 * speed)
                 self._t0 = self.time.now
@@ -286,5 +291,5 @@ class HandController(Module):
     def _cap_speed(self, previous: np.ndarray) -> None:
         dt = self.time.dt if self.time.dt > 0 else 0.01
         step = self.joint_speed * dt
-        q = self.command.q[self._arm_q]
-        self.command.q[self._arm_q] = np.minimum(np.maximum(q, previous - step), previous + step)
+        q = self.command.q[self._arm]
+        self.command.q[self._arm] = np.minimum(np.maximum(q, previous - step), previous + step)

@@ -97,7 +97,8 @@ class WristForceTorque(Module):
         quiet = self.noise_force == 0.0 and self.noise_torque == 0.0
         if not self.contacts and quiet:
             k = self._n_config
-            if not si[k:k + 7].any():  # nothing held or touched: a tared sensor reads zero
+            # nothing held or touched: a tared sensor reads zero (any() of a list: no numpy call)
+            if not any(si[k:k + 7].tolist()):
                 if self._reading:
                     self.so[:] = 0.0
                     self._reading = False
