@@ -190,22 +190,28 @@ class JointDriver(Module):
         layout = board_joints(joints)  # node -> joint indices in slot order
         self._board_of = [j.board for j in joints]
         self._first_joint_of = {node: indices[0] for node, indices in layout.items()}
-        # per board: (SETPOINT id, joint indices, frame length); STATE id -> (indices, length)
+        # per board: (SETPOINT id, joint indices, frame length, packer);
+        # STATE id -> (indices, length, unpacker, node)
         self._setpoint_frames = [
-            (p.SETPOINT_BASE + node, tuple(indices), p.frame_length(len(indices)))
+            (p.SETPOINT_BASE + node, tuple(indices), p.frame_length(len(indices)),
+             p.setpoint_struct(len(indices)).pack)
             for node, indices in layout.items()
         ]
         self._state_frames = {
-            p.STATE_BASE + node: (tuple(indices), p.frame_length(len(indices)))
+            p.STATE_BASE + node: (tuple(indices), p.frame_length(len(indices)),
+                                  p.state_struct(len(indices)).unpack, node)
             for node, indices in layout.items()
         }
+        self._no_joints_fresh = [False] * n
+        self._no_joints_missing = [0] * n
+        self._no_joints_stale = [0.0] * n
         self._init_state()
 
     @property
     def nodes(self) -> tuple[int, ...]:
         """The board nodes this driver talks to, in frame order."""
         return tuple(arbitration_id - p.SETPOINT_BASE
-                     for arbitration_id, _, _ in self._setpoint_frames)
+                     for arbitration_id, _, _, _ in self._setpoint_frames)
 
     # ---- run-state ------------------------------------------------------------------------------
     def _init_state(self) -> None:
@@ -314,8 +320,7 @@ class JointDriver(Module):
             boards.advance(self.time.dt)
         n = self._n
         fresh = self._fresh
-        for k in range(n):
-            fresh[k] = False
+        fresh[:] = self._no_joints_fresh
         asked = self._asked  # a round went out since the last sense pass
         self._asked = False
         self._bus_error_now = 0
@@ -327,7 +332,10 @@ class JointDriver(Module):
                 if remaining <= 0.0 or not self._receive_one(remaining):
                     break
         values = self._values
-        if asked:
+        if asked and all(fresh):  # the usual cycle: every joint answered
+            self._missing[:] = self._no_joints_missing
+            values[4 * n:5 * n] = self._no_joints_stale
+        elif asked:
             missing = self._missing
             limit = self.stale_limit
             for k in range(n):
@@ -418,14 +426,14 @@ class JointDriver(Module):
             else:
                 self.counters.ignored += 1
             return
-        indices, length = board
-        self._alive.add(arbitration_id - p.STATE_BASE)
+        indices, length, unpack, node = board
+        self._alive.add(node)
         data = message.data
         if len(data) != length:
             for k in indices:
                 self._corrupt(k, f"STATE frame with {len(data)} bytes, expected {length}")
             return
-        raw = p.unpack_states(data, len(indices))
+        raw = unpack(data)
         expected_seq = self._seq & 0x0F
         fresh = self._fresh
         bounds = self._bounds
@@ -539,9 +547,8 @@ class JointDriver(Module):
         self._seq = seq = (self._seq + 1) & 0xFF
         flags = p.ENABLE_FLAG if self._armed else 0
         measured = self.so
-        pack = p.pack_setpoints
         send = self._send_frame
-        for arbitration_id, indices, _length in self._setpoint_frames:
+        for arbitration_id, indices, _length, pack in self._setpoint_frames:
             raw: list[int] = []
             for k in indices:
                 q = setpoints[k]
@@ -553,7 +560,7 @@ class JointDriver(Module):
                 raw_q = _INT32_MIN if raw_q < _INT32_MIN else _INT32_MAX if raw_q > _INT32_MAX \
                     else raw_q
                 raw += (raw_q, 0, seq, flags)
-            if not send(arbitration_id, pack(len(indices), raw), True):
+            if not send(arbitration_id, pack(*raw), True):
                 for k in indices:
                     self._problem[k] = FaultKind.BUS_ERROR
         self._last_setpoints = setpoints
