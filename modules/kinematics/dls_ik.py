@@ -71,6 +71,7 @@ class DlsIkSolver:
         self.qi = robot.q_indices(self.joints)
         self.vi = robot.v_indices(self.joints)
         self.lower, self.upper = robot.limits(self.joints)
+        self._lower_list, self._upper_list = self.lower.tolist(), self.upper.tolist()
         self.n = len(self.joints)
         self.damping = float(damping)
         self.max_step = float(max_step)
@@ -165,8 +166,9 @@ class DlsIkSolver:
         biggest = np.abs(dq).max()
         if biggest > self.max_step:
             dq *= self.max_step / biggest
-        nxt = q + dq
-        if not ((nxt < self.lower) | (nxt > self.upper)).any():
+        # any joint pushed past a limit? (Python over 7 floats: a quarter of 4 numpy calls)
+        if not any(x < lo or x > hi for x, lo, hi in zip((q + dq).tolist(), self._lower_list,
+                                                          self._upper_list, strict=True)):
             return dq
         # active set: joints already at a limit that the step pushes further are frozen and the
         # task is re-solved with the others (at most twice; the caller's clip is the last word)

@@ -24,6 +24,8 @@ from mcaframe import Module
 
 from .min_jerk import TrajectoryError
 
+_isfinite = math.isfinite
+
 
 class JointServo(Module):
     def __init__(
@@ -106,28 +108,27 @@ class JointServo(Module):
     def _limit(self, desired: list[float]) -> None:
         dt = self.time.dt if self.time.dt > 0 else 0.01
         sqrt = math.sqrt
-        for k in range(self._n):
-            lo, hi = self._lower[k], self._upper[k]
+        setpoints = self._setpoint
+        velocities = self._velocity
+        for k, lo, hi, v_max, a in zip(range(self._n), self._lower, self._upper, self._v_max,
+                                       self._a_max, strict=True):
             target = desired[k]
             target = lo if target < lo else hi if target > hi else target
-            sp = self._setpoint[k]
+            sp = setpoints[k]
             error = target - sp
             # fastest speed from which the joint still stops at the target decelerating by
             # a*dt per cycle (the discrete form of v = sqrt(2 a e): after k cycles at most
             # a dt^2 k (k + 1) / 2 is covered), then the acceleration limit on changing speed
-            a = self._a_max[k]
             e = abs(error)
-            step = a * dt
-            speed = min(self._v_max[k], 0.5 * step * (sqrt(1.0 + 8.0 * e / (step * dt)) - 1.0),
-                        e / dt)
-            wanted = speed if error >= 0.0 else -speed
-            v = self._velocity[k]
             dv = a * dt
+            speed = min(v_max, 0.5 * dv * (sqrt(1.0 + 8.0 * e / (dv * dt)) - 1.0), e / dt)
+            wanted = speed if error >= 0.0 else -speed
+            v = velocities[k]
             v = v - dv if wanted < v - dv else v + dv if wanted > v + dv else wanted
             sp += v * dt
             sp = lo if sp < lo else hi if sp > hi else sp
-            if not math.isfinite(sp):
+            if not _isfinite(sp):
                 raise TrajectoryError(f"{self.path}: non-finite setpoint for joint "
                                       f"'{self.joints[k]}' from desired {desired[k]!r}")
-            self._velocity[k] = v
-            self._setpoint[k] = sp
+            velocities[k] = v
+            setpoints[k] = sp
