@@ -251,15 +251,17 @@ class HandController(Module):
             return
         t = self.time.now - self._t0
         if self._joint_segment is not None:
-            q, _, _ = self._joint_segment.sample(t)
+            q = self._joint_segment.position(t)
             self.command.q[self._arm] = q
             return
         if (self._command_error <= self.solver.position_tolerance
                 and t >= self._segment.duration
                 and _same(self._converged_context, self.command.q[self._context_q])):
             return  # converged and neither torso nor base moved: nothing left to compute
-        p, rot, _ = self._segment.sample(t)
-        R = None if self._target_R is None else rot
+        if self._target_R is None:
+            p, R = self._segment.position(t), None
+        else:
+            p, R, _ = self._segment.sample(t)
         for _ in range(self.track_iterations):
             pos_err, rot_err = self.solver.step(self.command, p, R)
         if t >= self._segment.duration:

@@ -42,10 +42,15 @@ class CartesianSegment:
         )
         self.duration = float(duration)
         self._s = MinJerkSegment([0.0], [1.0], self.duration)
+        self._p0 = self.start.translation.copy()  # read once: each SE3 access makes an array
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, float]:
         """Position, rotation matrix and path parameter s in [0, 1] at time t."""
-        s = float(self._s.sample(t)[0][0])
-        p = self.start.translation + s * self.delta_p
+        s = float(self._s.position(t)[0])
+        p = self._p0 + s * self.delta_p
         rot = self.start.rotation @ pin.exp3(s * self.rot_axis_angle)
         return p, rot, s
+
+    def position(self, t: float) -> np.ndarray:
+        """sample(t)[0] alone (a position-only target needs no rotation)."""
+        return self._p0 + float(self._s.position(t)[0]) * self.delta_p

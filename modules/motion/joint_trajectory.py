@@ -105,7 +105,7 @@ class JointTrajectory(Module):
             self._hold = self.si.copy()
         if ci[n] <= 0.5 or not _finite(ci[:n]):  # no (valid) target: hold
             if self._segment is not None:  # stop where the trajectory is now
-                self._hold = self._segment.sample(now - self._t0)[0]
+                self._hold = self._segment.position(now - self._t0)
                 self._segment = None
             self._status = TrajectoryStatus.IDLE
             self.co[:] = self._hold
@@ -126,6 +126,6 @@ class JointTrajectory(Module):
                 self._hold = self._goal
                 self.co[:] = self._goal
             return  # arrived: nothing to evaluate
-        q = self._segment.sample(t)[0]
+        q = self._segment.position(t)
         self._hold = q
         self.co[:] = q

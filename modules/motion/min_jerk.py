@@ -65,6 +65,13 @@ class MinJerkSegment:
         powers = np.array((1.0, t, t * t, t**3, t**4, t**5))
         return powers @ self.c, powers[:5] @ self._dc, powers[:4] @ self._ddc
 
+    def position(self, t: float) -> np.ndarray:
+        """sample(t)[0] alone: the position, without evaluating velocity and acceleration."""
+        if t >= self.duration:
+            return self.p1.copy()
+        t = max(t, 0.0)
+        return np.array((1.0, t, t * t, t**3, t**4, t**5)) @ self.c
+
     def peaks(self, samples: int = 41) -> tuple[np.ndarray, np.ndarray]:
         """Largest |velocity| and |acceleration| per axis, sampled along the segment."""
         ts = np.linspace(0.0, self.duration, samples)
