@@ -254,11 +254,17 @@ class Group(Module):
 
         return Plan(self, strict=strict)
 
+    def structure(self, *, strict: bool = False) -> dict:
+        """The compiled structure as plain data, without touching a plan that is running."""
+        from mcaframe.plan import Plan
+
+        return Plan(self, strict=strict, bind=False).structure()
+
     def _repr_svg_(self) -> str | None:
         """Inline drawing in Jupyter; None (text repr) when graphviz's `dot` is missing."""
         from mcaframe.render.svg import repr_svg
 
-        return repr_svg(self.compile().structure())
+        return repr_svg(self.structure())
 
 
 def _contains(group: Module, module: Module) -> bool:

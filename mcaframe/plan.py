@@ -53,10 +53,14 @@ class Link:
 class Plan:
     """Immutable description of how a group runs, plus the buffer it runs in."""
 
-    def __init__(self, root: Module, *, strict: bool = False):
+    def __init__(self, root: Module, *, strict: bool = False, bind: bool = True):
+        """`bind=False` derives everything but leaves the modules' vectors where they are:
+        a description (for drawing, logging) that cannot disturb a plan already running."""
         if not root.is_group:
             raise StructureError(f"'{root.path}' is a module; compile a Group")
         self.root = root
+        self.bound = bind
+        self._superseded_by: str | None = None
         self.nodes: list[Module] = list(root.walk())
         self.leaves: list[Module] = [n for n in self.nodes if not n.is_group]
         self._index_of = {id(n): i for i, n in enumerate(self.nodes)}
@@ -73,8 +77,9 @@ class Plan:
         for name in self.container_names:
             self.partitions[name] = Partition(self, name)
         self._wire_handover()
-        for partition in self.partitions.values():
-            partition.rebuild()
+        if self.bound:
+            for partition in self.partitions.values():
+                partition.rebuild()
 
     # -- construction ------------------------------------------------------------------------
     def _assign_containers(self) -> None:
@@ -106,7 +111,14 @@ class Plan:
             self.offsets[id(node)] = starts
         self.buffer = np.zeros(offset)
         self._slot_owner = slot_owner
+        if not self.bound:
+            return
+        for previous in {id(p): p for n in self.nodes
+                         if (p := getattr(n, "_bound_plan", None)) is not None}.values():
+            previous._superseded_by = self.root.path
+            previous._version += 1  # its partitions notice at their next cycle boundary
         for node in self.nodes:
+            node._bound_plan = self
             for vector in VECTORS:
                 start = self.offsets[id(node)][vector]
                 view = self.buffer[start:start + len(node.element_names(vector))]
@@ -430,9 +442,10 @@ class Partition:
         member = set(leaf_indices)
         self._sense_order = [i for i in plan._order["sense"] if i in member]
         self._control_order = [i for i in plan._order["control"] if i in member]
-        for node in plan.nodes:
-            if plan.container_of[id(node)] == name:
-                node.time = self.time
+        if plan.bound:
+            for node in plan.nodes:
+                if plan.container_of[id(node)] == name:
+                    node.time = self.time
         self._gates = [
             (gate.group, plan.slot(gate.source, "co", gate.element))
             for node in plan.nodes if node.is_group for gate in node.gates
@@ -484,9 +497,17 @@ class Partition:
     def rebuild(self) -> None:
         """Select this cycle's calls after an activation change or a failure (cheap: no copies
         are recomputed, so a gate switching on a real-time thread costs little)."""
+        plan = self.plan
+        if not plan.bound:
+            raise StructureError(
+                f"the plan of '{plan.root.path}' was compiled with bind=False (a description); "
+                "compile() it to run it")
+        if plan._superseded_by is not None:
+            raise StructureError(
+                f"this plan of '{plan.root.path}' no longer owns its modules: a later compile() "
+                f"of '{plan._superseded_by}' rebound their vectors; run the newest plan")
         if self._blocks is None:
             self._build_blocks()
-        plan = self.plan
         requested = plan._requested_active
         failed_units = plan._failed_units
         inactive = {i for i in self._leaf_indices

@@ -183,3 +183,24 @@ def test_target_resolution_errors_and_local_factories(tmp_path, monkeypatch):
     with pytest.raises(TargetError, match="expected a Group"):
         (tmp_path / "bad_robot.py").write_text("def build():\n    return 3\n")
         resolve_target("bad_robot:build")
+
+
+def test_describing_a_running_group_leaves_its_plan_alone_and_recompiling_is_refused():
+    from mcaframe import StructureError
+
+    root = Group("robot")
+    src = root.add(Constant("src", {"x": 1.0}))
+    scale = root.add(Scale("scale", gain=2.0))
+    root.sensor_edge(src, scale)
+    plan = root.compile()
+    plan.cycle()
+    structure = root.structure()
+    assert [m["path"] for m in structure["modules"]] == ["robot", "robot/src", "robot/scale"]
+    src._values = [5.0]
+    plan.cycle()
+    assert scale.so[0] == 10.0  # still wired through the running plan's buffer
+    newer = root.compile()
+    with pytest.raises(StructureError, match="no longer owns its modules"):
+        plan.cycle()
+    newer.cycle()
+    assert scale.so[0] == 10.0

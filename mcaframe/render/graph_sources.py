@@ -79,13 +79,14 @@ def load_source(target: str, *, at: float | None = None) -> GraphSource:
 
 
 def source_from_group(group: Any, *, origin: str = "") -> GraphSource:
-    """Compile `group` (not strict: a half-wired group can still be drawn) and describe it.
+    """Describe `group` as compiled (not strict: a half-wired group can still be drawn), without
+    disturbing a plan of it that is running.
 
     A group that does not compile is drawn as declared, after one note saying why.
     """
     try:
         with _quiet_plan_warnings():  # unconnected inputs: the drawing marks them itself
-            structure = group.compile(strict=False).structure()
+            structure = group.structure(strict=False)
     except StructureError as error:
         print(f"mcaframe: note: {group.path} does not compile, drawing it as declared: {error}",
               file=sys.stderr)
