@@ -4,7 +4,7 @@ Real time: one thread per partition, each on its own absolute grid, after the re
 (`realtime.py`). Simulated: one loop steps every container in global time order (ties in
 declaration order of `plan.partitions`), as fast as possible and bit-for-bit repeatable.
 
-Hand-over between containers is the kernel's (`mcaframe.plan.Handover`): a producer publishes
+Hand-over between containers is the kernel's (`mcaframe.handover.Handover`): a producer publishes
 the elements other containers read at the end of each completed cycle, a consumer fetches them
 at the start of its cycle, both under one lock per (producer, consumer) pair. The rule:
 a consumer cycle sees the values of the producer's latest cycle that had *completed* when the

@@ -1,0 +1,276 @@
+"""Partition: the part of a plan that one thread container runs, as a flat tuple of calls."""
+
+from __future__ import annotations
+
+import logging
+from collections import defaultdict
+from time import perf_counter_ns
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from mcaframe.copies import Link, copy_ops, merge_ranges
+from mcaframe.errors import ModuleError, StructureError
+from mcaframe.module import CycleTime, Module, overrides
+from mcaframe.ports import VECTORS
+
+if TYPE_CHECKING:
+    from mcaframe.plan import Plan
+
+log = logging.getLogger("mcaframe.plan")
+
+
+class Partition:
+    """The part of a plan one thread container runs: its leaves, in pass order."""
+
+    def __init__(self, plan: Plan, name: str):
+        self.plan = plan
+        self.name = name
+        self.time = CycleTime()
+        self.cycle_count = 0
+        self.publishers: list = []
+        self.fetchers: list = []
+        leaf_indices = [plan._index_of[id(leaf)] for leaf in plan.leaves
+                        if plan.container_of[id(leaf)] == name]
+        self._leaf_indices = leaf_indices
+        self.modules: list[Module] = [plan.nodes[i] for i in leaf_indices]
+        self._position = {i: k for k, i in enumerate(leaf_indices)}
+        member = set(leaf_indices)
+        self._sense_order = [i for i in plan._order["sense"] if i in member]
+        self._control_order = [i for i in plan._order["control"] if i in member]
+        if plan.bound:
+            for node in plan.nodes:
+                if plan.container_of[id(node)] == name:
+                    node.time = self.time
+        self._gates = [
+            (gate.group, plan.slot(gate.source, "co", gate.element))
+            for node in plan.nodes if node.is_group for gate in node.gates
+            if any(plan.container_of[id(leaf)] == name for leaf in _leaves(gate.group))
+        ]
+        starts = [plan.offsets[id(m)]["si"] for m in self.modules]
+        self.buffer_ranges = merge_ranges(
+            (start, start + _width(m)) for start, m in zip(starts, self.modules, strict=True))
+        self._ancestors = {i: [id(g) for g in _ancestors(plan.nodes[i])] for i in leaf_indices}
+        self._unit = {i: id(plan.unit_of(plan.nodes[i])) for i in leaf_indices}
+        self._built_version = -1
+        self._inactive: set[int] = set()
+        self._steps: tuple = ()
+        self._owners: tuple = ()
+        self._blocks: list | None = None
+
+    @property
+    def step_paths(self) -> list[str]:
+        return [m.path for m in self.modules]
+
+    def _build_blocks(self) -> None:
+        """The copies and calls of every leaf, computed once; rebuilds only select among them."""
+        plan = self.plan
+        by_dst: dict[tuple[int, str], list[Link]] = defaultdict(list)
+        views: dict[str, list[Link]] = defaultdict(list)
+        ends: dict[int, list[Link]] = defaultdict(list)
+        for link in plan.links:
+            dst_node = plan._node_of_slot(link.dst)
+            if plan.container_of[id(dst_node)] != self.name:
+                continue
+            if link.phase == "view":
+                vector = plan._slot_owner[link.dst][1]
+                views["sense" if vector in ("si", "so") else "control"].append(link)
+            elif link.phase == "end":
+                ends[plan._index_of[id(dst_node)]].append(link)
+            elif link.phase in ("sense", "control"):
+                by_dst[(plan._index_of[id(dst_node)], link.phase)].append(link)
+        blocks = []  # (phase, leaf index or -1, copy ops, method or None)
+        for phase, order in (("sense", self._sense_order), ("control", self._control_order)):
+            for index in order:
+                leaf = plan.nodes[index]
+                method = getattr(leaf, phase) if overrides(leaf, phase) else None
+                blocks.append((phase, index, copy_ops(plan.buffer, by_dst.get((index, phase), [])),
+                               method))
+            blocks.append((phase, -1, copy_ops(plan.buffer, views[phase]), None))
+        self._end_links = ends
+        self._blocks = blocks
+
+    def rebuild(self) -> None:
+        """Select this cycle's calls after an activation change or a failure (cheap: no copies
+        are recomputed, so a gate switching on a real-time thread costs little)."""
+        plan = self.plan
+        if not plan.bound:
+            raise StructureError(
+                f"the plan of '{plan.root.path}' was compiled with bind=False (a description); "
+                "compile() it to run it")
+        if plan._superseded_by is not None:
+            raise StructureError(
+                f"this plan of '{plan.root.path}' no longer owns its modules: a later compile() "
+                f"of '{plan._superseded_by}' rebound their vectors; run the newest plan")
+        if self._blocks is None:
+            self._build_blocks()
+        requested = plan._requested_active
+        failed_units = plan._failed_units
+        inactive = {i for i in self._leaf_indices
+                    if any(requested.get(g, True) is False for g in self._ancestors[i])}
+        failed = {i for i in self._leaf_indices if self._unit[i] in failed_units}
+        for index in sorted(inactive - self._inactive - failed):
+            leaf = plan.nodes[index]
+            for element, value in leaf.safe_controller_outputs.items():
+                leaf.co[leaf.CO[element]] = value
+            leaf.on_deactivate()
+        self._inactive = inactive
+        steps: list = [(-1, f) for f in self.fetchers]
+        for phase, index, copies, method in self._blocks:
+            if index in failed:
+                continue
+            position = self._position.get(index, -1)
+            steps.extend((position, op) for op in copies)
+            if method is not None and not (phase == "control" and index in inactive):
+                steps.append((position, method))
+        live_ends = [lk for index, links in self._end_links.items() if index not in failed
+                     for lk in links]
+        steps.extend((-1, op) for op in copy_ops(plan.buffer, live_ends))
+        steps.extend((-1, f) for f in self.publishers)
+        self._owners = tuple(position for position, _ in steps)
+        self._steps = tuple(op for _, op in steps)
+        self._timing_owners = np.array([len(self.modules) if p < 0 else p for p in self._owners],
+                                       dtype=np.intp)
+        self._stamps = [0] * len(self._steps)
+        self._built_version = plan._version
+
+    def _apply_gates(self) -> None:
+        plan = self.plan
+        buffer = plan.buffer
+        for group, slot in self._gates:
+            wanted = bool(buffer[slot] > 0.5)
+            if plan._requested_active.get(id(group), True) is not wanted:
+                plan._requested_active[id(group)] = wanted
+                plan._version += 1
+
+    def cycle(self) -> None:
+        """Run one cycle: `mcaframe.plan` documents the order of its steps and why."""
+        if self._gates:
+            self._apply_gates()
+        if self._built_version != self.plan._version:
+            self.rebuild()
+        try:
+            for step in self._steps:
+                step()
+        except Exception as exc:  # noqa: BLE001 - re-raised as ModuleError below
+            self._recover(exc, self._steps, self._owners)
+        self.cycle_count += 1
+
+    def cycle_timed(self, ns_out: np.ndarray) -> None:
+        """Same as cycle(), adding each module's nanoseconds (its copies included) to ns_out.
+
+        One clock read per step into a preallocated list, summed per module at the end, so
+        sampling costs little more than the cycle itself.
+        """
+        if self._gates:
+            self._apply_gates()
+        if self._built_version != self.plan._version:
+            self.rebuild()
+        stamps = self._stamps
+        clock = perf_counter_ns
+        k = 0
+        start = clock()
+        try:
+            for step in self._steps:
+                step()
+                stamps[k] = clock()
+                k += 1
+        except Exception as exc:  # noqa: BLE001
+            self._recover(exc, self._steps, self._owners)
+        if k:
+            times = np.array(stamps[:k], dtype=np.int64)
+            durations = np.diff(times, prepend=start)
+            totals = np.zeros(len(self.modules) + 1, dtype=ns_out.dtype)
+            np.add.at(totals, self._timing_owners[:k], durations)
+            ns_out += totals[:-1]
+        self.cycle_count += 1
+
+    def _recover(self, exc: Exception, steps: tuple, owners: tuple) -> None:
+        """Stop the failing module's unit, finish the rest of this cycle, raise ModuleError."""
+        plan = self.plan
+        errors: list[ModuleError] = []
+        while True:
+            module, phase = _failing_module(exc, self.modules)
+            if module is None:
+                raise exc
+            errors.append(self._fail(module, phase, exc))
+            position = self._position[plan._index_of[id(module)]]
+            failed_index = _step_index(steps, owners, module, phase, position)
+            skip = {self._position[i] for i in self._leaf_indices
+                    if self._unit[i] in plan._failed_units}
+            exc = None
+            for step, owner in zip(steps[failed_index + 1:], owners[failed_index + 1:],
+                                   strict=True):
+                if owner in skip:
+                    continue
+                try:
+                    step()
+                except Exception as again:  # noqa: BLE001
+                    steps, owners = steps[steps.index(step):], owners[steps.index(step):]
+                    exc = again
+                    break
+            if exc is None:
+                break
+        self.cycle_count += 1  # the cycle did complete, minus the failed unit
+        first = errors[0]
+        raise first from first.cause
+
+    def _fail(self, module: Module, phase: str, exc: BaseException) -> ModuleError:
+        plan = self.plan
+        error = ModuleError(module.path, phase, self.cycle_count, exc)
+        module.error = exc
+        unit = plan.unit_of(module)
+        plan._failed_units.add(id(unit))
+        plan._version += 1
+        plan.errors.append(error)
+        log.error("%s; stopping '%s'", error, unit.path)
+        for leaf in _leaves(unit) if unit.is_group else [unit]:
+            if leaf.lifecycle == "running":
+                _stop_quietly(leaf)
+                leaf.lifecycle = "stopped"
+        module.lifecycle = "error"
+        return error
+
+
+def _step_index(steps: tuple, owners: tuple, module: Module, phase: str, position: int) -> int:
+    for k, (step, owner) in enumerate(zip(steps, owners, strict=True)):
+        if owner == position and getattr(step, "__self__", None) is module and getattr(
+                step, "__name__", "") == phase:
+            return k
+    return len(steps) - 1
+
+
+def _ancestors(module: Module) -> list[Module]:
+    chain = []
+    node = module.parent
+    while node is not None:
+        chain.append(node)
+        node = node.parent
+    return chain
+
+
+def _failing_module(exc: BaseException, modules: list[Module]) -> tuple[Module | None, str]:
+    tb = exc.__traceback__
+    members = {id(m) for m in modules}
+    while tb is not None:
+        frame = tb.tb_frame
+        candidate = frame.f_locals.get("self")
+        if isinstance(candidate, Module) and id(candidate) in members:
+            return candidate, frame.f_code.co_name
+        tb = tb.tb_next
+    return None, ""
+
+
+def _stop_quietly(module: Module) -> None:
+    try:
+        module.stop()
+    except Exception:  # noqa: BLE001 - a failing stop hook must not hide the first error
+        log.exception("stop() of '%s' failed", module.path)
+
+
+def _leaves(group: Module):
+    return [n for n in group.walk() if not n.is_group] if group.is_group else [group]
+
+
+def _width(module: Module) -> int:
+    return sum(len(module.element_names(v)) for v in VECTORS)
