@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import struct
 import time as _time
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -205,6 +206,7 @@ class JointDriver(Module):
         self._no_joints_fresh = [False] * n
         self._no_joints_missing = [0] * n
         self._no_joints_stale = [0.0] * n
+        self._pack_values = struct.Struct(f"={5 * n}d").pack_into  # q, dq, i, status, stale
         self._init_state()
 
     @property
@@ -359,7 +361,13 @@ class JointDriver(Module):
                                   f"bus errors in {self._bus_error_cycles} consecutive cycles")
         else:
             self._bus_error_cycles = 0
-        self.so[:5 * n] = values  # one copy into the plan buffer instead of 5n element writes
+        # one copy into the plan buffer instead of 5n element writes: struct packs the floats
+        # straight into it, half the cost of numpy converting a list
+        so = self.so
+        if so.flags.c_contiguous and so.flags.writeable:
+            self._pack_values(so, 0, *values)
+        else:
+            so[:5 * n] = values
         if self._armed:
             self._check_enabling()
         # the PC is alive whether or not this group's control pass runs
