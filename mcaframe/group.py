@@ -7,7 +7,8 @@ caught when the edge is made, with both ends named by full path and element.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, TypeAlias
 
 from mcaframe.edges import INPUT_VECTORS, OUTPUT_VECTORS, Edge, resolve_pairs
 from mcaframe.errors import StructureError
@@ -16,6 +17,9 @@ from mcaframe.ports import VECTOR_TITLES, VECTORS
 
 if TYPE_CHECKING:
     from mcaframe.plan import Plan
+
+ElementMapping: TypeAlias = Mapping[str, str] | Sequence[str | tuple[str, str]] | None
+"""Which elements an edge connects: None (all common names), {src: dst}, or a list of names."""
 
 # The allowed (source vector, destination vector) for edges between two children.
 _CHILD_EDGE_VECTORS = {
@@ -113,30 +117,35 @@ class Group(Module):
                 yield child
 
     # -- edges -------------------------------------------------------------------------------
-    def sensor_edge(self, src: Module, dst: Module, mapping=None, *, src_start=None, count=None,
-                    dst_start=None) -> Edge:
+    def sensor_edge(self, src: Module, dst: Module, mapping: ElementMapping = None, *,
+                    src_start: int | None = None, count: int | None = None,
+                    dst_start: int | None = None) -> Edge:
         """Sensor data up: src.so -> dst.si (by common names, a mapping, or an index range)."""
         return self._connect("sensor", src, "so", dst, "si", mapping, src_start, count, dst_start)
 
-    def control_edge(self, src: Module, dst: Module, mapping=None, *, src_start=None, count=None,
-                     dst_start=None) -> Edge:
+    def control_edge(self, src: Module, dst: Module, mapping: ElementMapping = None, *,
+                    src_start: int | None = None, count: int | None = None,
+                    dst_start: int | None = None) -> Edge:
         """Commands down: src.co -> dst.ci (by common names, a mapping, or an index range)."""
         return self._connect("control", src, "co", dst, "ci", mapping, src_start, count,
                              dst_start)
 
     def cross_edge(self, src: Module, src_vector: str, dst: Module, dst_vector: str,
-                   mapping=None, *, src_start=None, count=None, dst_start=None) -> Edge:
+                   mapping: ElementMapping = None, *, src_start: int | None = None,
+                   count: int | None = None, dst_start: int | None = None) -> Edge:
         """Explicit so -> ci (measurements into a controller) or co -> si (acts next cycle)."""
         return self._connect("cross", src, src_vector, dst, dst_vector, mapping, src_start,
                              count, dst_start)
 
     def delay_edge(self, src: Module, src_vector: str, dst: Module, dst_vector: str,
-                   mapping=None, *, src_start=None, count=None, dst_start=None) -> Edge:
+                   mapping: ElementMapping = None, *, src_start: int | None = None,
+                   count: int | None = None, dst_start: int | None = None) -> Edge:
         """A one-cycle delay: dst sees src's value of the previous cycle; breaks a loop."""
         return self._connect("delay", src, src_vector, dst, dst_vector, mapping, src_start,
                              count, dst_start)
 
-    def export(self, vector: str, module: Module, names=None, rename=None) -> list[str]:
+    def export(self, vector: str, module: Module, names: Iterable[str] | None = None,
+               rename: Mapping[str, str] | None = None) -> list[str]:
         """Make inner elements this group's own: outputs are copied out, inputs fanned in.
 
         `names` selects elements of `module.<vector>` (default all), `rename` maps them to the

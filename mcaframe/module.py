@@ -92,7 +92,7 @@ class Module:
     def _set_vector(self, vector: str, names: Iterable[str]) -> None:
         names = check_element_names(names, f"{self.name}.{vector}")
         self._names[vector] = names
-        setattr(self, vector.upper(), ElementIndex(names, f"{self.name}.{vector}"))
+        setattr(self, vector.upper(), ElementIndex(names, self, vector))
         setattr(self, vector, np.zeros(len(names)))
 
     def element_names(self, vector: str) -> tuple[str, ...]:

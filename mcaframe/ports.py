@@ -54,12 +54,18 @@ class ElementIndex:
     indexed their vectors with enum values.
     """
 
-    __slots__ = ("names", "_index", "_owner")
+    __slots__ = ("names", "_index", "_module", "_vector")
 
-    def __init__(self, names: tuple[str, ...], owner: str):
+    def __init__(self, names: tuple[str, ...], module: object, vector: str):
         object.__setattr__(self, "names", names)
         object.__setattr__(self, "_index", {n: i for i, n in enumerate(names)})
-        object.__setattr__(self, "_owner", owner)
+        object.__setattr__(self, "_module", module)
+        object.__setattr__(self, "_vector", vector)
+
+    @property
+    def _owner(self) -> str:
+        """'robot/arm/ik.si': the full path at the time of asking (modules move into groups)."""
+        return f"{getattr(self._module, 'path', self._module)}.{self._vector}"
 
     def __getattr__(self, name: str) -> int:
         try:

@@ -18,12 +18,21 @@ _SHOWN = 8  # output elements printed after a run; --json gives all
 
 def _parse_rates(text: str) -> float | dict[str, float]:
     """'1000' for every container, or 'main=1000,coord=100' per container."""
+    def rate(value: str, where: str) -> float:
+        try:
+            hz = float(value)
+        except ValueError:
+            raise TargetError(f"--rate {where}: {value!r} is not a number of Hz") from None
+        if not 0.0 < hz <= 100_000.0:
+            raise TargetError(f"--rate {where}: {hz:g} Hz is outside (0, 100000]")
+        return hz
+
     if "=" not in text:
-        return float(text)
+        return rate(text, "")
     rates = {}
     for item in text.split(","):
         name, _, value = item.partition("=")
-        rates[name.strip()] = float(value)
+        rates[name.strip()] = rate(value, name.strip())
     return rates
 
 
@@ -115,5 +124,11 @@ def register(subparsers) -> None:
 def _checked(args) -> int:
     if args.duration is None and args.cycles is None and not args.scenario:
         print("mcaframe run: give --duration S or --cycles N", file=sys.stderr)
+        return 2
+    if args.duration is not None and args.duration <= 0:
+        print(f"mcaframe run: --duration must be > 0 s (got {args.duration:g})", file=sys.stderr)
+        return 2
+    if args.cycles is not None and args.cycles <= 0:
+        print(f"mcaframe run: --cycles must be > 0 (got {args.cycles})", file=sys.stderr)
         return 2
     return run_target(args)
