@@ -268,12 +268,8 @@ def demo(out: Path, sim: bool = False, quiet: bool = False) -> int:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "fetch_and_place.mcap"
-    try:
-        import mcaframe.log  # noqa: F401
-    except ImportError:
-        log_path = None
     started = time.perf_counter()
-    result = run(sim=sim, record=str(log_path) if log_path else None, quiet=True)
+    result = run(sim=sim, record=str(log_path), quiet=True)
     elapsed = time.perf_counter() - started
     svg = _draw(out / "armar_fetch_and_place.svg")
     clock = "simulated" if sim else "real-time"
@@ -296,11 +292,9 @@ def demo(out: Path, sim: bool = False, quiet: bool = False) -> int:
 
 
 def _draw(path: Path):
-    try:
-        from mcaframe.render import write_graph
-        from mcaframe.render.structure_graph import structure_graph
-    except ImportError:
-        return None
+    from mcaframe.render import write_graph
+    from mcaframe.render.structure_graph import structure_graph
+
     root, _ = build()
     plan = compile_group(root, quiet=True)
     return write_graph(structure_graph(plan.structure()), path)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import atexit
 import json
+import logging
 import threading
 import time
 import weakref
@@ -32,6 +33,8 @@ from mcaframe.log import metadata as meta
 from mcaframe.log.errors import LogError
 from mcaframe.log.mcap_file import BlockBuffer, BlockLayout, McapFileWriter
 from mcaframe.log.schema import GRANULARITIES, TopicLayout, topic_layouts
+
+log = logging.getLogger("mcaframe.log")
 
 DEFAULT_GRANULARITY = "group"
 CLOCK_TOPIC_PREFIX = "/mcaframe/clock/"
@@ -253,7 +256,9 @@ class Recorder:
             return
         try:
             stats = self._executor.stats()
-        except Exception:  # noqa: BLE001 - statistics are best effort, never fatal
+        except Exception as error:  # noqa: BLE001 - statistics must never stop the recording
+            log.warning("executor statistics not recorded at this point: %s: %s",
+                        type(error).__name__, error)
             return
         self._stats_logged = time.monotonic()
         self.log_stats(self._latest_time(), stats)
