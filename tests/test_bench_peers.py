@@ -52,11 +52,11 @@ def test_mcaframe_computes_the_workloads():
     assert not np.allclose(_robot_expected(3), _robot_expected(2))  # the check can fail
 
 
-@pytest.mark.parametrize("framework", [f for f in ALL if f != "mcaframe"])
+# Only installed peers are collected (the `bench` extra is optional and CI does not install
+# it); missing ones are covered by the test of the skip line below, not counted as skips.
+@pytest.mark.parametrize("framework", [f for f in ALL if f != "mcaframe" and _available(f)])
 @pytest.mark.parametrize("workload", ["chain", "robot"])
 def test_every_available_framework_matches_mcaframe(framework, workload):
-    if not _available(framework):
-        pytest.skip(f"{framework} is not installed")
     spec = robot_spec()
     n = 3 if workload == "chain" else len(spec.arms)
     case = peers.build(framework, workload, n, spec)

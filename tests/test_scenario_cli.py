@@ -25,15 +25,10 @@ def _registered() -> dict[str, str]:
 
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
 def test_scenario_entry_point_names_its_run_function(name):
-    registered = _registered()
-    if name not in registered:
-        pytest.skip(f"{name} not registered in this installation's entry points yet")
-    assert registered[name] == SCENARIOS[name]
+    assert _registered().get(name) == SCENARIOS[name]
 
 
 def test_run_scenario_json_verdict(capsys):
-    if "armar.table2" not in _registered():
-        pytest.skip("armar.table2 not registered in this installation's entry points yet")
     code = main(["run", "armar", "--scenario", "table2", "--sim", "--json", "--seed", "3"])
     verdict = json.loads(capsys.readouterr().out)
     assert code == 0
@@ -44,8 +39,6 @@ def test_run_scenario_json_verdict(capsys):
 
 
 def test_unknown_scenario_is_a_clear_error(capsys):
-    if "armar.table2" not in _registered():
-        pytest.skip("no armar scenarios registered in this installation yet")
     code = main(["run", "armar", "--scenario", "juggling", "--sim"])
     assert code == 1
     assert "no scenario 'juggling'" in capsys.readouterr().err
