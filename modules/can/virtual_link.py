@@ -82,11 +82,15 @@ def sender(bus: can.BusABC) -> Send:
             frame.error_state_indicator = False
             # Queue.put(frame) for an unbounded queue, waking a receiver only when one waits
             # (a waiter registers under the mutex, so checking under it misses none)
-            with rx.mutex:
+            mutex = rx.mutex
+            mutex.acquire()  # cheaper than `with` here
+            try:
                 rx.queue.append(frame)
                 rx.unfinished_tasks += 1
                 if rx.not_empty._waiters:
                     rx.not_empty.notify()
+            finally:
+                mutex.release()
         return None
 
     return send_virtual

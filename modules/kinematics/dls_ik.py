@@ -23,6 +23,8 @@ import pinocchio as pin
 
 from .robot_model import KinematicsError, KinematicState, RobotModel
 
+_max_reduce = np.maximum.reduce  # ndarray.max() without its Python-level wrapper
+
 
 class IkStatus(IntEnum):
     RUNNING = 0
@@ -163,7 +165,7 @@ class DlsIkSolver:
             dq = jac.T @ eigenpy.LDLT(jac @ jac.T + damp).solve(err)
         else:
             dq = secondary + jac.T @ eigenpy.LDLT(jac @ jac.T + damp).solve(err - jac @ secondary)
-        biggest = np.abs(dq).max()
+        biggest = _max_reduce(np.abs(dq))
         if biggest > self.max_step:
             dq *= self.max_step / biggest
         # any joint pushed past a limit? (Python over 7 floats: a quarter of 4 numpy calls)
@@ -188,7 +190,7 @@ class DlsIkSolver:
             else:
                 dq = z + j.T @ eigenpy.LDLT(j @ j.T + damp).solve(err - j @ z)
             dq *= free
-            biggest = np.abs(dq).max()
+            biggest = _max_reduce(np.abs(dq))
             if biggest > self.max_step:
                 dq *= self.max_step / biggest
         return dq

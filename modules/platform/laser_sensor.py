@@ -18,6 +18,8 @@ from mcaframe import Module, Parameter
 
 from .laser_scanner import LaserScanner
 
+_min_reduce = np.minimum.reduce
+
 
 class LaserSensor(Module):
     cone = Parameter(math.radians(35.0), range=(0.0, math.pi), doc="half-angle of cone_min")
@@ -35,12 +37,14 @@ class LaserSensor(Module):
         )
         self._n = n
         self._cone_mask = np.abs(scanner.beam_angles) <= self.cone
+        self._cone_any = bool(self._cone_mask.any())
         self._scanned = False
         self._scanned_at = None
 
     def parameters_changed(self, name: str) -> None:
         if name == "cone" and hasattr(self, "scanner"):
             self._cone_mask = np.abs(self.scanner.beam_angles) <= self.cone
+            self._cone_any = bool(self._cone_mask.any())
 
     def reset(self) -> None:
         self._scanned = False
@@ -59,5 +63,6 @@ class LaserSensor(Module):
         so = self.so
         n = self._n
         so[:n] = ranges
-        so[n] = ranges.min()
-        so[n + 1] = ranges[self._cone_mask].min() if self._cone_mask.any() else ranges.min()
+        nearest = _min_reduce(ranges)  # ranges.min() without its Python-level wrapper
+        so[n] = nearest
+        so[n + 1] = _min_reduce(ranges[self._cone_mask]) if self._cone_any else nearest

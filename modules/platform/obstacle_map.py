@@ -14,6 +14,8 @@ import numpy as np
 
 from mcaframe.errors import MCAFrameError
 
+_min_reduce = np.minimum.reduce  # ndarray.min() without its Python-level wrapper
+
 
 class MapError(MCAFrameError):
     """An obstacle map is malformed (degenerate polygon, negative radius, empty bounds)."""
@@ -154,7 +156,7 @@ class ObstacleMap:
             outside = np.logical_or.reduceat(right_of, self._first_edge)
             if not outside.all():
                 return 0.0
-            best = min(best, float(d.min()))
+            best = min(best, float(_min_reduce(d)))
         return max(best, 0.0)
 
     def segment_clear(self, p, q, clearance: float) -> bool:
@@ -217,7 +219,8 @@ class ObstacleMap:
         if not self._compiled:
             self._compile()
         ox, oy = float(origin[0]), float(origin[1])
-        best = np.full(len(dx), float(max_range))
+        best = np.empty(len(dx))
+        best.fill(float(max_range))  # np.full, a fraction of its per-call cost
         if len(self._a):
             ex, ey = self._ab[:, 0], self._ab[:, 1]
             aox, aoy = self._a[:, 0] - ox, self._a[:, 1] - oy
@@ -227,7 +230,7 @@ class ObstacleMap:
                 t = (aox * ey - aoy * ex)[None, :] * inv
                 u = (aox[None, :] * dy[:, None] - aoy[None, :] * dx[:, None]) * inv
             hit = (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
-            best = np.minimum(best, np.where(hit, t, np.inf).min(axis=1))
+            best = np.minimum(best, _min_reduce(np.where(hit, t, np.inf), axis=1))
         if len(self._c):
             ocx = ox - self._c[:, 0]
             ocy = oy - self._c[:, 1]
