@@ -53,11 +53,10 @@ class Outcome:
 
 
 class _FiringLog:
-    """Listener on each coordination module: keeps every firing, and logs it when recording."""
+    """Listener on each coordination module: keeps every firing for the verdict."""
 
-    def __init__(self, nets: Sequence[CoordinationModule], recorder=None):
+    def __init__(self, nets: Sequence[CoordinationModule]):
         self.firings: list[Firing] = []
-        self.recorder = recorder
         for module in nets:
             module.add_listener(self._listener(module))
 
@@ -65,10 +64,6 @@ class _FiringLog:
         def on_firing(firing) -> None:
             t = module.time.now
             self.firings.append(Firing(t, module.path, firing.name, firing.event))
-            if self.recorder is not None:
-                marking = {p.name: int(n) for p, n in zip(module.net.places,
-                                                          firing.marking.tokens, strict=True)}
-                self.recorder.log_firing(t, module.path, firing.name, firing.event, marking)
 
         return on_firing
 
@@ -115,7 +110,7 @@ def run_scenario(plan, *, nets: Sequence[CoordinationModule], done: Callable[[],
 
         recorder = Recorder(record, plan, config=config, net_pnml=net_pnml)
         observers.append(recorder)
-    firing_log = _FiringLog(nets, recorder)
+    firing_log = _FiringLog(nets)  # the recorder logs the firings itself
     stopper = _StopWhen(done, partition or next(iter(plan.partitions)))
     observers.insert(0, stopper)
     executor = Executor(plan, rates, "sim" if sim else "real", observers=observers,

@@ -118,7 +118,8 @@ class Recorder:
     def __init__(self, path: str, plan, *, flush_period_s: float = 0.1,
                  config: dict | None = None, net_pnml: str | None = None,
                  granularity: str = DEFAULT_GRANULARITY, writer_thread: bool = True,
-                 compression: str = DEFAULT_COMPRESSION, stats_period_s: float = 1.0):
+                 compression: str = DEFAULT_COMPRESSION, stats_period_s: float = 1.0,
+                 watch_nets: bool = True):
         if granularity not in GRANULARITIES:
             raise LogError(f"unknown granularity '{granularity}' (choose from {GRANULARITIES})")
         if not flush_period_s > 0:
@@ -142,7 +143,18 @@ class Recorder:
         self._stats_logged = time.monotonic()
         self.writer_cpu_s = 0.0  # CPU time the writer thread spent (benchmarks report it)
         self._json_flushed = time.monotonic()
+        nets = _coordination_modules(plan) if watch_nets else []
+        if net_pnml is None and nets:
+            from mcaframe.petri.pnml import write_pnml
+
+            net_pnml = write_pnml(nets[0].net)
+            if len(nets) > 1:
+                log.warning("%d coordination nets in '%s': the log attaches the PNML of '%s' "
+                            "only (all firings are recorded)", len(nets), plan.root.path,
+                            nets[0].path)
         self._describe(config, net_pnml)
+        for module in nets:
+            module.add_listener(self._firing_listener(module))
         self._taps: dict[str, _Tap] = {}
         layouts = topic_layouts(self.structure, granularity)
         first = next(iter(plan.partitions))
@@ -167,6 +179,16 @@ class Recorder:
         atexit.register(self._atexit)
 
     # ---- set-up ------------------------------------------------------------------------------
+    def _firing_listener(self, module):
+        """Every firing of a coordination module, at its cycle's time, with the new marking."""
+        places = [place.name for place in module.net.places]
+
+        def on_firing(firing) -> None:
+            marking = dict(zip(places, (int(n) for n in firing.marking.tokens), strict=True))
+            self.log_firing(module.time.now, module.path, firing.name, firing.event, marking)
+
+        return on_firing
+
     def _describe(self, config, net_pnml) -> None:
         f = self._file
         f.add_attachment(meta.STRUCTURE_ATTACHMENT, "application/json",
@@ -413,3 +435,9 @@ class Recorder:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _coordination_modules(plan) -> list:
+    from mcaframe.coordination import CoordinationModule
+
+    return [leaf for leaf in plan.leaves if isinstance(leaf, CoordinationModule)]
