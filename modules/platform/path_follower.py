@@ -40,6 +40,8 @@ class PathFollower:
     def __init__(self, limits: FollowerLimits | None = None):
         self.limits = limits or FollowerLimits()
         self.path = np.zeros((0, 2))
+        self._points: list[tuple[float, float]] = []
+        self._points_of: np.ndarray | None = None
         self.goal_theta = 0.0
         self.segment = 0
         self.status = FollowStatus.IDLE
@@ -64,16 +66,24 @@ class PathFollower:
             v_ref, w_ref = self._track(x, y, theta)
         return self._ramp(v_ref, w_ref, dt)
 
+    def _waypoints(self) -> list[tuple[float, float]]:
+        """`path` as Python floats (rebuilt when `path` is replaced): the per-cycle arithmetic
+        below on numpy rows and scalars costs several times more, for the same doubles."""
+        if self._points_of is not self.path:
+            self._points = [(float(px), float(py)) for px, py in self.path.tolist()]
+            self._points_of = self.path
+        return self._points
+
     def _track(self, x: float, y: float, theta: float) -> tuple[float, float]:
         lim = self.limits
-        path = self.path
+        path = self._waypoints()
         last = len(path) - 1
         if last == 0:
             return self._final_turn(theta)
         # segment k runs from path[k] to path[k+1]; move on once its end is reached or passed
         while self.segment < last - 1:
             a, b = path[self.segment], path[self.segment + 1]
-            seg = b - a
+            seg = (b[0] - a[0], b[1] - a[1])
             near = math.hypot(x - b[0], y - b[1]) < 3.0 * lim.position_tolerance
             passed = (x - b[0]) * seg[0] + (y - b[1]) * seg[1] >= 0.0
             if near or passed:
@@ -86,7 +96,7 @@ class PathFollower:
         dist_to_end = math.hypot(dx, dy)
         if final and dist_to_end <= lim.position_tolerance:
             return self._final_turn(theta)
-        seg = b - a
+        seg = (b[0] - a[0], b[1] - a[1])
         seg_len = math.hypot(seg[0], seg[1])
         if seg_len > 1e-9 and dist_to_end > 0.15:
             ux, uy = seg[0] / seg_len, seg[1] / seg_len
@@ -113,12 +123,13 @@ class PathFollower:
         return 0.0, self._turn_rate(err)
 
     def _corner_speed(self) -> float:
-        path = self.path
+        path = self._waypoints()
         k = self.segment
         if k + 2 >= len(path):
             return 0.0
-        s1 = path[k + 1] - path[k]
-        s2 = path[k + 2] - path[k + 1]
+        (x0, y0), (x1, y1), (x2, y2) = path[k], path[k + 1], path[k + 2]
+        s1 = (x1 - x0, y1 - y0)
+        s2 = (x2 - x1, y2 - y1)
         turn = abs(wrap_angle(math.atan2(s2[1], s2[0]) - math.atan2(s1[1], s1[0])))
         return max(0.0, math.cos(turn)) if turn < self.limits.turn_in_place else 0.0
 
