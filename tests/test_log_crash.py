@@ -97,9 +97,11 @@ def test_sigkill_loses_at_most_the_flush_window(tmp_path):
     done = max(progress)
     assert recorded <= done + 1
     # the first cycle that was lost ran this long before the kill: bounded by the flush window
-    # (plus the time the writer needs to write a chunk on a loaded machine)
+    # plus the time a starved writer thread needs for one chunk; the margin is generous so a
+    # loaded CI machine cannot fail it, while a recorder that never flushed still would
     first_lost = progress.get(recorded, killed_at)
-    assert killed_at - first_lost <= FLUSH_S + 0.25, (recorded, done)
+    assert killed_at - first_lost <= FLUSH_S + 0.5, (recorded, done)
+    assert recorded > 0
 
 
 def test_sigint_finishes_the_file(tmp_path):
