@@ -22,6 +22,7 @@ from pathlib import Path
 
 from mcaframe import Group
 from mcaframe.coordination import CoordinationModule
+from mcaframe.errors import TargetError
 from mcaframe.groups.armar import TASK_GROUPS, build_robot
 from mcaframe.groups.scenario_common import (
     compile_group,
@@ -168,7 +169,7 @@ def run(sim: bool = True, record: str | None = None, duration: float | None = No
     """Run fetch-and-place and return its verdict. `fault="right_arm_board"` injects a board
     that stops answering during the grasp; `slips=n` makes the first n grasps slip."""
     if fault is not None and fault not in FAULTS:
-        raise ValueError(f"unknown fault {fault!r} (known: {', '.join(FAULTS)})")
+        raise TargetError(f"unknown fault {fault!r} (known: {', '.join(FAULTS)})")
     options = None if sim else {"board_timing": "thread"}
     root, parts = build(seed, slips=slips, driver_options=options)
     plan = compile_group(root, quiet=quiet)
