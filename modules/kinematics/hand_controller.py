@@ -118,7 +118,6 @@ class HandController(Module):
         context = np.ones(robot.model.nq, dtype=bool)
         context[self._arm_q] = False
         self._context_q = np.flatnonzero(context)
-        self._context_mask = context
         self._init_run_state()
 
     def _init_run_state(self) -> None:
@@ -186,7 +185,7 @@ class HandController(Module):
         if not self._initialized:
             cmd.q[:] = self.measured.q
             self._initialized = True
-        np.copyto(cmd.q, self.measured.q, where=self._context_mask)  # torso, base, ... as measured
+        cmd.q[self._context_q] = self.measured.q[self._context_q]
         if not self.world_frame:
             cmd.q[0:3] = 0.0
         ci = self.ci
