@@ -63,7 +63,9 @@ def test_check_literal_rule_option(capsys):
 
 def test_unknown_net_is_a_user_error(capsys):
     assert main(["net", "check", "no_such_net"]) == 1
-    assert "no net named 'no_such_net'" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "'no_such_net' is neither a PNML file nor a registered net" in err
+    assert "table2" in err
 
 
 def test_show_writes_dot(tmp_path, capsys):

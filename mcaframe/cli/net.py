@@ -9,11 +9,15 @@ from __future__ import annotations
 
 import json
 import sys
+from importlib.metadata import entry_points
 from pathlib import Path
 
 from mcaframe.petri import Net, analyse
+from mcaframe.petri.errors import PetriError
 from mcaframe.petri.pnml import read_pnml
 from mcaframe.petri.reachability import DEFAULT_MAX_STATES
+
+NET_LIBRARIES = "mcaframe.net_libraries"
 
 
 def resolve_net(file_or_name: str, *, mode: str | None = None) -> Net:
@@ -21,11 +25,24 @@ def resolve_net(file_or_name: str, *, mode: str | None = None) -> Net:
     path = Path(file_or_name)
     if path.suffix.lower() in (".pnml", ".xml") or path.is_file():
         return read_pnml(path, mode=mode)
-    from mcaframe.nets import load_net  # the registry lives outside the kernel; load on demand
-    net = load_net(file_or_name)
+    net = _load_named_net(file_or_name)
     if mode and mode != net.mode:
         net = Net(net.name, net.places, net.transitions, mode=mode, doc=net.doc)
     return net
+
+
+def _load_named_net(name: str) -> Net:
+    """Ask each net library registered under `mcaframe.net_libraries` (this distribution's is
+    `mcaframe.nets`); the kernel knows the libraries only through their entry points."""
+    libraries = [entry.load() for entry in entry_points(group=NET_LIBRARIES)]
+    known: list[str] = []
+    for library in libraries:
+        names = library.available_nets()
+        if name in names:
+            return library.load_net(name)
+        known.extend(names)
+    raise PetriError(f"'{name}' is neither a PNML file nor a registered net "
+                     f"(registered: {', '.join(sorted(known)) or 'none'})")
 
 
 def _prepare(args) -> Net:

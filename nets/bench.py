@@ -20,7 +20,7 @@ TARGET_N12_SECONDS = 1.0
 
 
 def measure_firings(firings: int, repeat: int, seed: int = 0) -> dict:
-    from mcaframe.nets.table2 import table2_net  # nets/ is outside the kernel
+    from mcaframe.nets.table2 import table2_net
     net = table2_net(events=False)
     best_run = best_step = 0.0
     for r in range(repeat):
