@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from operator import sub as _sub
 
 import numpy as np
 
@@ -84,7 +85,7 @@ class JointServo(Module):
             return
         measured = self.si.tolist()
         so[0] = 1.0
-        so[1] = max(abs(sp - q) for sp, q in zip(self._setpoint, measured, strict=False))
+        so[1] = max(map(abs, map(_sub, self._setpoint, measured)))  # over the n joints
 
     def control(self) -> None:
         n = self._n
