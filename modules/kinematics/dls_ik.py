@@ -218,8 +218,12 @@ class DlsIkSolver:
         target_R: np.ndarray | None = None,
         *,
         iterations_per_try: int = 60,
+        scratch: KinematicState | None = None,
     ) -> IkSearch:
-        return IkSearch(self, state, target_p, target_R, iterations_per_try)
+        """`scratch`: a KinematicState of this robot for the search to work in, which the
+        caller leaves alone until the search is done (a module reuses one for all its
+        searches: making pinocchio Data costs ~0.5 ms here). Default: a new one."""
+        return IkSearch(self, state, target_p, target_R, iterations_per_try, scratch)
 
     def solve(
         self,
@@ -247,9 +251,12 @@ class IkSearch:
 
     STALL_ITERATIONS = 10
 
-    def __init__(self, solver: DlsIkSolver, state: KinematicState, target_p, target_R, per_try):
+    def __init__(self, solver: DlsIkSolver, state: KinematicState, target_p, target_R, per_try,
+                 scratch: KinematicState | None = None):
         self.solver = solver
-        self.state = KinematicState(solver.robot)
+        # everything the search reads from its Data it computes first, so a reused scratch
+        # state gives the same results as a fresh one
+        self.state = KinematicState(solver.robot) if scratch is None else scratch
         self.state.q[:] = state.q
         self.target_p = np.array(target_p, dtype=float)
         self.target_R = None if target_R is None else np.array(target_R, dtype=float)

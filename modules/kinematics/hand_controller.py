@@ -113,6 +113,7 @@ class HandController(Module):
         self._input = ConfigurationInput(robot, inputs)
         self.measured = robot.new_state()
         self.command = robot.new_state()
+        self._search_state = robot.new_state()  # every reachability search works in this one
         self._arm_q = self.solver.qi
         self._arm = self.solver.q_index  # the same joints as a slice when consecutive
         context = np.ones(robot.model.nq, dtype=bool)
@@ -222,7 +223,8 @@ class HandController(Module):
         if mode == HandMode.HOLD:
             self._status = HandStatus.IDLE
         elif mode == HandMode.MOVE:
-            self._search = self.solver.search(self.command, self._target_p, self._target_R)
+            self._search = self.solver.search(self.command, self._target_p, self._target_R,
+                                              scratch=self._search_state)
             self._status = HandStatus.PLANNING
         else:
             self._status = HandStatus.TRACKING
