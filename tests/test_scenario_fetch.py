@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pytest
 
+from mcaframe.errors import TargetError
 from mcaframe.groups import scenario_fetch
 
 
@@ -70,5 +71,5 @@ def test_the_fault_run_is_repeatable():
 
 
 def test_unknown_fault_is_refused():
-    with pytest.raises(ValueError, match="unknown fault"):
+    with pytest.raises(TargetError, match="unknown fault"):
         scenario_fetch.run(fault="meteor")

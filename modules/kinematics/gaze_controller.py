@@ -17,23 +17,14 @@ import numpy as np
 import pinocchio as pin
 
 from mcaframe import Module, Parameter
+from mcaframe.modules.small_vectors import all_finite, same_values
 
 from .gaze import GazeSolver
 from .robot_model import ConfigurationInput, RobotModel
 
 GAZE_TARGET = ("gaze_x", "gaze_y", "gaze_z", "gaze_mode")
-_isfinite = math.isfinite
 
 
-def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
-    """np.array_equal for small float vectors (at least one given), without its ~4 us of
-    per-call overhead: Python float equality is numpy's (0.0 == -0.0, nan != nan)."""
-    return a is not None and b is not None and a.tolist() == b.tolist()
-
-
-def _finite(a: np.ndarray) -> bool:
-    """np.isfinite(a).all() for a small vector, a fraction of its per-call cost."""
-    return all(map(_isfinite, a.tolist()))
 
 
 class GazeStatus(IntEnum):
@@ -122,11 +113,11 @@ class GazeController(Module):
             self._initialized = True
         cmd.q[self._context_q] = self.measured.q[self._context_q]
         ci = self.ci
-        self._looking = ci[3] > 0.5 and _finite(ci[:3])  # no target: hold
+        self._looking = ci[3] > 0.5 and all_finite(ci[:3])  # no target: hold
         if self._looking:
             context = cmd.q[self._context_q]
-            if (self._converged and _same(ci[:3], self._target)
-                    and _same(context, self._solved_context)):
+            if (self._converged and same_values(ci[:3], self._target)
+                    and same_values(context, self._solved_context)):
                 self.co[:] = cmd.q[self.solver.qi]
                 return  # same target, same torso and base: the same angles
             self._target = ci[:3].copy()

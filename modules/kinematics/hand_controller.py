@@ -24,6 +24,7 @@ import pinocchio as pin
 from mcaframe import Module, Parameter
 from mcaframe.modules.motion.cartesian import CartesianSegment
 from mcaframe.modules.motion.min_jerk import MinJerkSegment, plan_min_jerk
+from mcaframe.modules.small_vectors import all_finite, same_values
 
 from .dls_ik import DlsIkSolver, IkStatus
 from .forward_kinematics import forget_si, pose_elements, si_changed, write_pose
@@ -34,18 +35,8 @@ TARGET_ELEMENTS = (
     "target_orient", "target_mode",
 )
 STATUS_ELEMENTS = ("status", "reached", "position_error", "orientation_error")
-_isfinite = math.isfinite
 
 
-def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
-    """np.array_equal for small float vectors (at least one given), without its ~4 us of
-    per-call overhead: Python float equality is numpy's (0.0 == -0.0, nan != nan)."""
-    return a is not None and b is not None and a.tolist() == b.tolist()
-
-
-def _finite(a: np.ndarray) -> bool:
-    """np.isfinite(a).all() for a small vector, a fraction of its per-call cost."""
-    return all(map(_isfinite, a.tolist()))
 
 
 class HandMode(IntEnum):
@@ -191,11 +182,11 @@ class HandController(Module):
             cmd.q[0:3] = 0.0
         ci = self.ci
         request = ci[:7]
-        if not _finite(ci):  # no valid target (e.g. an object not seen): hold
+        if not all_finite(ci):  # no valid target (e.g. an object not seen): hold
             mode, request = HandMode.HOLD, np.zeros(7)
         else:
             mode = _MODES[min(max(int(round(ci[7])), 0), 2)]
-        if mode != self._mode or self._request is None or not _same(request, self._request):
+        if mode != self._mode or self._request is None or not same_values(request, self._request):
             self._new_request(mode, request)
         if mode == HandMode.HOLD:
             if not self._holding:
@@ -257,7 +248,7 @@ class HandController(Module):
             return
         if (self._command_error <= self.solver.position_tolerance
                 and t >= self._segment.duration
-                and _same(self._converged_context, self.command.q[self._context_q])):
+                and same_values(self._converged_context, self.command.q[self._context_q])):
             return  # converged and neither torso nor base moved: nothing left to compute
         if self._target_R is None:
             p, R = self._segment.position(t), None
@@ -284,7 +275,7 @@ class HandController(Module):
         context = self.command.q[self._context_q]
         if (self._command_error <= self.solver.position_tolerance
                 and self._converged_context is not None
-                and _same(self._converged_context, context)):
+                and same_values(self._converged_context, context)):
             return  # target, torso and base unchanged and already converged
         for _ in range(self.track_iterations):
             pos_err, _ = self.solver.step(self.command, self._target_p, self._target_R)

@@ -8,28 +8,15 @@ si `q_<joint>` measured; co `q_<joint>` desired; so `status` (0 idle, 2 moving, 
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from enum import IntEnum
 
 import numpy as np
 
 from mcaframe import Module, Parameter
+from mcaframe.modules.small_vectors import all_finite, same_values
 
 from .min_jerk import MinJerkSegment, plan_min_jerk
-
-_isfinite = math.isfinite
-
-
-def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
-    """np.array_equal for small float vectors (at least one given), without its ~4 us of
-    per-call overhead: Python float equality is numpy's (0.0 == -0.0, nan != nan)."""
-    return a is not None and b is not None and a.tolist() == b.tolist()
-
-
-def _finite(a: np.ndarray) -> bool:
-    """np.isfinite(a).all() for a small vector, a fraction of its per-call cost."""
-    return all(map(_isfinite, a.tolist()))
 
 
 class TrajectoryStatus(IntEnum):
@@ -103,7 +90,7 @@ class JointTrajectory(Module):
         now = self.time.now
         if self._hold is None:
             self._hold = self.si.copy()
-        if ci[n] <= 0.5 or not _finite(ci[:n]):  # no (valid) target: hold
+        if ci[n] <= 0.5 or not all_finite(ci[:n]):  # no (valid) target: hold
             if self._segment is not None:  # stop where the trajectory is now
                 self._hold = self._segment.position(now - self._t0)
                 self._segment = None
@@ -111,7 +98,7 @@ class JointTrajectory(Module):
             self.co[:] = self._hold
             return
         goal = np.minimum(np.maximum(ci[:n], self.lower), self.upper)
-        if self._goal is None or self._segment is None or not _same(goal, self._goal):
+        if self._goal is None or self._segment is None or not same_values(goal, self._goal):
             if self._segment is not None:
                 p, v, a = self._segment.sample(now - self._t0)
             else:

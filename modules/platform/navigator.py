@@ -19,22 +19,10 @@ from enum import IntEnum
 import numpy as np
 
 from mcaframe import Module, Parameter
+from mcaframe.modules.small_vectors import all_finite, same_values
 
 from .path_follower import FollowerLimits, FollowStatus, PathFollower
 from .path_planner import GridPlanner, PlanStatus
-
-_isfinite = math.isfinite
-
-
-def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
-    """np.array_equal for small float vectors (at least one given), without its ~4 us of
-    per-call overhead: Python float equality is numpy's (0.0 == -0.0, nan != nan)."""
-    return a is not None and b is not None and a.tolist() == b.tolist()
-
-
-def _finite(a: np.ndarray) -> bool:
-    """np.isfinite(a).all() for a small vector, a fraction of its per-call cost."""
-    return all(map(_isfinite, a.tolist()))
 
 
 class NavStatus(IntEnum):
@@ -108,7 +96,7 @@ class Navigator(Module):
         ci, si, co = self.ci, self.si, self.co
         dt = self.time.dt if self.time.dt > 0 else 0.01
         x, y, theta = float(si[0]), float(si[1]), float(si[2])
-        if ci[3] <= 0.5 or not _finite(ci[:3]):  # no (valid) goal: stop
+        if ci[3] <= 0.5 or not all_finite(ci[:3]):  # no (valid) goal: stop
             if self._goal is not None:
                 self._goal = None
                 self._search = None
@@ -118,7 +106,7 @@ class Navigator(Module):
             co[0], co[1] = v, w
             return
         goal = np.array(ci[:3], dtype=float)
-        if self._goal is None or not _same(goal, self._goal):
+        if self._goal is None or not same_values(goal, self._goal):
             self._goal = goal
             self.follower.stop()
             self._search = self.planner.search((x, y), goal[:2])
