@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from mcaframe.bench import armar as bench
 from mcaframe.cli import main
+from mcaframe.groups.armar import bench
 from mcaframe.groups.armar.model import SUBSYSTEMS
 
 
