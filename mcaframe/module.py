@@ -111,14 +111,10 @@ class Module:
         Lazy: only modules that ask pay for the comparison, like Finroc's changed flags let a
         module skip work without the framework comparing every vector every cycle.
         """
-        current = getattr(self, vector)
-        snapshot = self._changed_snapshots.get(vector)
-        if snapshot is None or snapshot.shape != current.shape:
-            self._changed_snapshots[vector] = current.copy()
-            return True
-        if np.array_equal(snapshot, current):
+        current = getattr(self, vector).tolist()  # list equality: numpy's answer, far cheaper
+        if self._changed_snapshots.get(vector) == current:
             return False
-        np.copyto(snapshot, current)
+        self._changed_snapshots[vector] = current
         return True
 
     # -- identity ----------------------------------------------------------------------------

@@ -20,6 +20,7 @@ Task interface (the group's own elements):
 from __future__ import annotations
 
 from mcaframe import Group
+from mcaframe.errors import StructureError
 from mcaframe.modules.kinematics.forward_kinematics import pose_elements
 from mcaframe.modules.kinematics.hand_controller import (
     STATUS_ELEMENTS,
@@ -49,7 +50,7 @@ def build_arm(
     driver_options: dict | None = None,
 ) -> Group:
     if side not in ("left", "right"):
-        raise ValueError(f"arm side must be 'left' or 'right', got {side!r}")
+        raise StructureError(f"arm side must be 'left' or 'right', got {side!r}")
     robot = robot or load_model()
     joints = arm_joints(side)
     q = [f"q_{j}" for j in joints]

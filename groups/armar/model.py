@@ -23,6 +23,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
+from mcaframe.errors import StructureError
 from mcaframe.modules.can.spec import JointSpec
 from mcaframe.modules.kinematics.robot_model import RobotModel
 
@@ -68,7 +69,7 @@ def subsystem_joints(name: str) -> tuple[str, ...]:
         return TORSO_JOINTS
     if name == "platform":
         return WHEEL_JOINTS + SUPPORT_WHEEL_JOINTS
-    raise KeyError(f"no subsystem '{name}' (known: {', '.join(SUBSYSTEMS)})")
+    raise StructureError(f"no subsystem '{name}' (known: {', '.join(SUBSYSTEMS)})")
 
 
 def load_model(path: str | Path | None = None, *, planar_base: bool = True) -> RobotModel:

@@ -19,6 +19,8 @@ import time
 
 import can
 
+from mcaframe.modules.can.faults import CanDriverError
+
 
 def _percentile(values: list[float], q: float) -> float:
     ordered = sorted(values)
@@ -121,7 +123,7 @@ def measure(joints: int = 23, cycles: int = 2000, board_timing: str = "thread",
         gc.unfreeze()
         driver.stop()
     if fresh != joints or faults:
-        raise RuntimeError(f"bench run unhealthy: {fresh}/{joints} joints fresh, fault={faults}: "
+        raise CanDriverError(f"bench run unhealthy: {fresh}/{joints} joints fresh, fault={faults}: "
                            f"{[str(e) for e in driver.errors()][:3]}")
     result = {
         "joints": joints,

@@ -14,6 +14,8 @@ from collections.abc import Sequence
 
 import can
 
+from mcaframe.modules.can.faults import CanDriverError
+
 from . import protocol as p
 from .frames import new_frame
 from .spec import JointSpec
@@ -68,7 +70,7 @@ class FaultyBus(can.BusABC):
         position or velocity, an unknown status code).
         """
         if kind not in ("length", "range"):
-            raise ValueError(f"corruption kind must be 'length' or 'range', got {kind!r}")
+            raise CanDriverError(f"corruption kind must be 'length' or 'range', got {kind!r}")
         self._corrupt.append([kind, board, slot, count])
 
     def fail_sends(self, count: int) -> None:

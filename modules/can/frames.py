@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import can
 
+from mcaframe.modules.can.faults import CanDriverError
+
 
 class Frame(can.Message):
     """An 11-bit data frame (classic or FD) with a fast copy."""
@@ -65,7 +67,7 @@ def as_callback(listener: can.Listener | FrameCallback) -> FrameCallback:
         return listener.on_message_received
     if callable(listener):
         return listener
-    raise TypeError(f"frame listener {listener!r} is neither a can.Listener nor callable")
+    raise CanDriverError(f"frame listener {listener!r} is neither a can.Listener nor callable")
 
 
 @dataclass(frozen=True)
