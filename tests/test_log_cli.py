@@ -86,3 +86,13 @@ def test_bench_record_json_keys():
             "replay_x_realtime"} <= set(result)
     assert result["modules"] == 10 and result["bytes_per_cycle"] > 0
     assert result["replay_x_realtime"] > 0
+
+
+def test_replay_window_outside_the_log_is_refused(tmp_path, capsys):
+    from mcaframe.cli import main
+
+    path = tmp_path / "short.mcap"
+    assert main(["run", "example", "--sim", "--duration", "0.2", "--record", str(path)]) == 0
+    capsys.readouterr()
+    assert main(["replay", str(path), "--start", "100", "--rate", "0"]) == 1
+    assert "--start 100 s is outside the log's 0.199 s" in capsys.readouterr().err

@@ -35,12 +35,26 @@ def _apply_sets(group, sets) -> None:
         module.set_parameter(parameter, parsed)
 
 
+def _check_window(args, duration_s: float) -> None:
+    """A window that selects nothing is a mistake in the command, not an empty success."""
+    from mcaframe.log.errors import ReplayError
+
+    if args.start is not None and not 0.0 <= args.start < duration_s:
+        raise ReplayError(f"--start {args.start:g} s is outside the log's "
+                          f"{duration_s:.3f} s (0 <= start < duration)")
+    if args.duration is not None and args.duration <= 0:
+        raise ReplayError(f"--duration must be > 0 s (got {args.duration:g})")
+    if args.rate is not None and args.rate < 0:
+        raise ReplayError(f"--rate must be >= 0 (0 = as fast as possible; got {args.rate:g})")
+
+
 def run_replay(args) -> int:
     from mcaframe.log import open_log
     from mcaframe.log.rebuild import build_graph
     from mcaframe.log.replay import Replayer, check, live_leaves
 
     with open_log(args.file) as log:
+        _check_window(args, log.duration_s)
         live = live_leaves(log, check_path=args.check, topics=args.topics)
         group = build_graph(log.structure, args.target, live)
         _apply_sets(group, _parse_sets(args.set))
