@@ -127,13 +127,6 @@ def run_scenario(plan, *, nets: Sequence[CoordinationModule], done: Callable[[],
                    clock="sim" if sim else "real")
 
 
-def stop_platform_when_gated(robot) -> None:
-    """The platform's navigator commands (v, omega); a gated-off group holds its outputs, so a
-    net that gates the platform off mid-turn would leave it turning. Declare zero as the
-    navigator's safe outputs, which the kernel writes when the group is gated off."""
-    navigator = robot.find("platform/task/navigator")
-    navigator.safe_controller_outputs = {"cmd_v": 0.0, "cmd_omega": 0.0}
-
 
 def compile_group(root, *, quiet: bool = False):
     """Compile the scenario group. Scenarios leave some robot inputs unwritten on purpose (an

@@ -27,7 +27,6 @@ from mcaframe.groups.armar import TASK_GROUPS, build_robot
 from mcaframe.groups.scenario_common import (
     compile_group,
     run_scenario,
-    stop_platform_when_gated,
     verdict,
 )
 from mcaframe.groups.scenario_fetch_task import EVENTS, PHASES, SENSED, FetchTask
@@ -131,7 +130,6 @@ def _brisk(robot: Group) -> None:
         hand.set_parameter("a_max", 1.0)
     navigator = robot.find("platform/task/navigator")
     navigator.set_parameter("stop_distance", 0.15)
-    stop_platform_when_gated(robot)
 
 
 def build_group() -> Group:

@@ -21,7 +21,6 @@ from mcaframe.groups.scenario_common import (
     compile_group,
     percentile,
     run_scenario,
-    stop_platform_when_gated,
     verdict,
 )
 from mcaframe.groups.scenario_perception import PointTracker
@@ -134,7 +133,6 @@ def _tune(robot: Group) -> None:
     """Scenario settings through the robot's parameters: the platform stops when the net gates
     it off (its commands would otherwise be held), and the arms track a moving target with
     more IK steps per cycle and a higher joint speed cap than the defaults."""
-    stop_platform_when_gated(robot)
     for side in SIDES:
         hand = robot.find(f"{side}_arm/task/hand")
         hand.set_parameter("track_iterations", 5)

@@ -87,3 +87,9 @@ def test_search_runs_in_bounded_slices(planner):
         assert slices < 1000
     assert slices > 1
     assert result.status == PlanStatus.FOUND
+
+
+def test_navigator_declares_a_stop_as_its_gated_off_outputs():
+    from mcaframe.modules.platform.navigator import Navigator
+
+    assert Navigator.safe_controller_outputs == {"cmd_v": 0.0, "cmd_omega": 0.0}

@@ -35,6 +35,10 @@ class NavStatus(IntEnum):
 
 
 class Navigator(Module):
+    """Plans a collision-free path to the goal and follows it with (v, omega) commands."""
+
+    # gated off mid-drive, the base must stop rather than hold its last speed and turn rate
+    safe_controller_outputs = {"cmd_v": 0.0, "cmd_omega": 0.0}
     expansions_per_cycle = Parameter(60, range=(10, 1_000_000),
                                      doc="planning work per cycle (A* expansions; a shortcut "
                                          "check counts as 30): bounds the cycle time")
