@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 from mcaframe import Module, Parameter
 
-from .diff_drive import DiffDrive, wrap_angle
+from .diff_drive import DiffDrive, Odometry, wrap_angle
 
 POSE_ELEMENTS = ("base_x", "base_y", "base_theta", "base_v", "base_omega")
 
@@ -43,9 +43,7 @@ class WheelOdometry(Module):
         self._init_run_state()
 
     def _init_run_state(self) -> None:
-        self.x, self.y, self.theta = self.x0, self.y0, self.theta0
-        self.distance = 0.0
-        self._last: tuple[float, float] | None = None
+        self.odometry = Odometry(self.drive, self.x0, self.y0, self.theta0)
 
     def start(self) -> None:
         self._init_run_state()
@@ -55,26 +53,14 @@ class WheelOdometry(Module):
 
     def sense(self) -> None:
         si, so = self.si, self.so
-        left, right = float(si[0]), float(si[1])
-        v = omega = 0.0
-        if self._last is not None:
-            ds, dth = self.drive.body_rates(left - self._last[0], right - self._last[1])
-            if abs(dth) < 1e-9:
-                self.x += ds * math.cos(self.theta + 0.5 * dth)
-                self.y += ds * math.sin(self.theta + 0.5 * dth)
-            else:
-                radius = ds / dth
-                self.x += radius * (math.sin(self.theta + dth) - math.sin(self.theta))
-                self.y -= radius * (math.cos(self.theta + dth) - math.cos(self.theta))
-            self.theta = wrap_angle(self.theta + dth)
-            self.distance += ds
-            dt = self.time.dt if self.time.dt > 0 else 0.01
-            v, omega = ds / dt, dth / dt
-        self._last = (left, right)
-        so[0] = self.x
-        so[1] = self.y
-        so[2] = self.theta
+        ds, dth = self.odometry.update(float(si[0]), float(si[1]))
+        dt = self.time.dt if self.time.dt > 0 else 0.01
+        v, omega = ds / dt, dth / dt
+        odometry = self.odometry
+        so[0] = odometry.x
+        so[1] = odometry.y
+        so[2] = odometry.theta
         so[3] = v
         so[4] = omega
         for k, (_, radius) in enumerate(self.passive):
-            so[5 + k] = wrap_angle(self.distance / radius)
+            so[5 + k] = wrap_angle(odometry.distance / radius)
