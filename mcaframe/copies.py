@@ -35,10 +35,17 @@ def _scatter(buffer: np.ndarray, dst: np.ndarray, src: np.ndarray) -> None:
     buffer[dst] = buffer[src]
 
 
+_MAX_SLICE_RUNS = 4  # above this many runs one numpy scatter is cheaper than slice copies
+
+
 def copy_ops(buffer: np.ndarray, links: list[Link]) -> list:
-    """Vectorised copies for a set of links: one slice assignment for one contiguous run, else
-    one fancy-index scatter (measured: a slice assignment ~0.5 µs, a scatter ~0.7 µs, np.take
-    with out= ~2.6 µs, so two runs already favour the scatter)."""
+    """Copies for a set of links: one memoryview slice assignment per contiguous run, or one
+    numpy fancy-index scatter when there are many runs.
+
+    Measured on 7 float64: a memoryview slice assignment 0.14 µs (a plain memcpy behind the
+    buffer protocol), a numpy slice assignment 0.47 µs, a scatter 0.7-1.0 µs, np.take with
+    out= 2.6 µs; so up to four runs are copied run by run.
+    """
     if not links:
         return []
     pairs = sorted((lk.dst, lk.src) for lk in links)
@@ -48,9 +55,10 @@ def copy_ops(buffer: np.ndarray, links: list[Link]) -> list:
             runs[-1][2] += 1
         else:
             runs.append([dst, src, 1])
-    if len(runs) == 1:
-        d, s, n = runs[0]
-        return [partial(buffer[d:d + n].__setitem__, slice(None), buffer[s:s + n])]
+    if len(runs) <= _MAX_SLICE_RUNS:
+        memory = memoryview(buffer)
+        return [partial(memory[d:d + n].__setitem__, slice(None), memory[s:s + n])
+                for d, s, n in runs]
     dst = np.array([d for d, _ in pairs], dtype=np.intp)
     src = np.array([s for _, s in pairs], dtype=np.intp)
     return [partial(_scatter, buffer, dst, src)]

@@ -25,9 +25,13 @@ class ModuleError(MCAFrameError):
         self.phase = phase
         self.cycle = cycle
         self.cause = cause
+        hint = ""
+        if isinstance(cause, ValueError) and "read-only" in str(cause):
+            hint = (" (an input driven by an edge is read-only to its module: it may be the "
+                    "producer's output itself; compute into a local array or an output)")
         super().__init__(
             f"module '{path}' failed in {phase}() at cycle {cycle}: "
-            f"{type(cause).__name__}: {cause}"
+            f"{type(cause).__name__}: {cause}{hint}"
         )
 
 

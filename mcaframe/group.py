@@ -257,11 +257,14 @@ class Group(Module):
             )
 
     # -- running -------------------------------------------------------------------------------
-    def compile(self, *, strict: bool = False) -> Plan:
-        """Check the whole structure and derive the execution plan (see mcaframe.plan)."""
+    def compile(self, *, strict: bool = False, share_inputs: bool = True) -> Plan:
+        """Check the whole structure and derive the execution plan (see mcaframe.plan).
+
+        `share_inputs=False` copies every edge, for modules that must write into their own
+        inputs; results are the same either way (see Plan._share_inputs)."""
         from mcaframe.plan import Plan
 
-        return Plan(self, strict=strict)
+        return Plan(self, strict=strict, share_inputs=share_inputs)
 
     def structure(self, *, strict: bool = False) -> dict:
         """The compiled structure as plain data, without touching a plan that is running."""

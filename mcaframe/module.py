@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from mcaframe.errors import ParameterError, StructureError
-from mcaframe.parameter import Parameter
+from mcaframe.parameter import Parameter, storage_name
 from mcaframe.ports import VECTORS, ElementIndex, check_element_names
 
 
@@ -82,9 +82,8 @@ class Module:
         for vector in VECTORS:
             self._set_vector(vector, declared[vector])
         self._changed_snapshots: dict[str, np.ndarray] = {}
-        self._parameter_values: dict[str, Any] = {
-            p.name: p.default for p in self.parameter_declarations().values()
-        }
+        for declaration in self.parameter_declarations().values():
+            setattr(self, storage_name(declaration.name), declaration.default)
         for key, value in parameter_values.items():
             self.set_parameter(key, value)
 
@@ -147,13 +146,13 @@ class Module:
                 f"{self.path}: no parameter {name!r} "
                 f"(known: {', '.join(declarations) or 'none'})"
             )
-        self._parameter_values[name] = declarations[name].coerce(value, self.path)
+        setattr(self, storage_name(name), declarations[name].coerce(value, self.path))
         self.parameters_changed(name)
 
     def parameters(self) -> dict[str, dict]:
         """Every parameter with value, default, type, range and doc (JSON-able)."""
         return {
-            name: declaration.describe(self._parameter_values[name])
+            name: declaration.describe(getattr(self, storage_name(name)))
             for name, declaration in self.parameter_declarations().items()
         }
 

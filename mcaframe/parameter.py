@@ -8,6 +8,7 @@ parameter and what is allowed, because a silently clamped gain is a bug hunt on 
 from __future__ import annotations
 
 import math
+from operator import attrgetter
 from typing import Any
 
 from mcaframe.errors import ParameterError
@@ -15,8 +16,18 @@ from mcaframe.errors import ParameterError
 _TYPE_NAMES = {float: "float", int: "int", bool: "bool", str: "str"}
 
 
-class Parameter:
-    """Declare a module parameter: `gain = Parameter(2.0, range=(0, 10), doc="...")`."""
+def storage_name(name: str) -> str:
+    """The instance attribute holding a parameter's current value."""
+    return f"_parameter_{name}"
+
+
+class Parameter(property):
+    """Declare a module parameter: `gain = Parameter(2.0, range=(0, 10), doc="...")`.
+
+    A property whose getter is a C-level attribute fetch: modules read parameters in their
+    cyclic methods, and a Python `__get__` costs about 0.1 µs more per read (measured).
+    Assignment goes through `Module.set_parameter`, so every change is validated.
+    """
 
     def __init__(
         self,
@@ -37,9 +48,14 @@ class Parameter:
         self.doc = doc
         self.name = "?"
         self.default = self.coerce(default, "<declaration>")
+        super().__init__(None, self._assign, None, doc or None)
 
     def __set_name__(self, owner, name: str) -> None:
         self.name = name
+        super().__init__(attrgetter(storage_name(name)), self._assign, None, self.doc or None)
+
+    def _assign(self, instance, value) -> None:
+        instance.set_parameter(self.name, value)
 
     def describe_allowed(self) -> str:
         if self.choices is not None:
@@ -78,14 +94,6 @@ class Parameter:
                 f"{self.describe_allowed()}"
             )
         return converted
-
-    def __get__(self, instance, owner=None):
-        if instance is None:
-            return self
-        return instance._parameter_values[self.name]
-
-    def __set__(self, instance, value) -> None:
-        instance.set_parameter(self.name, value)
 
     def describe(self, value: Any) -> dict:
         return {

@@ -68,9 +68,13 @@ class Partition:
         by_dst: dict[tuple[int, str], list[Link]] = defaultdict(list)
         views: dict[str, list[Link]] = defaultdict(list)
         ends: dict[int, list[Link]] = defaultdict(list)
+        shared: list[Link] = []
         for link in plan.links:
             dst_node = plan._node_of_slot(link.dst)
             if plan.container_of[id(dst_node)] != self.name:
+                continue
+            if id(link) in plan._shared_ids:
+                shared.append(link)
                 continue
             if link.phase == "view":
                 vector = plan._slot_owner[link.dst][1]
@@ -88,6 +92,7 @@ class Partition:
                                method))
             blocks.append((phase, -1, copy_ops(plan.buffer, views[phase]), None))
         self._end_links = ends
+        self._refresh_shared = copy_ops(plan.buffer, shared)
         self._blocks = blocks
 
     def rebuild(self) -> None:
@@ -126,6 +131,7 @@ class Partition:
         live_ends = [lk for index, links in self._end_links.items() if index not in failed
                      for lk in links]
         steps.extend((-1, op) for op in copy_ops(plan.buffer, live_ends))
+        steps.extend((-1, op) for op in self._refresh_shared)
         steps.extend((-1, f) for f in self.publishers)
         self._owners = tuple(position for position, _ in steps)
         self._steps = tuple(op for _, op in steps)

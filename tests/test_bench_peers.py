@@ -126,9 +126,8 @@ def test_json_shape(capsys):
     code, out, _ = _run(capsys, "--json", "--frameworks", "hand-loop", "--prototypes")
     assert code == 0
     assert {(r["workload"], r["framework"]) for r in json.loads(out)} == {
-        ("chain", "mcaframe"), ("chain", "hand-loop"), ("chain", "mcaframe-zerocopy"),
-        ("robot", "mcaframe"), ("robot", "hand-loop"), ("robot", "mcaframe-zerocopy"),
-        ("robot", "mcaframe-batched")}
+        ("chain", "mcaframe"), ("chain", "hand-loop"),
+        ("robot", "mcaframe"), ("robot", "hand-loop"), ("robot", "mcaframe-batched")}
     for row in rows:
         assert {"workload", "n", "framework", "us_per_step", "ratio_to_mcaframe"} <= set(row)
         assert row["framework"] in ALL

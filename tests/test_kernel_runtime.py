@@ -38,9 +38,9 @@ def test_exception_stops_the_modules_group_and_names_path_and_cycle():
     assert after.lifecycle == "stopped"
     assert plan.errors and plan.errors[0] is error.value
     # the rest of the robot keeps running; the failed group stays out
-    good.si[0] = 0.0
+    good.so[0] = 0.0
     plan.cycle()
-    assert good.so[0] == 3.0
+    assert good.so[0] == 3.0  # recomputed: its sense() ran
     assert bad.calls == 2
 
 
@@ -71,7 +71,7 @@ def test_gate_holds_control_pass_and_switches_at_the_next_cycle():
     arm.export("ci", relay)
     root.gate(arm, switch, "arm_active")
     plan = root.compile()
-    relay.ci[0] = 0.0
+    arm.ci[0] = 0.0
     plan.cycle()  # gate reads 0 at this boundary -> arm inactive from the next cycle
     plan.cycle()
     assert relay.deactivations == 1 and relay.co[0] == -1.0

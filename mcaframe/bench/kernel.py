@@ -1,7 +1,8 @@
 """`mcaframe bench kernel`: one compiled-plan cycle against a hand-written loop, interleaved.
 
-Both run the same module objects on the same memory; the hand loop does exactly the copies the
-edges ask for. The ratio plan/hand is what the framework costs; target <= 1.3 at N = 100, 1000.
+Both run the same module objects on the same memory. The hand loop copies what the plan copies
+(with numpy slice assignment, as a user would) and lets a module read its source in place where
+the plan does; the ratio plan/hand is what the framework costs; target <= 1.3 at N = 100, 1000.
 """
 
 from __future__ import annotations
@@ -28,11 +29,13 @@ def measure(shape: str, n: int, rounds: int = 15, budget_s: float = 0.02) -> dic
     plan = group.compile()
     plan.start()
     partition = plan.partitions["main"]
-    hand = hand_loop(order)
+    hand = hand_loop(order, plan.buffer)
     plan.cycle()
-    reference = plan.buffer.copy()
+    reference = [module.so.copy() for module, _ in order]
+    plan.buffer[:] = 0.0
     hand()
-    if not np.array_equal(reference, plan.buffer):
+    if not all(np.array_equal(r, module.so) for r, (module, _) in zip(reference, order,
+                                                                       strict=True)):
         raise AssertionError("hand loop and plan disagree; the benchmark would compare apples "
                              "with pears")
     calls = max(10, int(budget_s / max(_time_per_call(partition.cycle, 5) * 1e-6, 1e-7)))
@@ -61,7 +64,7 @@ def run(args) -> int:
     for case in cases:
         print(f"{case['shape']:<6} {case['n']:>5} {case['plan_us']:>14.2f} "
               f"{case['hand_us']:>14.2f} {case['ratio']:>6.3f}")
-    print("ratio = plan / hand-written loop, same modules, same copies, interleaved rounds")
+    print("ratio = plan / hand-written loop, same modules, same memory, interleaved rounds")
     return 0
 
 

@@ -36,7 +36,7 @@ class Scale(Module):
 
 
 class Merge(Module):
-    """Averages two 7-vectors: one numpy call on two views."""
+    """Sums two 7-vectors: one numpy call on two views."""
 
     sensor_inputs = _LEFT + _RIGHT
     sensor_outputs = _NAMES
@@ -81,13 +81,19 @@ def build_tree(n: int) -> tuple[Group, list[tuple[Module, list[Module]]]]:
     return root, order
 
 
-def hand_loop(order: list[tuple[Module, list[Module]]]):
-    """What an experienced user writes without a framework: copy inputs, call sense()."""
+def hand_loop(order: list[tuple[Module, list[Module]]], buffer: np.ndarray):
+    """What an experienced user writes without a framework, on the plan's own memory: read a
+    source's output directly where the plan lets the module do so, else copy it in, then call
+    sense(). `buffer` is the plan buffer (the modules' inputs are read-only views into it)."""
     steps = []
     for module, sources in order:
         copies = []
         for k, source in enumerate(sources):
-            copies.append((module.si[k * WIDTH:(k + 1) * WIDTH], source.so))
+            dst = module.si[k * WIDTH:(k + 1) * WIDTH]
+            if np.shares_memory(dst, source.so):
+                continue  # the module reads its source's output in place
+            start = _offset_in(buffer, dst)
+            copies.append((buffer[start:start + WIDTH], source.so))
         steps.append((copies, module.sense))
 
     def cycle() -> None:
@@ -97,3 +103,7 @@ def hand_loop(order: list[tuple[Module, list[Module]]]):
             sense()
 
     return cycle
+
+
+def _offset_in(buffer: np.ndarray, view: np.ndarray) -> int:
+    return (view.__array_interface__["data"][0] - buffer.__array_interface__["data"][0]) // 8

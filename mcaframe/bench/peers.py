@@ -4,9 +4,8 @@ Workloads (mcaframe.bench.peer_workloads): "chain", a constant source -> N discr
 7-vector -> sink, and "robot", five ARMAR-like arm groups driver -> filter -> kinematics ->
 controller -> driver. Frameworks: mcaframe, a hand-written loop, a numpy lower bound, bdsim,
 PathSim, Drake with C++ primitives and Drake with Python LeafSystems (one file each,
-mcaframe/bench/peer_*.py, whose docstrings say how each peer is written and stepped), plus two
-kernel prototypes measured on the same modules: "mcaframe-zerocopy" (inputs read as views of
-their sources instead of copied per edge) and "mcaframe-batched" (the robot's same-class
+mcaframe/bench/peer_*.py, whose docstrings say how each peer is written and stepped), plus a
+kernel prototype measured on the same modules, "mcaframe-batched" (the robot's same-class
 modules run as one numpy call per level).
 
 Method: every case is built, then checked against mcaframe (same numbers after the same steps,
@@ -33,7 +32,7 @@ from mcaframe.bench.peer_workloads import blocks, reference_chain, reference_rob
 from mcaframe.errors import MCAFrameError
 
 FRAMEWORKS = ("mcaframe", "hand-loop", "numpy", "bdsim", "pathsim", "drake-cpp", "drake-python")
-EXTRAS = ("mcaframe-zerocopy", "mcaframe-batched")
+EXTRAS = ("mcaframe-batched",)
 _MODULES = {
     "mcaframe": "peer_mcaframe",
     "hand-loop": "peer_handloop",
@@ -42,7 +41,6 @@ _MODULES = {
     "pathsim": "peer_pathsim",
     "drake-cpp": "peer_drake_cpp",
     "drake-python": "peer_drake_python",
-    "mcaframe-zerocopy": "peer_zerocopy",
     "mcaframe-batched": "peer_batched",
 }
 _DISTRIBUTIONS = {"bdsim": "bdsim", "pathsim": "pathsim", "pydrake": "drake"}

@@ -1,0 +1,166 @@
+"""Inputs read in place: which edges share memory, and that sharing never changes a result."""
+
+import numpy as np
+import pytest
+from kernel_blocks import Constant, Relay, Scale
+
+from mcaframe import Group, Module, ModuleError
+
+
+class Counter(Module):
+    """so = cycle count; a producer whose output changes every cycle."""
+
+    sensor_outputs = ("x",)
+    controller_outputs = ("u",)
+
+    def __init__(self, name):
+        super().__init__(name)
+        self.count = 0.0
+
+    def sense(self):
+        self.count += 1.0
+        self.so[0] = self.count
+
+    def control(self):
+        self.co[0] = 10.0 * self.count
+
+
+class Watcher(Module):
+    """Reads its sensor input in both passes: what MCA2 controllers commonly do."""
+
+    sensor_inputs = ("x",)
+    sensor_outputs = ("x",)
+    controller_outputs = ("seen",)
+
+    def sense(self):
+        self.so[:] = self.si
+
+    def control(self):
+        self.co[0] = self.si[0]
+
+
+class WritesItsInput(Module):
+    sensor_inputs = ("x",)
+
+    def sense(self):
+        self.si[0] = 0.0
+
+
+def test_same_pass_edge_shares_the_producers_output_read_only():
+    root = Group("robot")
+    src = root.add(Constant("src", {"x": 2.0}))
+    scale = root.add(Scale("scale"))
+    root.sensor_edge(src, scale)
+    plan = root.compile()
+    assert np.shares_memory(scale.si, src.so)
+    assert not scale.si.flags.writeable
+    plan.cycle()
+    assert scale.so[0] == 4.0
+    slot = plan.slot(scale, "si", "x")
+    assert plan.buffer[slot] == 2.0  # the input's own slot is complete at the cycle boundary
+
+
+def test_delay_and_co_to_si_edges_keep_last_cycles_value():
+    root = Group("robot")
+    counter = root.add(Counter("counter"))
+    delayed = root.add(Watcher("delayed"))
+    from_control = root.add(Watcher("from_control"))
+    root.delay_edge(counter, "so", delayed, "si")
+    root.cross_edge(counter, "co", from_control, "si", {"u": "x"})
+    plan = root.compile()
+    assert not np.shares_memory(delayed.si, counter.so)
+    assert not np.shares_memory(from_control.si, counter.co)
+    seen = []
+    for _ in range(3):
+        plan.cycle()
+        seen.append((delayed.so[0], from_control.so[0]))
+    assert seen == [(0.0, 0.0), (1.0, 10.0), (2.0, 20.0)]
+
+
+def test_partly_driven_and_fan_in_vectors_are_copied():
+    root = Group("robot")
+    a = root.add(Constant("a", {"x": 1.0}))
+    b = root.add(Constant("b", {"y": 5.0}))
+    adjacent = root.add(Scale("adjacent", inputs=("x", "y"), gain=1.0))
+    crossed = root.add(Scale("crossed", inputs=("y", "x"), gain=1.0))
+    partial = root.add(Scale("partial", inputs=("x", "z"), gain=1.0))
+    for consumer in (adjacent, crossed):
+        root.sensor_edge(a, consumer)
+        root.sensor_edge(b, consumer)
+    root.sensor_edge(a, partial)
+    plan = root.compile()
+    # a.so and b.so lie side by side in the buffer, in the order 'adjacent' reads them
+    assert np.shares_memory(adjacent.si, a.so) and np.shares_memory(adjacent.si, b.so)
+    assert not np.shares_memory(crossed.si, a.so) and not np.shares_memory(crossed.si, b.so)
+    assert not crossed.si.flags.writeable  # fully driven: read-only even though copied
+    assert partial.si.flags.writeable  # 'z' is not driven by any edge: the module's own
+    partial.si[1] = 3.0
+    plan.cycle()
+    assert adjacent.so.tolist() == [1.0, 5.0]
+    assert crossed.so.tolist() == [5.0, 1.0]
+    assert partial.so.tolist() == [1.0, 3.0]
+
+
+def test_input_read_in_the_control_pass_matches_the_sense_pass_value():
+    root = Group("robot")
+    counter = root.add(Counter("counter"))
+    watcher = root.add(Watcher("watcher"))
+    root.sensor_edge(counter, watcher)
+    plan = root.compile()
+    assert np.shares_memory(watcher.si, counter.so)
+    for cycle in range(1, 4):
+        plan.cycle()
+        assert watcher.so[0] == watcher.co[0] == float(cycle)
+
+
+def test_control_edge_shares_and_flows_down_in_the_same_cycle():
+    root = Group("robot")
+    counter = root.add(Counter("counter"))
+    relay = root.add(Relay("relay"))
+    root.control_edge(counter, relay)
+    plan = root.compile()
+    assert np.shares_memory(relay.ci, counter.co)
+    plan.cycle()
+    plan.cycle()
+    assert relay.co[0] == 20.0
+
+
+def test_writing_an_input_fails_with_the_module_path_and_a_hint():
+    root = Group("robot")
+    src = root.add(Constant("src", {"x": 2.0}))
+    bad = root.add(WritesItsInput("bad"))
+    root.sensor_edge(src, bad)
+    plan = root.compile()
+    with pytest.raises(ModuleError) as error:
+        plan.cycle()
+    assert error.value.path == "robot/bad"
+    assert "read-only" in str(error.value) and "producer's output" in str(error.value)
+    assert src.so[0] == 2.0  # the producer's output is untouched
+
+
+def test_sharing_gives_the_numbers_of_explicit_copies():
+    """The same graph, once with shared inputs and once with compile(share_inputs=False)."""
+
+    def build():
+        root = Group("robot")
+        counter = root.add(Counter("counter"))
+        first = root.add(Watcher("first"))
+        second = root.add(Scale("second", gain=3.0))
+        relay = root.add(Relay("relay", inputs=("seen",)))
+        root.sensor_edge(counter, first)
+        root.sensor_edge(first, second)
+        root.control_edge(first, relay)
+        return root, [first, second, relay]
+
+    shared_root, shared = build()
+    copied_root, copied = build()
+    shared_plan = shared_root.compile()
+    copied_plan = copied_root.compile(share_inputs=False)
+    assert not copied_plan.shared_links and copied[0].si.flags.writeable
+    assert len(shared_plan.shared_links) == 3
+    assert not np.shares_memory(copied[0].si, copied_root.child("counter").so)
+    for _ in range(5):
+        shared_plan.cycle()
+        copied_plan.cycle()
+        np.testing.assert_array_equal(shared_plan.buffer, copied_plan.buffer)
+    assert shared[2].co[0] == 5.0
