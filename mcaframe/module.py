@@ -3,7 +3,9 @@
 `sense()` computes sensor outputs from sensor inputs (data flows up), `control()` computes
 controller outputs from controller inputs (commands flow down). Vectors are plain float64 numpy
 arrays; after compilation they are views into one plan buffer, so modules must write them in
-place (`self.so[:] = ...`, `self.co[i] = ...`) and never rebind them.
+place (`self.so[:] = ...`, `self.co[i] = ...`) and never rebind them. Inputs driven by edges are
+read-only (often they are the producer's output itself), and each output is written in its own
+method: sensor outputs in `sense()`, controller outputs in `control()`, as in MCA2.
 """
 
 from __future__ import annotations
