@@ -9,6 +9,7 @@ from mcaframe.errors import (
     MCAFrameError,
     ModuleError,
     ParameterError,
+    PassError,
     StructureError,
 )
 from mcaframe.group import Group
@@ -26,6 +27,7 @@ __all__ = [
     "Parameter",
     "ParameterError",
     "Partition",
+    "PassError",
     "Plan",
     "StructureError",
 ]

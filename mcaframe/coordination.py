@@ -44,6 +44,8 @@ def place_element(name: str) -> str:
 class CoordinationModule(Module):
     """Runs a coordination net each cycle and publishes which groups may control."""
 
+    output_passes = {"so": "sense", "co": "sense"}  # flags are written with the events
+
     max_firings_per_cycle = Parameter(
         16, range=(0, 10_000),
         doc="controllable firings allowed per cycle after the events; bounds a cycle's work "

@@ -13,6 +13,10 @@ class AlgebraicLoopError(StructureError):
     """Elements feed back into themselves within one pass without a delay edge."""
 
 
+class PassError(MCAFrameError):
+    """A module wrote an output vector in a method its `output_passes` does not name for it."""
+
+
 class ParameterError(MCAFrameError):
     """A parameter value is refused (wrong type, out of range, unknown name)."""
 

@@ -4,8 +4,9 @@
 controller outputs from controller inputs (commands flow down). Vectors are plain float64 numpy
 arrays; after compilation they are views into one plan buffer, so modules must write them in
 place (`self.so[:] = ...`, `self.co[i] = ...`) and never rebind them. Inputs driven by edges are
-read-only (often they are the producer's output itself), and each output is written in its own
-method: sensor outputs in `sense()`, controller outputs in `control()`, as in MCA2.
+read-only (often they are the producer's output itself), and each output vector is written in
+one method, by default as in MCA2: sensor outputs in `sense()`, controller outputs in
+`control()` (`output_passes` declares otherwise).
 """
 
 from __future__ import annotations
@@ -46,6 +47,11 @@ class Module:
 
     safe_controller_outputs: dict[str, float] = {}
     """Controller outputs written when the module's group is gated off (others hold)."""
+
+    output_passes: dict[str, str] = {"so": "sense", "co": "control"}
+    """Which method writes each output vector. The plan lets consumers read an output in place
+    only in the pass that writes it; a module writing its controller outputs in `sense()`
+    declares `{"so": "sense", "co": "sense"}`. `compile(check_passes=True)` verifies it."""
 
     sensor_inputs: Iterable[str] = ()
     sensor_outputs: Iterable[str] = ()

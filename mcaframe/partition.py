@@ -12,6 +12,7 @@ import numpy as np
 from mcaframe.copies import Link, copy_ops, merge_ranges
 from mcaframe.errors import ModuleError, StructureError
 from mcaframe.module import CycleTime, Module, overrides
+from mcaframe.pass_check import checked_method
 from mcaframe.ports import VECTORS
 
 if TYPE_CHECKING:
@@ -88,6 +89,8 @@ class Partition:
             for index in order:
                 leaf = plan.nodes[index]
                 method = getattr(leaf, phase) if overrides(leaf, phase) else None
+                if method is not None and plan.check_passes:
+                    method = checked_method(leaf, phase, method)
                 blocks.append((phase, index, copy_ops(plan.buffer, by_dst.get((index, phase), [])),
                                method))
             blocks.append((phase, -1, copy_ops(plan.buffer, views[phase]), None))

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import heapq
 import logging
+import os
 from collections import defaultdict
 from typing import Any
 
@@ -30,11 +31,13 @@ from mcaframe.errors import AlgebraicLoopError, ModuleError, StructureError
 from mcaframe.handover import Handover
 from mcaframe.module import Module
 from mcaframe.partition import Partition, _stop_quietly
+from mcaframe.pass_check import check_declaration
 from mcaframe.ports import VECTORS
 
 log = logging.getLogger("mcaframe.plan")
 
 DEFAULT_CONTAINER = "main"
+CHECK_PASSES_VARIABLE = "MCAFRAME_CHECK_PASSES"  # "1": every compile() checks output passes
 _WARN_LISTED = 6  # unconnected inputs named in the warning; Plan.unconnected has all
 
 
@@ -42,16 +45,21 @@ class Plan:
     """Immutable description of how a group runs, plus the buffer it runs in."""
 
     def __init__(self, root: Module, *, strict: bool = False, bind: bool = True,
-                 share_inputs: bool = True):
+                 share_inputs: bool = True, check_passes: bool | None = None):
         """`bind=False` derives everything but leaves the modules' vectors where they are:
         a description (for drawing, logging) that cannot disturb a plan already running."""
         if not root.is_group:
             raise StructureError(f"'{root.path}' is a module; compile a Group")
         self.root = root
         self.bound = bind
+        if check_passes is None:
+            check_passes = os.environ.get(CHECK_PASSES_VARIABLE, "") not in ("", "0")
+        self.check_passes = check_passes
         self._superseded_by: str | None = None
         self.nodes: list[Module] = list(root.walk())
         self.leaves: list[Module] = [n for n in self.nodes if not n.is_group]
+        for leaf in self.leaves:
+            check_declaration(leaf)
         self._index_of = {id(n): i for i, n in enumerate(self.nodes)}
         self._assign_containers()
         self._layout()
@@ -200,11 +208,12 @@ class Plan:
 
         An input vector is shared (made a read-only view of the producing slots) when every
         element is driven by a same-pass link, so -> si in the sense pass or co -> ci in the
-        control pass, from one contiguous run of leaf outputs in the same container. The
-        producer then runs before the consumer in that pass and writes those outputs nowhere
-        else in the cycle, so from the consumer's copy slot to its next one it reads exactly
-        what a copy would hold. A copy costs as much as a small module (0.14 µs per edge on
-        7 floats, measured); Simulink and Drake share upstream outputs the same way.
+        control pass, from one contiguous run of leaf outputs in the same container, whose
+        producers write that vector in that pass (`Module.output_passes`). The producer then
+        runs before the consumer in that pass and writes those outputs nowhere else in the
+        cycle, so from the consumer's copy slot to its next one it reads exactly what a copy
+        would hold. A copy costs as much as a small module (0.14 µs per edge on 7 floats,
+        measured); Simulink and Drake share upstream outputs the same way.
 
         Every fully driven input vector is read-only to its module, shared or copied, so
         writing into an input fails the same way whatever the wiring (unless sharing is off:
@@ -228,8 +237,9 @@ class Plan:
             phase, produced = ("sense", "so") if vector == "si" else ("control", "co")
             shareable = all(
                 lk.phase == phase and lk.src == start + k
-                and not self._node_of_slot(lk.src).is_group
+                and not (producer := self._node_of_slot(lk.src)).is_group
                 and self._slot_owner[lk.src][1] == produced
+                and producer.output_passes.get(produced) == phase
                 for k, lk in enumerate(links))
             if not enabled:
                 continue

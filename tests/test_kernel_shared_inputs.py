@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from kernel_blocks import Constant, Relay, Scale
 
-from mcaframe import Group, Module, ModuleError
+from mcaframe import Group, Module, ModuleError, PassError, StructureError
 
 
 class Counter(Module):
@@ -164,3 +164,69 @@ def test_sharing_gives_the_numbers_of_explicit_copies():
         copied_plan.cycle()
         np.testing.assert_array_equal(shared_plan.buffer, copied_plan.buffer)
     assert shared[2].co[0] == 5.0
+
+
+class EarlyCommand(Module):
+    """Writes its controller output in sense() and says so, as CoordinationModule does."""
+
+    output_passes = {"so": "sense", "co": "sense"}
+    controller_outputs = ("u",)
+
+    def __init__(self, name):
+        super().__init__(name)
+        self.count = 0.0
+
+    def sense(self):
+        self.count += 1.0
+        self.co[0] = self.count
+
+
+class ReadsCommandWhileSensing(Module):
+    controller_inputs = ("u",)
+    sensor_outputs = ("u",)
+
+    def sense(self):
+        self.so[:] = self.ci
+
+
+class Undeclared(EarlyCommand):
+    output_passes = Module.output_passes  # but still writes co in sense()
+
+
+def test_an_output_written_in_the_other_pass_is_copied_not_shared():
+    root = Group("robot")
+    early = root.add(EarlyCommand("early"))
+    reader = root.add(ReadsCommandWhileSensing("reader"))
+    root.control_edge(early, reader)
+    plan = root.compile(check_passes=True)
+    assert not np.shares_memory(reader.ci, early.co)
+    sensed = []
+    for _ in range(3):
+        plan.cycle()
+        sensed.append(reader.so[0])
+    assert sensed == [0.0, 1.0, 2.0]  # the command delivered by last cycle's control pass
+
+
+def test_check_passes_names_the_module_the_method_and_the_elements():
+    root = Group("robot")
+    root.add(Undeclared("liar"))
+    plan = root.compile(check_passes=True)
+    with pytest.raises(ModuleError) as error:
+        plan.cycle()
+    assert error.value.path == "robot/liar" and error.value.phase == "sense"
+    assert isinstance(error.value.cause, PassError)
+    assert "sense() wrote co element(s) u" in str(error.value)
+    assert "declares co for control()" in str(error.value)
+    quiet = Group("robot")
+    quiet.add(Undeclared("liar"))
+    quiet.compile(check_passes=False).cycle()  # unchecked plans do not pay for the check
+
+
+def test_a_bad_output_passes_declaration_is_refused_at_compile():
+    class Confused(EarlyCommand):
+        output_passes = {"co": "later"}
+
+    root = Group("robot")
+    root.add(Confused("confused"))
+    with pytest.raises(StructureError, match=r"robot/confused: Confused.output_passes has 'co'"):
+        root.compile()

@@ -206,7 +206,8 @@ class JointDriver(Module):
         self._no_joints_fresh = [False] * n
         self._no_joints_missing = [0] * n
         self._no_joints_stale = [0.0] * n
-        self._pack_values = struct.Struct(f"={5 * n}d").pack_into  # q, dq, i, status, stale
+        # q, dq, i, status, stale, then fault, fault_joint, fault_board, fault_code
+        self._pack_values = struct.Struct(f"={5 * n + 4}d").pack_into
         self._init_state()
 
     @property
@@ -362,12 +363,16 @@ class JointDriver(Module):
         else:
             self._bus_error_cycles = 0
         # one copy into the plan buffer instead of 5n element writes: struct packs the floats
-        # straight into it, half the cost of numpy converting a list
+        # straight into it, half the cost of numpy converting a list. The fault elements are
+        # published here too, also for faults found in control(): sensor outputs belong to
+        # the sense pass (Module.output_passes), where consumers read them in place.
         so = self.so
+        fault = (1.0 if self.in_error else 0.0, self.fault_joint, self.fault_board,
+                 int(self.fault_kind))
         if so.flags.c_contiguous and so.flags.writeable:
-            self._pack_values(so, 0, *values)
+            self._pack_values(so, 0, *values, *fault)
         else:
-            so[:5 * n] = values
+            so[:5 * n + 4] = (*values, *fault)
         if self._armed:
             self._check_enabling()
         # the PC is alive whether or not this group's control pass runs
@@ -586,12 +591,6 @@ class JointDriver(Module):
         self.fault_kind = FaultKind.NONE
         self.fault_joint = self.fault_board = -1
         self._reported.clear()
-        so = self.so
-        n = self._n
-        so[5 * n] = 0.0
-        so[5 * n + 1] = -1.0
-        so[5 * n + 2] = -1.0
-        so[5 * n + 3] = 0.0
         self._send_frame(p.COMMAND_ID, p.encode_command(p.Command.ENABLE, 0))
 
     def _send_frame(self, arbitration_id: int, data: bytes, fd: bool = False) -> bool:
@@ -626,12 +625,6 @@ class JointDriver(Module):
         self.fault_kind = kind
         self.fault_joint = k
         self.fault_board = board
-        so = self.so
-        n = self._n
-        so[5 * n] = 1.0
-        so[5 * n + 1] = float(k)
-        so[5 * n + 2] = float(board)
-        so[5 * n + 3] = float(kind)
         if self.disable_on_fault:
             self._armed = False
             self._send_frame(p.COMMAND_ID, p.encode_command(p.Command.DISABLE, 0))
