@@ -258,16 +258,18 @@ class Group(Module):
 
     # -- running -------------------------------------------------------------------------------
     def compile(self, *, strict: bool = False, share_inputs: bool = True,
-                check_passes: bool | None = None) -> Plan:
+                check_passes: bool | None = None, batch: bool = True) -> Plan:
         """Check the whole structure and derive the execution plan (see mcaframe.plan).
 
         `share_inputs=False` copies every edge, for modules that must write into their own
         inputs; results are the same either way (see Plan._share_inputs). `check_passes=True`
         verifies every call against `Module.output_passes` (for tests: it costs copies); by
-        default it is on when the environment sets MCAFRAME_CHECK_PASSES=1."""
+        default it is on when the environment sets MCAFRAME_CHECK_PASSES=1. `batch=False` runs
+        every module alone even where its class offers a batched form (`Module.batch`)."""
         from mcaframe.plan import Plan
 
-        return Plan(self, strict=strict, share_inputs=share_inputs, check_passes=check_passes)
+        return Plan(self, strict=strict, share_inputs=share_inputs, check_passes=check_passes,
+                    batch=batch)
 
     def structure(self, *, strict: bool = False) -> dict:
         """The compiled structure as plain data, without touching a plan that is running."""

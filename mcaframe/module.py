@@ -11,14 +11,17 @@ one method, by default as in MCA2: sensor outputs in `sense()`, controller outpu
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-from typing import Any
+from collections.abc import Callable, Iterable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from mcaframe.errors import ParameterError, StructureError
 from mcaframe.parameter import Parameter, storage_name
 from mcaframe.ports import VECTORS, ElementIndex, check_element_names
+
+if TYPE_CHECKING:
+    from mcaframe.batch import Batch
 
 
 class CycleTime:
@@ -156,6 +159,9 @@ class Module:
             )
         setattr(self, storage_name(name), declarations[name].coerce(value, self.path))
         self.parameters_changed(name)
+        plan = self.__dict__.get("_bound_plan")
+        if plan is not None:
+            plan.parameter_changed(self)
 
     def parameters(self) -> dict[str, dict]:
         """Every parameter with value, default, type, range and doc (JSON-able)."""
@@ -170,6 +176,15 @@ class Module:
 
     def control(self) -> None:
         """Compute controller outputs from controller inputs. Runs top-down every cycle."""
+
+    @classmethod
+    def batch(cls, phase: str, batch: Batch) -> Callable[[], None] | None:
+        """One call that runs `phase` ("sense" or "control") for every module of `batch` at
+        once, or None (the default: each module runs alone).
+
+        Override where one numpy call can do the work of many instances (see mcaframe.batch);
+        the call must compute exactly what each member's method would."""
+        return None
 
     def start(self) -> None:
         """Called once before the first cycle (open devices, spawn helpers)."""

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from mcaframe.batch import BatchGroup, BatchStep, batch_groups
 from mcaframe.copies import Link, copy_ops, merge_ranges
 from mcaframe.errors import ModuleError, StructureError
 from mcaframe.module import CycleTime, Module, overrides
@@ -58,10 +59,16 @@ class Partition:
         self._steps: tuple = ()
         self._owners: tuple = ()
         self._blocks: list | None = None
+        self.batches: list[BatchGroup] = []
+        self._batch_timing: list[tuple[int, list[int]]] = []
 
     @property
     def step_paths(self) -> list[str]:
         return [m.path for m in self.modules]
+
+    def describe_batches(self) -> list[dict]:
+        """The batches this partition runs as one call each: phase, class, member paths."""
+        return [b.describe() for b in self.batches]
 
     def _build_blocks(self) -> None:
         """The copies and calls of every leaf, computed once; rebuilds only select among them."""
@@ -84,19 +91,33 @@ class Partition:
                 ends[plan._index_of[id(dst_node)]].append(link)
             elif link.phase in ("sense", "control"):
                 by_dst[(plan._index_of[id(dst_node)], link.phase)].append(link)
-        blocks = []  # (phase, leaf index or -1, copy ops, method or None)
+        blocks: list = []  # (phase, leaf index or -1, copy ops, method or None), or batches
         for phase, order in (("sense", self._sense_order), ("control", self._control_order)):
+            level = getattr(plan, f"_{phase}_level")
+            groups = batch_groups(plan, phase, order, level) if plan.batching else []
+            if groups:
+                order = sorted(order, key=lambda i: level[i])  # stable: pass order per level
+            batched = {index: group for group in groups for index in group.indices}
             for index in order:
                 leaf = plan.nodes[index]
                 method = getattr(leaf, phase) if overrides(leaf, phase) else None
                 if method is not None and plan.check_passes:
                     method = checked_method(leaf, phase, method)
-                blocks.append((phase, index, copy_ops(plan.buffer, by_dst.get((index, phase), [])),
-                               method))
+                block = (phase, index, copy_ops(plan.buffer, by_dst.get((index, phase), [])),
+                         method)
+                group = batched.get(index)
+                if group is None:
+                    blocks.append(block)
+                    continue
+                if not group.blocks:
+                    blocks.append(group)  # the batch runs where its first member would
+                group.blocks.append(block)
             blocks.append((phase, -1, copy_ops(plan.buffer, views[phase]), None))
         self._end_links = ends
         self._refresh_shared = copy_ops(plan.buffer, shared)
         self._blocks = blocks
+        self.batches = [b for b in blocks if isinstance(b, BatchGroup)]
+        plan._batched.update(index for b in self.batches for index in b.indices)
 
     def rebuild(self) -> None:
         """Select this cycle's calls after an activation change or a failure (cheap: no copies
@@ -124,13 +145,30 @@ class Partition:
             leaf.on_deactivate()
         self._inactive = inactive
         steps: list = [(-1, f) for f in self.fetchers]
-        for phase, index, copies, method in self._blocks:
-            if index in failed:
-                continue
-            position = self._position.get(index, -1)
-            steps.extend((position, op) for op in copies)
-            if method is not None and not (phase == "control" and index in inactive):
-                steps.append((position, method))
+        batch_timing: list[tuple[int, list[int]]] = []
+        for block in self._blocks:
+            if isinstance(block, BatchGroup):
+                members = [b for b in block.blocks if b[1] not in failed]
+                run = None
+                if len(members) == len(block.blocks) and not (
+                        block.phase == "control" and any(b[1] in inactive for b in members)):
+                    run = block.step(plan.check_passes)
+                if run is not None:
+                    for _, index, copies, _ in members:
+                        steps.extend((self._position[index], op) for op in copies)
+                    batch_timing.append((len(steps), [self._position[i] for i in block.indices]))
+                    steps.append((-1, run))
+                    continue
+            else:
+                members = [block]
+            for phase, index, copies, method in members:
+                if index in failed:
+                    continue
+                position = self._position.get(index, -1)
+                steps.extend((position, op) for op in copies)
+                if method is not None and not (phase == "control" and index in inactive):
+                    steps.append((position, method))
+        self._batch_timing = batch_timing
         live_ends = [lk for index, links in self._end_links.items() if index not in failed
                      for lk in links]
         steps.extend((-1, op) for op in copy_ops(plan.buffer, live_ends))
@@ -162,7 +200,7 @@ class Partition:
             for step in self._steps:
                 step()
         except Exception as exc:  # noqa: BLE001 - re-raised as ModuleError below
-            self._recover(exc, self._steps, self._owners)
+            self._recover(exc, self._steps, self._owners, step)
         self.cycle_count += 1
 
     def cycle_timed(self, ns_out: np.ndarray) -> None:
@@ -185,44 +223,58 @@ class Partition:
                 stamps[k] = clock()
                 k += 1
         except Exception as exc:  # noqa: BLE001
-            self._recover(exc, self._steps, self._owners)
+            self._recover(exc, self._steps, self._owners, step)
         if k:
             times = np.array(stamps[:k], dtype=np.int64)
             durations = np.diff(times, prepend=start)
             totals = np.zeros(len(self.modules) + 1, dtype=ns_out.dtype)
             np.add.at(totals, self._timing_owners[:k], durations)
+            for step_index, positions in self._batch_timing:  # a batch's time, split evenly
+                if step_index < k:
+                    totals[positions] += durations[step_index] // len(positions)
             ns_out += totals[:-1]
         self.cycle_count += 1
 
-    def _recover(self, exc: Exception, steps: tuple, owners: tuple) -> None:
+    def _recover(self, exc: Exception, steps: tuple, owners: tuple, failed_step) -> None:
         """Stop the failing module's unit, finish the rest of this cycle, raise ModuleError."""
         plan = self.plan
         errors: list[ModuleError] = []
+        index = next(k for k, step in enumerate(steps) if step is failed_step)
         while True:
-            module, phase = _failing_module(exc, self.modules)
-            if module is None:
+            failing, phase = _failing_modules(exc, self.modules, steps[index])
+            if not failing:
                 raise exc
-            errors.append(self._fail(module, phase, exc))
-            position = self._position[plan._index_of[id(module)]]
-            failed_index = _step_index(steps, owners, module, phase, position)
+            errors.extend(self._fail(module, phase, exc) for module in failing)
             skip = {self._position[i] for i in self._leaf_indices
                     if self._unit[i] in plan._failed_units}
             exc = None
-            for step, owner in zip(steps[failed_index + 1:], owners[failed_index + 1:],
-                                   strict=True):
-                if owner in skip:
+            for k in range(index + 1, len(steps)):
+                if owners[k] in skip:
                     continue
                 try:
-                    step()
+                    self._run_around(steps[k], skip)
                 except Exception as again:  # noqa: BLE001
-                    steps, owners = steps[steps.index(step):], owners[steps.index(step):]
-                    exc = again
+                    exc, index = again, k
                     break
             if exc is None:
                 break
         self.cycle_count += 1  # the cycle did complete, minus the failed unit
         first = errors[0]
         raise first from first.cause
+
+    def _run_around(self, step, skip: set[int]) -> None:
+        """Run one step for the rest of a failing cycle: a batch with a failed member runs
+        its other members one by one."""
+        if not isinstance(step, BatchStep):
+            step()
+            return
+        positions = [self._position[self.plan._index_of[id(m)]] for m in step.members]
+        if not skip.intersection(positions):
+            step()
+            return
+        for member, position in zip(step.members, positions, strict=True):
+            if position not in skip:
+                getattr(member, step.batch.phase)()
 
     def _fail(self, module: Module, phase: str, exc: BaseException) -> ModuleError:
         plan = self.plan
@@ -241,14 +293,6 @@ class Partition:
         return error
 
 
-def _step_index(steps: tuple, owners: tuple, module: Module, phase: str, position: int) -> int:
-    for k, (step, owner) in enumerate(zip(steps, owners, strict=True)):
-        if owner == position and getattr(step, "__self__", None) is module and getattr(
-                step, "__name__", "") == phase:
-            return k
-    return len(steps) - 1
-
-
 def _ancestors(module: Module) -> list[Module]:
     chain = []
     node = module.parent
@@ -258,16 +302,20 @@ def _ancestors(module: Module) -> list[Module]:
     return chain
 
 
-def _failing_module(exc: BaseException, modules: list[Module]) -> tuple[Module | None, str]:
+def _failing_modules(exc: BaseException, modules: list[Module], step) -> tuple[list[Module], str]:
+    """The module whose frame raised (outermost partition member on the traceback), else all
+    members of a failing batch, else nobody (the error is not a module's)."""
     tb = exc.__traceback__
     members = {id(m) for m in modules}
     while tb is not None:
         frame = tb.tb_frame
         candidate = frame.f_locals.get("self")
         if isinstance(candidate, Module) and id(candidate) in members:
-            return candidate, frame.f_code.co_name
+            return [candidate], frame.f_code.co_name
         tb = tb.tb_next
-    return None, ""
+    if isinstance(step, BatchStep):
+        return list(step.members), step.batch.phase
+    return [], ""
 
 
 def _stop_quietly(module: Module) -> None:

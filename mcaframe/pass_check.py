@@ -58,3 +58,28 @@ def checked_method(module: Module, phase: str, method: Callable[[], None]) -> Ca
 
 def _default(vector: str) -> str:
     return "sense" if vector == "so" else "control"
+
+
+def checked_batch(batch, run: Callable[[], None]) -> Callable[[], None]:
+    """A batch's call checked like `checked_method`, for all of its members at once."""
+    phase = batch.phase
+    first = batch.modules[0]
+    guarded = [v for v in OUTPUTS if first.output_passes.get(v, _default(v)) != phase]
+    views = {v: getattr(batch, v) for v in guarded}
+
+    def checked() -> None:
+        before = {v: view.copy() for v, view in views.items()}
+        run()
+        for vector, view in views.items():
+            old = before[vector]
+            changed = ~((old == view) | (np.isnan(old) & np.isnan(view)))
+            rows, columns = np.nonzero(changed)
+            if rows.size:
+                module = batch.modules[int(rows[0])]
+                name = module.element_names(vector)[int(columns[0])]
+                raise PassError(
+                    f"{module.path}: the batched {phase}() of {type(module).__name__} wrote "
+                    f"{vector} element {name}, but output_passes declares {vector} for "
+                    f"{module.output_passes.get(vector, _default(vector))}()")
+
+    return checked

@@ -45,7 +45,8 @@ class Plan:
     """Immutable description of how a group runs, plus the buffer it runs in."""
 
     def __init__(self, root: Module, *, strict: bool = False, bind: bool = True,
-                 share_inputs: bool = True, check_passes: bool | None = None):
+                 share_inputs: bool = True, check_passes: bool | None = None,
+                 batch: bool = True):
         """`bind=False` derives everything but leaves the modules' vectors where they are:
         a description (for drawing, logging) that cannot disturb a plan already running."""
         if not root.is_group:
@@ -55,6 +56,8 @@ class Plan:
         if check_passes is None:
             check_passes = os.environ.get(CHECK_PASSES_VARIABLE, "") not in ("", "0")
         self.check_passes = check_passes
+        self.batching = batch
+        self._batched: set[int] = set()  # node indices of batch members (see mcaframe.batch)
         self._superseded_by: str | None = None
         self.nodes: list[Module] = list(root.walk())
         self.leaves: list[Module] = [n for n in self.nodes if not n.is_group]
@@ -359,6 +362,11 @@ class Plan:
 
     def find(self, path: str) -> Module:
         return self.root.find(path)
+
+    def parameter_changed(self, module: Module) -> None:
+        """A batch member's parameter changed: rebuild its batch at the next cycle boundary."""
+        if self._index_of.get(id(module)) in self._batched:
+            self._version += 1
 
     def set_active(self, path: str, active: bool) -> None:
         """Gate a group's control pass on or off, from the next cycle boundary on."""

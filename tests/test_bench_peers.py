@@ -70,10 +70,15 @@ def test_every_available_framework_matches_mcaframe(framework, workload):
     np.testing.assert_allclose(case.result(), reference.result(), rtol=1e-9, atol=1e-12)
 
 
-def test_batched_prototype_really_batches_the_arms():
-    case = peers.build("mcaframe-batched", "robot", 5, robot_spec())
-    assert "sense: 5 x ArmFilter" in case.batched.batched
-    assert "control: 5 x ArmController" in case.batched.batched
+def test_batched_case_really_batches_the_arms_and_the_plain_case_does_not():
+    batched = peers.build("mcaframe-batched", "robot", 5, robot_spec())
+    found = {(b["phase"], b["class"], len(b["modules"]))
+             for b in batched.plan.partitions["main"].describe_batches()}
+    assert found == {("sense", "ArmDriver", 5), ("sense", "ArmFilter", 5),
+                     ("sense", "ArmKinematics", 5), ("control", "ArmController", 5),
+                     ("control", "ArmDriver", 5)}
+    plain = peers.build("mcaframe", "robot", 5, robot_spec())
+    assert plain.plan.partitions["main"].describe_batches() == []
 
 
 def _run(capsys, *argv):
@@ -123,7 +128,7 @@ def test_json_shape(capsys):
     rows = json.loads(out)
     assert {(r["workload"], r["framework"]) for r in rows} == {
         (w, f) for w in ("chain", "robot") for f in ("mcaframe", "hand-loop", "numpy")}
-    code, out, _ = _run(capsys, "--json", "--frameworks", "hand-loop", "--prototypes")
+    code, out, _ = _run(capsys, "--json", "--frameworks", "hand-loop", "--batched")
     assert code == 0
     assert {(r["workload"], r["framework"]) for r in json.loads(out)} == {
         ("chain", "mcaframe"), ("chain", "hand-loop"),

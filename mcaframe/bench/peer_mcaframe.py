@@ -3,6 +3,10 @@
 Written the way the framework is meant to be used: one Module class per block, the gain a
 Parameter (tunable while running), element names on every vector, edges matched by name, one
 Group per arm inside a robot group, `group.compile()` and `partition.cycle()` once per step.
+
+The arm modules also offer batched forms (`Module.batch`): "mcaframe" compiles with
+`batch=False`, so every block is one Python call as in the peers; "mcaframe-batched" compiles
+the same classes as they are, and runs the five arms' same-class modules as one numpy call each.
 """
 
 from __future__ import annotations
@@ -10,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from mcaframe import Group, Module, Parameter
+from mcaframe.batch import Batch
 from mcaframe.bench.peer_workloads import (
     ALPHA,
     DT,
@@ -75,6 +80,20 @@ class ArmDriver(Module):
         self.joints[WIDTH:] = self.ci
         self.joints[:WIDTH] += DT * self.ci
 
+    @classmethod
+    def batch(cls, phase: str, batch: Batch):
+        joints = batch.stack("joints")  # rows stay each driver's own state
+        if phase == "sense":
+            so = batch.so
+            return lambda: np.copyto(so, joints)
+        ci, velocity, position = batch.ci, joints[:, WIDTH:], joints[:, :WIDTH]
+
+        def control() -> None:
+            np.copyto(velocity, ci)
+            np.add(position, DT * ci, out=position)
+
+        return control
+
 
 class ArmFilter(Module):
     """First-order low-pass on positions and velocities; its output is its state."""
@@ -84,6 +103,15 @@ class ArmFilter(Module):
 
     def sense(self) -> None:
         self.so += ALPHA * (self.si - self.so)
+
+    @classmethod
+    def batch(cls, phase: str, batch: Batch):
+        si, so = batch.si, batch.so
+
+        def sense() -> None:
+            np.add(so, ALPHA * (si - so), out=so)
+
+        return sense
 
 
 class ArmKinematics(Module):
@@ -99,6 +127,12 @@ class ArmKinematics(Module):
     def sense(self) -> None:
         np.matmul(self.a, self.si, out=self.so)
 
+    @classmethod
+    def batch(cls, phase: str, batch: Batch):
+        a = batch.constant("a")
+        si, so = batch.si[:, :, None], batch.so[:, :, None]
+        return lambda: np.matmul(a, si, out=so)
+
 
 class ArmController(Module):
     """Task-space P controller: joint command u = Kc @ (target - x)."""
@@ -113,6 +147,12 @@ class ArmController(Module):
 
     def control(self) -> None:
         np.matmul(self.kc, self.target - self.si, out=self.co)
+
+    @classmethod
+    def batch(cls, phase: str, batch: Batch):
+        kc, target = batch.constant("kc"), batch.constant("target")
+        si, co = batch.si, batch.co[:, :, None]
+        return lambda: np.matmul(kc, (target - si)[:, :, None], out=co)
 
 
 def chain_group(n: int) -> tuple[Group, ChainSink]:
@@ -145,8 +185,8 @@ def robot_group(spec: RobotSpec) -> tuple[Group, list[ArmDriver]]:
 
 
 class _PlanCase:
-    def __init__(self, group: Group, read):
-        self.plan = group.compile(strict=True)
+    def __init__(self, group: Group, read, batch: bool = False):
+        self.plan = group.compile(strict=True, batch=batch)
         self.plan.start()
         self._cycle = self.plan.partitions["main"].cycle
         self._read = read

@@ -4,9 +4,9 @@ Workloads (mcaframe.bench.peer_workloads): "chain", a constant source -> N discr
 7-vector -> sink, and "robot", five ARMAR-like arm groups driver -> filter -> kinematics ->
 controller -> driver. Frameworks: mcaframe, a hand-written loop, a numpy lower bound, bdsim,
 PathSim, Drake with C++ primitives and Drake with Python LeafSystems (one file each,
-mcaframe/bench/peer_*.py, whose docstrings say how each peer is written and stepped), plus a
-kernel prototype measured on the same modules, "mcaframe-batched" (the robot's same-class
-modules run as one numpy call per level).
+mcaframe/bench/peer_*.py, whose docstrings say how each peer is written and stepped), and with
+`--batched` "mcaframe-batched": the same robot modules run through their batched forms, each
+level's five same-class modules as one numpy call (mcaframe.batch).
 
 Method: every case is built, then checked against mcaframe (same numbers after the same steps,
 else it is not timed), then all cases are timed in interleaved rounds in this one process; the
@@ -256,7 +256,7 @@ def run(args) -> int:
     sizes = _parse_sizes(args.n)
     frameworks = _parse_list(args.frameworks, FRAMEWORKS + EXTRAS, "--frameworks")
     frameworks = ["mcaframe"] + [f for f in frameworks if f != "mcaframe"]  # the base first
-    if args.prototypes:
+    if args.batched:
         frameworks += [f for f in EXTRAS if f not in frameworks]
     workloads = _parse_list(args.workloads, ("chain", "robot"), "--workloads")
     if args.rounds < 1:
@@ -290,9 +290,9 @@ def register(subparsers) -> None:
     parser.add_argument("--n", default="10,100,1000", help="chain lengths, comma-separated")
     parser.add_argument("--frameworks", default=",".join(FRAMEWORKS),
                         help="comma-separated subset (mcaframe always runs: it is the base)")
-    parser.add_argument("--prototypes", action="store_true",
-                        help="also time the kernel prototypes " + ", ".join(EXTRAS)
-                        + " (not part of the released kernel)")
+    parser.add_argument("--batched", action="store_true",
+                        help="also time " + ", ".join(EXTRAS)
+                        + " (the robot's modules through their Module.batch forms)")
     parser.add_argument("--workloads", default="chain,robot", help="chain, robot or both")
     parser.add_argument("--rounds", type=int, default=15, help="interleaved timing rounds")
     parser.add_argument("--budget-ms", type=float, default=40.0,

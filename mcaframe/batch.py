@@ -1,0 +1,166 @@
+"""Batched execution: many instances of one module class run as one vectorised call.
+
+Robots repeat subsystems (two arms, four legs, five fingers), and a plan lays each copy out the
+same way, so the k-th instance's vectors sit at `first + k * stride` in the plan buffer. A class
+that can compute all of its instances at once overrides `Module.batch(phase, batch)` and returns
+one callable; the plan then calls it once instead of calling `sense()`/`control()` per
+instance. `Batch` hands it the members' vectors as (instances, elements) views of the buffer
+(no copies) plus helpers for per-instance state and parameters.
+
+When it is sound (all decided by the plan, see `Partition`):
+- members are leaves of exactly the same class, in the same container, at the same level of
+  the pass (longest path from the pass's sources), so none depends on another within the pass
+  and running the pass level by level is a valid topological order;
+- every vector of every member is equally spaced in the buffer (inputs read in place included);
+- no member has its method replaced on the instance (replay silences modules that way);
+- for the control pass, every member's group is active and no member's unit has failed:
+  otherwise that cycle runs the members one by one, exactly as without batching.
+
+A batch is rebuilt at the next cycle boundary when a member's parameter changes, on reset and
+on every activation change, so `parameter()` and `stack()` always describe the current modules.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from numpy.lib.stride_tricks import as_strided
+
+from mcaframe.module import Module
+from mcaframe.ports import VECTORS
+
+_ITEM = 8  # float64
+
+
+class Batch:
+    """Same-class modules of one pass, with their vectors as (instances, elements) views."""
+
+    def __init__(self, phase: str, modules: Sequence[Module], views: dict[str, np.ndarray]):
+        self.phase = phase
+        self.modules = tuple(modules)
+        # (instances, elements) views of the buffer; inputs read-only, like each member's
+        self.si: np.ndarray = views["si"]
+        self.so: np.ndarray = views["so"]
+        self.ci: np.ndarray = views["ci"]
+        self.co: np.ndarray = views["co"]
+
+    def __len__(self) -> int:
+        return len(self.modules)
+
+    def parameter(self, name: str) -> np.ndarray:
+        """The members' current values of one parameter, shape (instances, 1) to broadcast
+        against a vector; rebuilt whenever one of them changes."""
+        return np.array([[float(getattr(m, name))] for m in self.modules])
+
+    def stack(self, attribute: str) -> np.ndarray:
+        """Per-instance state arrays as one (instances, ...) array whose rows *are* each
+        member's array: the member keeps working alone, and must update it in place."""
+        arrays = [getattr(m, attribute) for m in self.modules]
+        base = arrays[0].base
+        if base is not None and base.shape[0] == len(arrays) and all(
+                a.base is base and np.shares_memory(a, base[k])
+                and a.shape == base[k].shape for k, a in enumerate(arrays)):
+            return base
+        stacked = np.stack(arrays)
+        for k, module in enumerate(self.modules):
+            setattr(module, attribute, stacked[k])
+        return stacked
+
+    def constant(self, attribute: str) -> np.ndarray:
+        """Per-instance constants (matrices, targets) stacked into a new array (a snapshot)."""
+        return np.stack([np.asarray(getattr(m, attribute)) for m in self.modules])
+
+
+def strided_views(buffer: np.ndarray, modules: Sequence[Module]) -> dict[str, np.ndarray] | None:
+    """Each vector of the members as one (instances, elements) view of `buffer`, or None when
+    some vector is not equally spaced (then the members cannot be batched)."""
+    origin = buffer.__array_interface__["data"][0]
+    views: dict[str, np.ndarray] = {}
+    for vector in VECTORS:
+        arrays = [getattr(m, vector) for m in modules]
+        width = arrays[0].size
+        if width == 0:
+            views[vector] = np.zeros((len(modules), 0))
+            continue
+        starts = [a.__array_interface__["data"][0] - origin for a in arrays]
+        stride = starts[1] - starts[0]
+        if any(a.size != width or a.strides != (_ITEM,) for a in arrays) or any(
+                b - a != stride for a, b in zip(starts, starts[1:], strict=False)):
+            return None
+        if starts[0] % _ITEM or stride % _ITEM or stride <= 0 or not (
+                0 <= starts[0] and starts[-1] + width * _ITEM <= buffer.nbytes):
+            return None
+        views[vector] = as_strided(buffer[starts[0] // _ITEM:], shape=(len(modules), width),
+                                   strides=(stride, _ITEM),
+                                   writeable=all(a.flags.writeable for a in arrays))
+    return views
+
+
+class BatchStep:
+    """The step a partition runs for a batch: one call, attributed to all members on failure."""
+
+    __slots__ = ("batch", "run", "members")
+
+    def __init__(self, batch: Batch, run: Callable[[], None]):
+        self.batch = batch
+        self.run = run
+        self.members = batch.modules
+
+    def __call__(self) -> None:
+        self.run()
+
+    def __repr__(self) -> str:
+        members = self.batch.modules
+        return (f"<batch {self.batch.phase}() of {len(members)} x "
+                f"{type(members[0]).__name__}: {', '.join(m.path for m in members)}>")
+
+
+class BatchGroup:
+    """Members found batchable at compile time; `step()` asks their class for the call."""
+
+    def __init__(self, phase: str, indices: list[int], modules: list[Module],
+                 views: dict[str, np.ndarray]):
+        self.phase = phase
+        self.indices = indices
+        self.modules = modules
+        self.views = views
+        self.blocks: list = []  # each member's (phase, index, copies, method), in pass order
+
+    def step(self, checked: bool = False) -> BatchStep | None:
+        """A fresh call (parameters and state as they are now), or None if the class declines."""
+        batch = Batch(self.phase, self.modules, self.views)
+        run = type(self.modules[0]).batch(self.phase, batch)
+        if run is None:
+            return None
+        if checked:
+            from mcaframe.pass_check import checked_batch
+
+            run = checked_batch(batch, run)
+        return BatchStep(batch, run)
+
+    def describe(self) -> dict:
+        return {"phase": self.phase, "class": type(self.modules[0]).__name__,
+                "modules": [m.path for m in self.modules]}
+
+
+def batch_groups(plan, phase: str, order: list[int], level: dict[int, int]) -> list[BatchGroup]:
+    """Same-class, same-level leaves of one pass whose vectors are equally spaced."""
+    candidates: dict[tuple[int, type], list[int]] = {}
+    for index in order:
+        leaf = plan.nodes[index]
+        cls = type(leaf)
+        if getattr(cls, phase) is getattr(Module, phase) or phase in vars(leaf):
+            continue  # nothing to run, or silenced on the instance (replay)
+        if cls.batch.__func__ is Module.batch.__func__:
+            continue  # the class has no batched form
+        candidates.setdefault((level[index], cls), []).append(index)
+    groups = []
+    for indices in candidates.values():
+        if len(indices) < 2:
+            continue
+        modules = [plan.nodes[i] for i in indices]
+        views = strided_views(plan.buffer, modules)
+        if views is not None:
+            groups.append(BatchGroup(phase, indices, modules, views))
+    return groups

@@ -1,0 +1,202 @@
+"""Batched execution: same-class modules as one call, with exactly the per-module results."""
+
+import numpy as np
+import pytest
+from kernel_blocks import Constant
+
+from mcaframe import Group, Module, ModuleError, Parameter, PassError
+from mcaframe.batch import Batch
+
+
+class Axis(Module):
+    """Integrates its sensor input (scaled by `gain`) and commands target - position."""
+
+    sensor_inputs = ("u",)
+    sensor_outputs = ("x",)
+    controller_inputs = ("target",)
+    controller_outputs = ("cmd",)
+    gain = Parameter(1.0, range=(-10.0, 10.0))
+
+    def __init__(self, name, **params):
+        super().__init__(name, **params)
+        self.state = np.zeros(1)
+        self.alone = 0  # per-module calls, to see which way a cycle ran
+
+    def sense(self):
+        self.alone += 1
+        self.state += self.gain * self.si
+        self.so[:] = self.state
+
+    def control(self):
+        self.alone += 1
+        self.co[:] = self.ci - self.so
+
+    @classmethod
+    def batch(cls, phase: str, batch: Batch):
+        if phase == "sense":
+            state, gain, si, so = batch.stack("state"), batch.parameter("gain"), batch.si, batch.so
+
+            def sense():
+                np.add(state, gain * si, out=state)
+                np.copyto(so, state)
+
+            return sense
+        ci, so, co = batch.ci, batch.so, batch.co
+        return lambda: np.subtract(ci, so, out=co)
+
+
+class LoudAxis(Axis):
+    """Its batched sense also writes the controller output: a pass violation."""
+
+    @classmethod
+    def batch(cls, phase: str, batch: Batch):
+        co = batch.co
+        return (lambda: co.fill(7.0)) if phase == "sense" else None
+
+
+class FailingAxis(Axis):
+    @classmethod
+    def batch(cls, phase: str, batch: Batch):
+        def explode():
+            raise RuntimeError("vector unit on fire")
+
+        return explode if phase == "sense" else None
+
+
+def robot(count=3, cls=Axis, gains=None):
+    root = Group("robot")
+    axes = []
+    for k in range(count):
+        group = root.add(Group(f"arm{k}"))
+        source = group.add(Constant("source", {"u": 1.0 + k}))
+        axis = group.add(cls("axis", gain=(gains or [1.0] * count)[k]))
+        group.sensor_edge(source, axis)
+        group.export("ci", axis, ["target"])
+        group.export("so", axis, ["x"])
+        axes.append(axis)
+    return root, axes
+
+
+def drive(root, plan, cycles):
+    for cycle in range(cycles):
+        for k, group in enumerate(g for g in root.children if g.is_group):
+            group.ci[0] = 10.0 * (k + 1) + cycle
+        plan.cycle()
+
+
+def test_batched_and_unbatched_plans_compute_the_same_buffer():
+    batched_root, batched = robot(gains=[1.0, 0.5, -2.0])
+    alone_root, alone = robot(gains=[1.0, 0.5, -2.0])
+    batched_plan = batched_root.compile()
+    alone_plan = alone_root.compile(batch=False)
+    found = batched_plan.partitions["main"].describe_batches()
+    assert {(b["phase"], len(b["modules"])) for b in found} == {("sense", 3), ("control", 3)}
+    assert alone_plan.partitions["main"].describe_batches() == []
+    for _ in range(4):
+        drive(batched_root, batched_plan, 1)
+        drive(alone_root, alone_plan, 1)
+        np.testing.assert_array_equal(batched_plan.buffer, alone_plan.buffer)
+    assert [a.alone for a in batched] == [0, 0, 0]
+    assert [a.alone for a in alone] == [8, 8, 8]
+    assert batched[2].state[0] == -2.0 * 3.0 * 4  # rows of the stack are each axis's state
+    assert np.shares_memory(batched[0].state, batched[1].state) is False
+
+
+def test_a_parameter_change_reaches_the_batch_at_the_next_cycle():
+    root, axes = robot()
+    plan = root.compile()
+    drive(root, plan, 1)
+    axes[1].gain = 3.0
+    drive(root, plan, 1)
+    assert [a.so[0] for a in axes] == [2.0, 2.0 + 3.0 * 2.0, 6.0]
+
+
+def test_a_gated_off_member_makes_that_control_pass_run_alone():
+    root, axes = robot()
+    plan = root.compile()
+    drive(root, plan, 1)
+    plan.set_active("robot/arm1", False)
+    drive(root, plan, 1)
+    assert [a.alone for a in axes] == [1, 0, 1]  # arm1's control did not run
+    held = axes[1].co[0]
+    drive(root, plan, 1)
+    assert axes[1].co[0] == held
+    plan.set_active("robot/arm1", True)
+    drive(root, plan, 2)
+    assert [a.alone for a in axes] == [2, 0, 2]  # batched again
+    assert axes[1].co[0] == 10.0 * 2 + 1 - axes[1].so[0]  # computed again, batched
+
+
+def test_same_class_at_different_levels_or_alone_is_not_batched():
+    root = Group("robot")
+    first = root.add(Axis("first"))
+    second = root.add(Axis("second"))
+    root.sensor_edge(first, second, {"x": "u"})
+    plan = root.compile()
+    assert [b["phase"] for b in plan.partitions["main"].describe_batches()] == ["control"]
+    lonely_root, _ = robot(count=1)
+    assert lonely_root.compile().partitions["main"].describe_batches() == []
+
+
+def test_unequally_spaced_or_silenced_members_are_not_batched():
+    root, _ = robot()
+    root.children[0].add(Constant("spacer", {"s": 0.0}))  # arm0's subtree is one slot longer
+    assert root.compile().partitions["main"].describe_batches() == []
+    silenced_root, silenced = robot()
+    silenced[0].sense = lambda: None
+    plan = silenced_root.compile()
+    sense_batches = [b for b in plan.partitions["main"].describe_batches()
+                     if b["phase"] == "sense"]
+    assert sense_batches == [{"phase": "sense", "class": "Axis",
+                              "modules": ["robot/arm1/axis", "robot/arm2/axis"]}]
+
+
+def test_a_failing_batch_fails_every_member_and_the_cycle_finishes():
+    root, axes = robot(cls=FailingAxis)
+    bystander = root.add(Group("head"))
+    counter = bystander.add(Axis("axis"))
+    bystander.export("ci", counter, ["target"])
+    plan = root.compile()
+    with pytest.raises(ModuleError) as error:
+        plan.cycle()
+    assert error.value.path == "robot/arm0/axis" and error.value.phase == "sense"
+    assert "vector unit on fire" in str(error.value)
+    assert [e.path for e in plan.errors] == [f"robot/arm{k}/axis" for k in range(3)]
+    assert counter.alone == 2  # the head still sensed and controlled
+    plan.cycle()
+    assert counter.alone == 4 and all(a.lifecycle == "error" for a in axes)
+
+
+def test_check_passes_covers_batched_calls():
+    root, _ = robot(cls=LoudAxis)
+    plan = root.compile(check_passes=True)
+    with pytest.raises(ModuleError) as error:
+        plan.cycle()
+    assert isinstance(error.value.cause, PassError)
+    assert "robot/arm0/axis: the batched sense() of LoudAxis wrote co element cmd" in str(
+        error.value)
+
+
+def test_timed_cycles_split_a_batch_between_its_members():
+    root, axes = robot()
+    plan = root.compile()
+    partition = plan.partitions["main"]
+    totals = np.zeros(len(partition.modules), dtype=np.int64)
+    for _ in range(3):
+        partition.cycle_timed(totals)
+    by_path = dict(zip(partition.step_paths, totals.tolist(), strict=True))
+    assert all(by_path[a.path] > 0 for a in axes)
+
+
+def test_reset_restacks_state_that_reset_replaced():
+    class Resetting(Axis):
+        def reset(self):
+            self.state = np.zeros(1)  # a new array: the old stack row is gone
+
+    root, axes = robot(cls=Resetting)
+    plan = root.compile()
+    drive(root, plan, 2)
+    plan.reset()
+    drive(root, plan, 1)
+    assert [a.so[0] for a in axes] == [1.0, 2.0, 3.0]
+    assert [a.state[0] for a in axes] == [1.0, 2.0, 3.0]
