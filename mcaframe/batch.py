@@ -150,10 +150,13 @@ def batch_groups(plan, phase: str, order: list[int], level: dict[int, int]) -> l
     for index in order:
         leaf = plan.nodes[index]
         cls = type(leaf)
-        if getattr(cls, phase) is getattr(Module, phase) or phase in vars(leaf):
-            continue  # nothing to run, or silenced on the instance (replay)
         if cls.batch.__func__ is Module.batch.__func__:
             continue  # the class has no batched form
+        method = getattr(cls, phase)
+        if method is getattr(Module, phase) or getattr(
+                getattr(leaf, phase), "__func__", None) is not method:
+            continue  # nothing to run, or replaced on the instance (replay silences so)
+        # (never vars(leaf): materialising an instance dict slows all its attribute reads)
         candidates.setdefault((level[index], cls), []).append(index)
     groups = []
     for indices in candidates.values():

@@ -159,7 +159,7 @@ class Module:
             )
         setattr(self, storage_name(name), declarations[name].coerce(value, self.path))
         self.parameters_changed(name)
-        plan = self.__dict__.get("_bound_plan")
+        plan = getattr(self, "_bound_plan", None)  # not __dict__: that slows every attribute
         if plan is not None:
             plan.parameter_changed(self)
 
