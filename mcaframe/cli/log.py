@@ -49,7 +49,8 @@ def info_dict(path: str) -> dict:
             "modules": modules,
             "firings": log.firings(),
             "config": log.config,
-            "has_net": log.net_pnml is not None,
+            "has_net": bool(log.nets),
+            "nets": [path or "(given)" for path in log.nets],
         }
 
 
@@ -65,7 +66,7 @@ def _info(args) -> int:
         print(f"  TRUNCATED: {document['missing']}")
     groups = sum(1 for m in document["modules"] if m["kind"] == "group")
     print(f"  structure: {len(document['modules'])} nodes ({groups} groups), "
-          f"net {'attached' if document['has_net'] else 'none'}, "
+          f"nets {', '.join(document['nets']) or 'none'}, "
           f"{document['firings']} net firings")
     if document["config"]:
         print("  config: " + ", ".join(f"{k}={v}" for k, v in document["config"].items()))

@@ -19,7 +19,12 @@ import json
 
 LOG_FORMAT = "mcaframe.log/1"
 STRUCTURE_ATTACHMENT = "mcaframe.structure.json"
-NET_ATTACHMENT = "coordination_net.pnml"
+NET_ATTACHMENT = "coordination_net.pnml"  # a net given to the recorder explicitly
+MODULE_NET_PREFIX = "coordination_net/"  # + module path + ".pnml": each coordination module's
+
+
+def module_net_attachment(path: str) -> str:
+    return f"{MODULE_NET_PREFIX}{path}.pnml"
 RECORDING_METADATA = "mcaframe.recording"
 CONFIG_METADATA = "mcaframe.config"
 PARAMETERS_METADATA = "mcaframe.parameters"

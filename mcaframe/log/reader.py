@@ -380,9 +380,23 @@ class LogFile:
         return json.loads(entry[1])
 
     @property
-    def net_pnml(self) -> str | None:
+    def nets(self) -> dict[str, str]:
+        """PNML of every coordination net in the log, by the path of the module running it
+        ("" for a net given to the recorder explicitly)."""
+        found = {}
+        prefix, suffix = meta.MODULE_NET_PREFIX, ".pnml"
+        for name, (_, data) in sorted(self.attachments.items()):
+            if name.startswith(prefix) and name.endswith(suffix):
+                found[name[len(prefix):-len(suffix)]] = data.decode()
         entry = self.attachments.get(meta.NET_ATTACHMENT)
-        return entry[1].decode() if entry else None
+        if entry and entry[1].decode() not in found.values():  # not one of the modules' nets
+            found = {"": entry[1].decode(), **found}
+        return found
+
+    @property
+    def net_pnml(self) -> str | None:
+        """The log's first net (see `nets` for all of them)."""
+        return next(iter(self.nets.values()), None)
 
     @property
     def config(self) -> dict:

@@ -144,15 +144,7 @@ class Recorder:
         self.writer_cpu_s = 0.0  # CPU time the writer thread spent (benchmarks report it)
         self._json_flushed = time.monotonic()
         nets = _coordination_modules(plan) if watch_nets else []
-        if net_pnml is None and nets:
-            from mcaframe.petri.pnml import write_pnml
-
-            net_pnml = write_pnml(nets[0].net)
-            if len(nets) > 1:
-                log.warning("%d coordination nets in '%s': the log attaches the PNML of '%s' "
-                            "only (all firings are recorded)", len(nets), plan.root.path,
-                            nets[0].path)
-        self._describe(config, net_pnml)
+        self._describe(config, net_pnml, nets)
         for module in nets:
             module.add_listener(self._firing_listener(module))
         self._taps: dict[str, _Tap] = {}
@@ -189,12 +181,18 @@ class Recorder:
 
         return on_firing
 
-    def _describe(self, config, net_pnml) -> None:
+    def _describe(self, config, net_pnml, nets) -> None:
         f = self._file
         f.add_attachment(meta.STRUCTURE_ATTACHMENT, "application/json",
                          json.dumps(self.structure, default=str).encode())
         if net_pnml:
             f.add_attachment(meta.NET_ATTACHMENT, "application/xml", net_pnml.encode())
+        if nets:
+            from mcaframe.petri.pnml import write_pnml
+
+            for module in nets:  # every net, named by the module that runs it
+                f.add_attachment(meta.module_net_attachment(module.path), "application/xml",
+                                 write_pnml(module.net).encode())
         f.add_metadata(meta.RECORDING_METADATA, {
             "format": meta.LOG_FORMAT,
             "granularity": self.granularity,

@@ -139,21 +139,24 @@ def _from_log(path: Path, at: float | None) -> GraphSource:
         source = GraphSource(name=structure["root"], structure=structure, origin=str(path))
         if at is not None:
             source.inactive = log_state(log, structure, at).inactive
-        pnml = log.net_pnml
-    if pnml:
-        source.load_nets = lambda: [_net_from_log(path, pnml, structure, at)]
+        nets = log.nets
+    if nets:
+        source.load_nets = lambda: [_net_from_log(path, pnml, structure, at, module or None)
+                                    for module, pnml in nets.items()]
     return source
 
 
 def _net_from_log(
-    path: Path, pnml: str, structure: Mapping[str, Any], at: float | None
+    path: Path, pnml: str, structure: Mapping[str, Any], at: float | None,
+    module: str | None = None,
 ) -> tuple[str, Any, Any]:
-    """The net stored in a log, in its initial marking or (with --at) the marking then."""
+    """A net stored in a log, in its initial marking or (with --at) the marking then; `module`
+    is the path of the module that ran it, when the log names it."""
     from mcaframe.log import open_log
     from mcaframe.petri.pnml import read_pnml
 
-    net = read_pnml(pnml, source=f"{path} (net attachment)")
-    module = coordination_module(structure, net)
+    net = read_pnml(pnml, source=f"{path} (net attachment {module or 'given'})")
+    module = module or coordination_module(structure, net)
     if at is None:
         return module or "", net, None
     if module is None:
