@@ -2,9 +2,9 @@
 
 Robots repeat subsystems (two arms, four legs, five fingers), and a plan lays each copy out the
 same way, so the k-th instance's vectors sit at `first + k * stride` in the plan buffer. A class
-that can compute all of its instances at once overrides `Module.batch(phase, batch)` and returns
-one callable; the plan then calls it once instead of calling `sense()`/`control()` per
-instance. `Batch` hands it the members' vectors as (instances, elements) views of the buffer
+that can compute all of its instances at once overrides `Module.batch_method(phase, batch)`
+and returns one callable; the plan then calls it once instead of calling `sense()`/`control()`
+per instance. `Batch` hands it the members' vectors as (instances, elements) views of the buffer
 (no copies) plus helpers for per-instance state and parameters.
 
 When it is sound (all decided by the plan, see `Partition`):
@@ -31,6 +31,7 @@ from mcaframe.module import Module
 from mcaframe.ports import VECTORS
 
 _ITEM = 8  # float64
+_NO_BATCH = Module.batch_method.__func__
 
 
 class Batch:
@@ -130,7 +131,7 @@ class BatchGroup:
     def step(self, checked: bool = False) -> BatchStep | None:
         """A fresh call (parameters and state as they are now), or None if the class declines."""
         batch = Batch(self.phase, self.modules, self.views)
-        run = type(self.modules[0]).batch(self.phase, batch)
+        run = type(self.modules[0]).batch_method(self.phase, batch)
         if run is None:
             return None
         if checked:
@@ -150,8 +151,9 @@ def batch_groups(plan, phase: str, order: list[int], level: dict[int, int]) -> l
     for index in order:
         leaf = plan.nodes[index]
         cls = type(leaf)
-        if cls.batch.__func__ is Module.batch.__func__:
-            continue  # the class has no batched form
+        offered = getattr(cls, "batch_method", None)
+        if getattr(offered, "__self__", None) is not cls or offered.__func__ is _NO_BATCH:
+            continue  # the class has no batched form (or uses the name for something else)
         method = getattr(cls, phase)
         if method is getattr(Module, phase) or getattr(
                 getattr(leaf, phase), "__func__", None) is not method:

@@ -265,7 +265,7 @@ class Group(Module):
         inputs; results are the same either way (see Plan._share_inputs). `check_passes=True`
         verifies every call against `Module.output_passes` (for tests: it costs copies); by
         default it is on when the environment sets MCAFRAME_CHECK_PASSES=1. `batch=False` runs
-        every module alone even where its class offers a batched form (`Module.batch`)."""
+        every module alone even where its class offers a batched form (`Module.batch_method`)."""
         from mcaframe.plan import Plan
 
         return Plan(self, strict=strict, share_inputs=share_inputs, check_passes=check_passes,

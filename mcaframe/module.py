@@ -178,7 +178,7 @@ class Module:
         """Compute controller outputs from controller inputs. Runs top-down every cycle."""
 
     @classmethod
-    def batch(cls, phase: str, batch: Batch) -> Callable[[], None] | None:
+    def batch_method(cls, phase: str, batch: Batch) -> Callable[[], None] | None:
         """One call that runs `phase` ("sense" or "control") for every module of `batch` at
         once, or None (the default: each module runs alone).
 

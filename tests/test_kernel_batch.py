@@ -32,7 +32,7 @@ class Axis(Module):
         self.co[:] = self.ci - self.so
 
     @classmethod
-    def batch(cls, phase: str, batch: Batch):
+    def batch_method(cls, phase: str, batch: Batch):
         if phase == "sense":
             state, gain, si, so = batch.stack("state"), batch.parameter("gain"), batch.si, batch.so
 
@@ -49,14 +49,14 @@ class LoudAxis(Axis):
     """Its batched sense also writes the controller output: a pass violation."""
 
     @classmethod
-    def batch(cls, phase: str, batch: Batch):
+    def batch_method(cls, phase: str, batch: Batch):
         co = batch.co
         return (lambda: co.fill(7.0)) if phase == "sense" else None
 
 
 class FailingAxis(Axis):
     @classmethod
-    def batch(cls, phase: str, batch: Batch):
+    def batch_method(cls, phase: str, batch: Batch):
         def explode():
             raise RuntimeError("vector unit on fire")
 

@@ -1,7 +1,7 @@
 """mcaframe with batched execution, measured as "mcaframe-batched" (robot workload only).
 
 The same groups and module classes as "mcaframe", compiled as they are (`batch=True`, the
-default): the arm modules offer `Module.batch` forms, so the plan runs each level's five
+default): the arm modules offer `Module.batch_method` forms, so the plan runs each level's five
 same-class modules as one numpy call over strided views of its buffer (see mcaframe.batch).
 The chain has one module per level, so there is nothing to batch there.
 """

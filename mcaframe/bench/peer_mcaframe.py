@@ -4,7 +4,7 @@ Written the way the framework is meant to be used: one Module class per block, t
 Parameter (tunable while running), element names on every vector, edges matched by name, one
 Group per arm inside a robot group, `group.compile()` and `partition.cycle()` once per step.
 
-The arm modules also offer batched forms (`Module.batch`): "mcaframe" compiles with
+The arm modules also offer batched forms (`Module.batch_method`): "mcaframe" compiles with
 `batch=False`, so every block is one Python call as in the peers; "mcaframe-batched" compiles
 the same classes as they are, and runs the five arms' same-class modules as one numpy call each.
 """
@@ -81,7 +81,7 @@ class ArmDriver(Module):
         self.joints[:WIDTH] += DT * self.ci
 
     @classmethod
-    def batch(cls, phase: str, batch: Batch):
+    def batch_method(cls, phase: str, batch: Batch):
         joints = batch.stack("joints")  # rows stay each driver's own state
         if phase == "sense":
             so = batch.so
@@ -105,7 +105,7 @@ class ArmFilter(Module):
         self.so += ALPHA * (self.si - self.so)
 
     @classmethod
-    def batch(cls, phase: str, batch: Batch):
+    def batch_method(cls, phase: str, batch: Batch):
         si, so = batch.si, batch.so
 
         def sense() -> None:
@@ -128,7 +128,7 @@ class ArmKinematics(Module):
         np.matmul(self.a, self.si, out=self.so)
 
     @classmethod
-    def batch(cls, phase: str, batch: Batch):
+    def batch_method(cls, phase: str, batch: Batch):
         a = batch.constant("a")
         si, so = batch.si[:, :, None], batch.so[:, :, None]
         return lambda: np.matmul(a, si, out=so)
@@ -149,7 +149,7 @@ class ArmController(Module):
         np.matmul(self.kc, self.target - self.si, out=self.co)
 
     @classmethod
-    def batch(cls, phase: str, batch: Batch):
+    def batch_method(cls, phase: str, batch: Batch):
         kc, target = batch.constant("kc"), batch.constant("target")
         si, co = batch.si, batch.co[:, :, None]
         return lambda: np.matmul(kc, (target - si)[:, :, None], out=co)

@@ -292,7 +292,7 @@ def register(subparsers) -> None:
                         help="comma-separated subset (mcaframe always runs: it is the base)")
     parser.add_argument("--batched", action="store_true",
                         help="also time " + ", ".join(EXTRAS)
-                        + " (the robot's modules through their Module.batch forms)")
+                        + " (the robot's modules through their Module.batch_method forms)")
     parser.add_argument("--workloads", default="chain,robot", help="chain, robot or both")
     parser.add_argument("--rounds", type=int, default=15, help="interleaved timing rounds")
     parser.add_argument("--budget-ms", type=float, default=40.0,
