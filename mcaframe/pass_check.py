@@ -20,6 +20,11 @@ PASSES = ("sense", "control")
 OUTPUTS = ("so", "co")
 
 
+def output_pass(module: Module, vector: str) -> str:
+    """The method that writes `vector` ("so" or "co"): declared, else MCA2's convention."""
+    return module.output_passes.get(vector, _default(vector))
+
+
 def check_declaration(module: Module) -> None:
     """Refuse an `output_passes` that names an unknown vector or pass."""
     declared = module.output_passes
@@ -35,7 +40,7 @@ def checked_method(module: Module, phase: str, method: Callable[[], None]) -> Ca
 
     The wrapper is bound to the module and named after the pass, so failure handling
     attributes an error to the module exactly as for the unwrapped method."""
-    guarded = [v for v in OUTPUTS if module.output_passes.get(v, _default(v)) != phase]
+    guarded = [v for v in OUTPUTS if output_pass(module, v) != phase]
 
     def run(self: Module) -> None:
         before = [getattr(self, v).copy() for v in guarded]
@@ -48,7 +53,7 @@ def checked_method(module: Module, phase: str, method: Callable[[], None]) -> Ca
                 raise PassError(
                     f"{self.path}: {phase}() wrote {vector} element(s) {', '.join(names)}, "
                     f"but output_passes declares {vector} for "
-                    f"{self.output_passes.get(vector, _default(vector))}(); declare "
+                    f"{output_pass(self, vector)}(); declare "
                     f"output_passes = {{..., {vector!r}: {phase!r}}} if that is intended")
 
     run.__name__ = run.__qualname__ = phase
@@ -64,7 +69,7 @@ def checked_batch(batch, run: Callable[[], None]) -> Callable[[], None]:
     """A batch's call checked like `checked_method`, for all of its members at once."""
     phase = batch.phase
     first = batch.modules[0]
-    guarded = [v for v in OUTPUTS if first.output_passes.get(v, _default(v)) != phase]
+    guarded = [v for v in OUTPUTS if output_pass(first, v) != phase]
     views = {v: getattr(batch, v) for v in guarded}
 
     def checked() -> None:
@@ -80,6 +85,6 @@ def checked_batch(batch, run: Callable[[], None]) -> Callable[[], None]:
                 raise PassError(
                     f"{module.path}: the batched {phase}() of {type(module).__name__} wrote "
                     f"{vector} element {name}, but output_passes declares {vector} for "
-                    f"{module.output_passes.get(vector, _default(vector))}()")
+                    f"{output_pass(module, vector)}()")
 
     return checked

@@ -31,8 +31,9 @@ from mcaframe.errors import AlgebraicLoopError, ModuleError, StructureError
 from mcaframe.handover import Handover
 from mcaframe.module import Module
 from mcaframe.partition import Partition, _stop_quietly
-from mcaframe.pass_check import check_declaration
+from mcaframe.pass_check import check_declaration, output_pass
 from mcaframe.ports import VECTORS
+from mcaframe.sharing import share_inputs as share_inputs_of
 
 log = logging.getLogger("mcaframe.plan")
 
@@ -69,7 +70,8 @@ class Plan:
         self._resolve_links()
         self._check_unconnected(strict)
         self._order = {"sense": self._topological("sense"), "control": self._topological("control")}
-        self._share_inputs(share_inputs)
+        self.shared_links = share_inputs_of(self, share_inputs)  # see mcaframe.sharing
+        self._shared_ids = {id(lk) for lk in self.shared_links}
         self.errors: list[ModuleError] = []
         self._version = 0
         self._requested_active: dict[int, bool] = {}
@@ -206,55 +208,6 @@ class Plan:
             return "end"
         return "sense" if dst_vector == "si" else "control"
 
-    def _share_inputs(self, enabled: bool) -> None:
-        """Let a module read its producers' outputs in place where a copy would be redundant.
-
-        An input vector is shared (made a read-only view of the producing slots) when every
-        element is driven by a same-pass link, so -> si in the sense pass or co -> ci in the
-        control pass, from one contiguous run of leaf outputs in the same container, whose
-        producers write that vector in that pass (`Module.output_passes`). The producer then
-        runs before the consumer in that pass and writes those outputs nowhere else in the
-        cycle, so from the consumer's copy slot to its next one it reads exactly what a copy
-        would hold. A copy costs as much as a small module (0.14 µs per edge on 7 floats,
-        measured); Simulink and Drake share upstream outputs the same way.
-
-        Every fully driven input vector is read-only to its module, shared or copied, so
-        writing into an input fails the same way whatever the wiring (unless sharing is off:
-        then inputs stay writable, for modules that use them as scratch). The shared inputs'
-        own slots are refreshed once at the end of each cycle (`Partition`), so the buffer a
-        recorder or a hand-over reads is complete at every cycle boundary.
-        """
-        driven: dict[tuple[int, str], list[Link]] = defaultdict(list)
-        for link in self.links:
-            node = self._node_of_slot(link.dst)
-            if not node.is_group:
-                driven[(self._index_of[id(node)], self._slot_owner[link.dst][1])].append(link)
-        self.shared_links: list[Link] = []
-        for (index, vector), links in driven.items():
-            node = self.nodes[index]
-            width = len(node.element_names(vector))
-            if len(links) != width:
-                continue  # partly driven: the module may write the rest itself
-            links.sort(key=lambda lk: lk.dst)
-            start = links[0].src
-            phase, produced = ("sense", "so") if vector == "si" else ("control", "co")
-            shareable = all(
-                lk.phase == phase and lk.src == start + k
-                and not (producer := self._node_of_slot(lk.src)).is_group
-                and self._slot_owner[lk.src][1] == produced
-                and producer.output_passes.get(produced) == phase
-                for k, lk in enumerate(links))
-            if not enabled:
-                continue
-            if shareable:
-                self.shared_links.extend(links)
-            if not self.bound:
-                continue
-            if shareable:
-                setattr(node, vector, self.buffer[start:start + width])
-            getattr(node, vector).flags.writeable = False
-        self._shared_ids = {id(lk) for lk in self.shared_links}
-
     def _check_unconnected(self, strict: bool) -> None:
         if not self.unconnected:
             return
@@ -269,8 +222,9 @@ class Plan:
                     "them", self.root.path, len(self.unconnected), shown, more)
 
     def _dependencies(self, phase: str) -> dict[int, list[Link]]:
-        """Leaf -> links that must be produced before it runs in this pass."""
-        wanted = ("so", "si") if phase == "sense" else ("co", "ci")
+        """Leaf -> links that must be produced before it runs in this pass: links copied in
+        this pass from an output its producer writes in this pass (`Module.output_passes`;
+        by default sensor outputs in the sense pass, controller outputs in the control pass)."""
         deps: dict[int, list[Link]] = defaultdict(list)
         for link in self.links:
             if link.phase != phase:
@@ -278,7 +232,7 @@ class Plan:
             src_node = self._node_of_slot(link.src)
             if src_node.is_group:
                 continue
-            if (self._slot_owner[link.src][1], self._slot_owner[link.dst][1]) == wanted:
+            if output_pass(src_node, self._slot_owner[link.src][1]) == phase:
                 deps[self._index_of[id(self._node_of_slot(link.dst))]].append(link)
         return deps
 

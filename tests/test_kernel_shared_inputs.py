@@ -113,16 +113,42 @@ def test_input_read_in_the_control_pass_matches_the_sense_pass_value():
         assert watcher.so[0] == watcher.co[0] == float(cycle)
 
 
-def test_control_edge_shares_and_flows_down_in_the_same_cycle():
+def test_control_edges_are_copied_so_commands_changed_at_the_boundary_wait_a_cycle():
+    class Commander(Module):
+        controller_outputs = ("u",)
+        safe_controller_outputs = {"u": -1.0}
+
+        def __init__(self, name):
+            super().__init__(name)
+            self.count = 0.0
+
+        def control(self):
+            self.count += 1.0
+            self.co[0] = self.count
+
+    class SensesItsCommand(Module):
+        controller_inputs = ("u",)
+        sensor_outputs = ("u",)
+
+        def sense(self):
+            self.so[:] = self.ci
+
     root = Group("robot")
-    counter = root.add(Counter("counter"))
-    relay = root.add(Relay("relay"))
-    root.control_edge(counter, relay)
+    arm = root.add(Group("arm"))
+    commander = arm.add(Commander("commander"))
+    arm.export("co", commander)
+    reader = root.add(SensesItsCommand("reader"))
+    root.control_edge(arm, reader)
     plan = root.compile()
-    assert np.shares_memory(relay.ci, counter.co)
-    plan.cycle()
-    plan.cycle()
-    assert relay.co[0] == 20.0
+    assert not np.shares_memory(reader.ci, commander.co)
+    assert not reader.ci.flags.writeable
+    seen = []
+    for cycle in range(5):
+        if cycle == 3:
+            plan.set_active("robot/arm", False)  # safe value written at this boundary
+        plan.cycle()
+        seen.append(reader.so[0])
+    assert seen == [0.0, 1.0, 2.0, 3.0, -1.0]  # last cycle's command, as a copy delivers it
 
 
 def test_writing_an_input_fails_with_the_module_path_and_a_hint():
@@ -157,7 +183,7 @@ def test_sharing_gives_the_numbers_of_explicit_copies():
     shared_plan = shared_root.compile()
     copied_plan = copied_root.compile(share_inputs=False)
     assert not copied_plan.shared_links and copied[0].si.flags.writeable
-    assert len(shared_plan.shared_links) == 3
+    assert len(shared_plan.shared_links) == 2  # the two sensor edges; the control edge copies
     assert not np.shares_memory(copied[0].si, copied_root.child("counter").so)
     for _ in range(5):
         shared_plan.cycle()
@@ -230,3 +256,59 @@ def test_a_bad_output_passes_declaration_is_refused_at_compile():
     root.add(Confused("confused"))
     with pytest.raises(StructureError, match=r"robot/confused: Confused.output_passes has 'co'"):
         root.compile()
+
+
+class LateEstimate(Module):
+    """Writes its sensor output in control() and declares so."""
+
+    output_passes = {"so": "control", "co": "control"}
+    sensor_outputs = ("x",)
+
+    def __init__(self, name):
+        super().__init__(name)
+        self.count = 0.0
+
+    def control(self):
+        self.count += 1.0
+        self.so[0] = self.count
+
+
+class ControlReader(Module):
+    controller_inputs = ("x",)
+    controller_outputs = ("seen",)
+
+    def control(self):
+        self.co[0] = self.ci[0]
+
+
+def test_the_control_pass_orders_by_the_pass_that_writes_each_output():
+    root = Group("robot")
+    reader = root.add(ControlReader("reader"))  # added first: the heap would run it first
+    late = root.add(LateEstimate("late"))
+    root.cross_edge(late, "so", reader, "ci")
+    plan = root.compile(check_passes=True)
+    assert plan.structure()["order"]["control"] == ["robot/late", "robot/reader"]
+    plan.cycle()
+    assert reader.co[0] == 1.0  # this cycle's estimate
+
+
+def test_an_output_written_in_sense_is_no_control_pass_dependency():
+    class Supervisor(Module):
+        output_passes = {"so": "sense", "co": "sense"}  # like CoordinationModule
+        controller_inputs = ("done",)
+        controller_outputs = ("u",)
+
+        def sense(self):
+            self.co[0] = 1.0 - self.ci[0]
+
+    root = Group("robot")
+    supervisor = root.add(Supervisor("supervisor"))
+    relay = root.add(Relay("relay", inputs=("u",), outputs=("done",)))
+    root.control_edge(supervisor, relay)
+    root.control_edge(relay, supervisor)  # a ring, but not within one pass
+    plan = root.compile(check_passes=True)
+    values = []
+    for _ in range(4):
+        plan.cycle()
+        values.append((supervisor.co[0], relay.co[0]))
+    assert values == [(1.0, 1.0), (0.0, 0.0), (1.0, 1.0), (0.0, 0.0)]

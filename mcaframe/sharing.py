@@ -1,0 +1,65 @@
+"""Shared inputs: a module reads its producers' sensor outputs in place where a copy would be
+redundant.
+
+A sensor input vector is shared (made a read-only view of the producing slots) when every
+element is driven by a sense-pass link (so -> si, no delay, same container) from one contiguous
+run of leaf sensor outputs whose producers write them in `sense()` (`Module.output_passes`).
+Each producer then runs before the consumer in the sense pass and writes those outputs nowhere
+else, so from the consumer's copy slot to the end of its control pass it reads exactly what a
+copy would hold. A copy costs as much as a small module (0.14 µs per edge on 7 floats,
+measured); Simulink and Drake share upstream outputs the same way.
+
+Controller inputs are always copied: a consumer reads them until its next control pass, across
+the cycle boundary, where controller outputs also change outside `control()` (safe outputs of a
+gated-off group, replay feeds, hooks), so only a copy keeps last cycle's command.
+
+Every fully driven input vector is read-only to its module, shared or copied, so writing into an
+input fails the same way whatever the wiring (unless sharing is off: then inputs stay writable,
+for modules that use them as scratch). The shared inputs' own slots are refreshed at the end of
+each cycle (`Partition`), so the buffer a recorder or a hand-over reads is complete at every
+cycle boundary.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from typing import TYPE_CHECKING
+
+from mcaframe.copies import Link
+from mcaframe.pass_check import output_pass
+
+if TYPE_CHECKING:
+    from mcaframe.plan import Plan
+
+
+def share_inputs(plan: Plan, enabled: bool) -> list[Link]:
+    """Bind the shareable sensor inputs to their producers' slots; returns the shared links."""
+    driven: dict[tuple[int, str], list[Link]] = defaultdict(list)
+    for link in plan.links:
+        node = plan._node_of_slot(link.dst)
+        if not node.is_group:
+            driven[(plan._index_of[id(node)], plan._slot_owner[link.dst][1])].append(link)
+    shared: list[Link] = []
+    if not enabled:
+        return shared
+    for (index, vector), links in driven.items():
+        node = plan.nodes[index]
+        width = len(node.element_names(vector))
+        if len(links) != width:
+            continue  # partly driven: the module may write the rest itself
+        links.sort(key=lambda lk: lk.dst)
+        start = links[0].src
+        shareable = vector == "si" and all(
+            lk.phase == "sense" and lk.src == start + k
+            and not (producer := plan._node_of_slot(lk.src)).is_group
+            and plan._slot_owner[lk.src][1] == "so"
+            and output_pass(producer, "so") == "sense"
+            for k, lk in enumerate(links))
+        if shareable:
+            shared.extend(links)
+        if not plan.bound:
+            continue
+        if shareable:
+            setattr(node, vector, plan.buffer[start:start + width])
+        getattr(node, vector).flags.writeable = False
+    return shared
