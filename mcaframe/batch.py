@@ -16,8 +16,18 @@ When it is sound (all decided by the plan, see `Partition`):
 - for the control pass, every member's group is active and no member's unit has failed:
   otherwise that cycle runs the members one by one, exactly as without batching.
 
+- the class that defines `batch_method` is the one that defines the method, or a subclass of
+  it (a subclass changing `control()` but inheriting the batched form runs alone).
+
 A batch is rebuilt at the next cycle boundary when a member's parameter changes, on reset and
 on every activation change, so `parameter()` and `stack()` always describe the current modules.
+
+What batching changes: within a pass, modules run level by level (independent modules may run
+in another order than without batching), and failures are as fine-grained as the batched code
+makes them. A batched call that raises `MemberError(row, ...)` before changing anything fails
+that member alone (the others then run one by one for that cycle); any other exception fails
+every member's unit, since the plan cannot tell which instance caused it. A batched form that
+cannot take these members raises `BatchDeclined` or returns None.
 """
 
 from __future__ import annotations
@@ -27,11 +37,28 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from numpy.lib.stride_tricks import as_strided
 
+from mcaframe.errors import MCAFrameError
 from mcaframe.module import Module
 from mcaframe.ports import VECTORS
 
 _ITEM = 8  # float64
 _NO_BATCH = Module.batch_method.__func__
+
+
+class BatchDeclined(MCAFrameError):
+    """Raised by a batched form (or `Batch.stack`) that cannot run these members together;
+    the plan then runs them one by one, as when `batch_method` returns None."""
+
+
+class MemberError(MCAFrameError):
+    """Raised by a batched call, before it changes anything, to name the failing instance
+    (row `row` of the batch): only that module fails, the others then run one by one this
+    cycle. Any other exception from a batched call fails every member, since the plan cannot
+    tell which instance caused it."""
+
+    def __init__(self, row: int, message: str):
+        self.row = row
+        super().__init__(message)
 
 
 class Batch:
@@ -63,6 +90,11 @@ class Batch:
                 a.base is base and np.shares_memory(a, base[k])
                 and a.shape == base[k].shape for k, a in enumerate(arrays)):
             return base
+        if any(a.base is not None for a in arrays):
+            # rows of another batch's stack (or views of the modules' own): re-pointing them
+            # would leave that batch computing on a copy, so these members run one by one
+            raise BatchDeclined(f"'{attribute}' of {self.modules[0].path} and the others is "
+                                "already a view (another batch's stack?)")
         stacked = np.stack(arrays)
         for k, module in enumerate(self.modules):
             setattr(module, attribute, stacked[k])
@@ -81,12 +113,14 @@ def strided_views(buffer: np.ndarray, modules: Sequence[Module]) -> dict[str, np
     for vector in VECTORS:
         arrays = [getattr(m, vector) for m in modules]
         width = arrays[0].size
+        if any(a.size != width for a in arrays):
+            return None
         if width == 0:
             views[vector] = np.zeros((len(modules), 0))
             continue
         starts = [a.__array_interface__["data"][0] - origin for a in arrays]
         stride = starts[1] - starts[0]
-        if any(a.size != width or a.strides != (_ITEM,) for a in arrays) or any(
+        if any(a.strides != (_ITEM,) for a in arrays) or any(
                 b - a != stride for a, b in zip(starts, starts[1:], strict=False)):
             return None
         if starts[0] % _ITEM or stride % _ITEM or stride <= 0 or not (
@@ -101,12 +135,14 @@ def strided_views(buffer: np.ndarray, modules: Sequence[Module]) -> dict[str, np
 class BatchStep:
     """The step a partition runs for a batch: one call, attributed to all members on failure."""
 
-    __slots__ = ("batch", "run", "members")
+    __slots__ = ("batch", "run", "members", "alone")
 
-    def __init__(self, batch: Batch, run: Callable[[], None]):
+    def __init__(self, batch: Batch, run: Callable[[], None],
+                 alone: Sequence[Callable[[], None] | None]):
         self.batch = batch
         self.run = run
         self.members = batch.modules
+        self.alone = tuple(alone)  # each member's own (checked) method, for a failing cycle
 
     def __call__(self) -> None:
         self.run()
@@ -131,14 +167,17 @@ class BatchGroup:
     def step(self, checked: bool = False) -> BatchStep | None:
         """A fresh call (parameters and state as they are now), or None if the class declines."""
         batch = Batch(self.phase, self.modules, self.views)
-        run = type(self.modules[0]).batch_method(self.phase, batch)
+        try:
+            run = type(self.modules[0]).batch_method(self.phase, batch)
+        except BatchDeclined:
+            run = None
         if run is None:
             return None
         if checked:
             from mcaframe.pass_check import checked_batch
 
             run = checked_batch(batch, run)
-        return BatchStep(batch, run)
+        return BatchStep(batch, run, [method for _, _, _, method in self.blocks])
 
     def describe(self) -> dict:
         return {"phase": self.phase, "class": type(self.modules[0]).__name__,
@@ -158,6 +197,8 @@ def batch_groups(plan, phase: str, order: list[int], level: dict[int, int]) -> l
         if method is getattr(Module, phase) or getattr(
                 getattr(leaf, phase), "__func__", None) is not method:
             continue  # nothing to run, or replaced on the instance (replay silences so)
+        if not issubclass(_definer(cls, "batch_method"), _definer(cls, phase)):
+            continue  # a subclass changed the method but inherited the batched form
         # (never vars(leaf): materialising an instance dict slows all its attribute reads)
         candidates.setdefault((level[index], cls), []).append(index)
     groups = []
@@ -166,6 +207,10 @@ def batch_groups(plan, phase: str, order: list[int], level: dict[int, int]) -> l
             continue
         modules = [plan.nodes[i] for i in indices]
         views = strided_views(plan.buffer, modules)
-        if views is not None:
-            groups.append(BatchGroup(phase, indices, modules, views))
+        if views is not None and BatchGroup(phase, indices, modules, views).step() is not None:
+            groups.append(BatchGroup(phase, indices, modules, views))  # the class accepts
     return groups
+
+
+def _definer(cls: type, name: str) -> type:
+    return next(klass for klass in cls.__mro__ if name in vars(klass))

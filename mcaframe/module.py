@@ -183,7 +183,8 @@ class Module:
         once, or None (the default: each module runs alone).
 
         Override where one numpy call can do the work of many instances (see mcaframe.batch);
-        the call must compute exactly what each member's method would."""
+        the call must compute exactly what each member's method would, and should raise
+        `mcaframe.batch.MemberError(row, ...)` to name a failing instance."""
         return None
 
     def start(self) -> None:

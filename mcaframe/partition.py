@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mcaframe.batch import BatchGroup, BatchStep, batch_groups
+from mcaframe.batch import BatchGroup, BatchStep, MemberError, batch_groups
 from mcaframe.copies import Link, copy_ops, merge_ranges
 from mcaframe.errors import ModuleError, StructureError
 from mcaframe.module import CycleTime, Module, overrides
@@ -76,13 +76,13 @@ class Partition:
         by_dst: dict[tuple[int, str], list[Link]] = defaultdict(list)
         views: dict[str, list[Link]] = defaultdict(list)
         ends: dict[int, list[Link]] = defaultdict(list)
-        shared: list[Link] = []
+        shared: dict[int, list[Link]] = defaultdict(list)  # consumer index -> its shared links
         for link in plan.links:
             dst_node = plan._node_of_slot(link.dst)
             if plan.container_of[id(dst_node)] != self.name:
                 continue
             if id(link) in plan._shared_ids:
-                shared.append(link)
+                shared[plan._index_of[id(dst_node)]].append(link)
                 continue
             if link.phase == "view":
                 vector = plan._slot_owner[link.dst][1]
@@ -114,7 +114,7 @@ class Partition:
                 group.blocks.append(block)
             blocks.append((phase, -1, copy_ops(plan.buffer, views[phase]), None))
         self._end_links = ends
-        self._refresh_shared = copy_ops(plan.buffer, shared)
+        self._shared_by_leaf = shared
         self._blocks = blocks
         self.batches = [b for b in blocks if isinstance(b, BatchGroup)]
         plan._batched.update(index for b in self.batches for index in b.indices)
@@ -172,7 +172,10 @@ class Partition:
         live_ends = [lk for index, links in self._end_links.items() if index not in failed
                      for lk in links]
         steps.extend((-1, op) for op in copy_ops(plan.buffer, live_ends))
-        steps.extend((-1, op) for op in self._refresh_shared)
+        # a failed module's input slots stop following its producers, as copies would
+        steps.extend((-1, op) for op in copy_ops(plan.buffer, [
+            lk for index, links in self._shared_by_leaf.items() if index not in failed
+            for lk in links]))
         steps.extend((-1, f) for f in self.publishers)
         self._owners = tuple(position for position, _ in steps)
         self._steps = tuple(op for _, op in steps)
@@ -224,16 +227,19 @@ class Partition:
                 k += 1
         except Exception as exc:  # noqa: BLE001
             self._recover(exc, self._steps, self._owners, step)
-        if k:
-            times = np.array(stamps[:k], dtype=np.int64)
-            durations = np.diff(times, prepend=start)
-            totals = np.zeros(len(self.modules) + 1, dtype=ns_out.dtype)
-            np.add.at(totals, self._timing_owners[:k], durations)
-            for step_index, positions in self._batch_timing:  # a batch's time, split evenly
-                if step_index < k:
-                    totals[positions] += durations[step_index] // len(positions)
-            ns_out += totals[:-1]
+        finally:  # also for a failing cycle: the steps up to the failure count
+            if k:
+                self._add_times(ns_out, start, k)
         self.cycle_count += 1
+
+    def _add_times(self, ns_out: np.ndarray, start: int, k: int) -> None:
+        durations = np.diff(np.array(self._stamps[:k], dtype=np.int64), prepend=start)
+        totals = np.zeros(len(self.modules) + 1, dtype=ns_out.dtype)
+        np.add.at(totals, self._timing_owners[:k], durations)
+        for step_index, positions in self._batch_timing:  # a batch's time, split evenly
+            if step_index < k:
+                totals[positions] += durations[step_index] // len(positions)
+        ns_out += totals[:-1]
 
     def _recover(self, exc: Exception, steps: tuple, owners: tuple, failed_step) -> None:
         """Stop the failing module's unit, finish the rest of this cycle, raise ModuleError."""
@@ -247,8 +253,11 @@ class Partition:
             errors.extend(self._fail(module, phase, exc) for module in failing)
             skip = {self._position[i] for i in self._leaf_indices
                     if self._unit[i] in plan._failed_units}
+            # a batch that named its failing row changed nothing: run the others alone now
+            again_from = index if isinstance(exc, MemberError) and isinstance(
+                steps[index], BatchStep) else index + 1
             exc = None
-            for k in range(index + 1, len(steps)):
+            for k in range(again_from, len(steps)):
                 if owners[k] in skip:
                     continue
                 try:
@@ -272,9 +281,9 @@ class Partition:
         if not skip.intersection(positions):
             step()
             return
-        for member, position in zip(step.members, positions, strict=True):
-            if position not in skip:
-                getattr(member, step.batch.phase)()
+        for method, position in zip(step.alone, positions, strict=True):
+            if position not in skip and method is not None:
+                method()
 
     def _fail(self, module: Module, phase: str, exc: BaseException) -> ModuleError:
         plan = self.plan
@@ -314,6 +323,8 @@ def _failing_modules(exc: BaseException, modules: list[Module], step) -> tuple[l
             return [candidate], frame.f_code.co_name
         tb = tb.tb_next
     if isinstance(step, BatchStep):
+        if isinstance(exc, MemberError) and 0 <= exc.row < len(step.members):
+            return [step.members[exc.row]], step.batch.phase
         return list(step.members), step.batch.phase
     return [], ""
 

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-from kernel_blocks import Constant
+from kernel_blocks import Constant, Relay
 
 from mcaframe import Group, Module, ModuleError, Parameter, PassError
-from mcaframe.batch import Batch
+from mcaframe.batch import Batch, MemberError
 
 
 class Axis(Module):
@@ -200,3 +200,118 @@ def test_reset_restacks_state_that_reset_replaced():
     drive(root, plan, 1)
     assert [a.so[0] for a in axes] == [1.0, 2.0, 3.0]
     assert [a.state[0] for a in axes] == [1.0, 2.0, 3.0]
+
+
+def test_a_subclass_that_changes_the_method_is_not_run_by_the_parents_batch():
+    class ClampedAxis(Axis):
+        def control(self):
+            self.alone += 1
+            self.co[:] = np.clip(self.ci - self.so, -1.0, 1.0)
+
+    root, axes = robot(cls=ClampedAxis)
+    plan = root.compile()
+    assert [b["phase"] for b in plan.partitions["main"].describe_batches()] == ["sense"]
+    drive(root, plan, 1)
+    assert [a.co[0] for a in axes] == [1.0, 1.0, 1.0]
+
+
+def test_state_stacked_by_one_batch_is_never_re_pointed_by_another():
+    class Tracking(Axis):
+        """Its control reads the state the sense batch integrates."""
+
+        def control(self):
+            self.alone += 1
+            self.co[:] = self.ci - self.state
+
+        @classmethod
+        def batch_method(cls, phase, batch):
+            state = batch.stack("state")
+            if phase == "sense":
+                si, so = batch.si, batch.so
+                return lambda: (np.add(state, si, out=state), np.copyto(so, state))
+            ci, co = batch.ci, batch.co
+            return lambda: np.subtract(ci, state, out=co)
+
+    def build():
+        root = Group("robot")
+        axes = []
+        for k in range(3):
+            group = root.add(Group(f"arm{k}"))
+            source = group.add(Constant("source", {"u": 1.0}))
+            relay = group.add(Relay("relay", inputs=("target",)))
+            axis = group.add(Tracking("axis"))
+            group.sensor_edge(source, axis)
+            group.export("ci", relay, ["target"])  # the same layout for every arm
+            if k < 2:
+                group.control_edge(relay, axis)  # two axes at control level 1, one at 0
+            axes.append(axis)
+        return root, axes
+
+    batched_root, batched = build()
+    alone_root, alone = build()
+    batched_plan, alone_plan = batched_root.compile(), alone_root.compile(batch=False)
+    phases = [b["phase"] for b in batched_plan.partitions["main"].describe_batches()]
+    assert phases == ["sense"]  # the control pair would have re-pointed stacked rows
+    for _ in range(3):
+        batched_plan.cycle()
+        alone_plan.cycle()
+    assert [a.co[0] for a in batched] == [a.co[0] for a in alone] == [-3.0, -3.0, -3.0]
+
+
+def test_members_must_agree_on_every_vector_width_even_empty_ones():
+    class Pair(Module):
+        def sense(self):
+            self.so[:] = float(self.so.size)
+
+        @classmethod
+        def batch_method(cls, phase, batch):
+            so = batch.so
+            return lambda: so.fill(float(so.shape[1]))
+
+    root = Group("robot")
+    root.add(Pair("narrow", sensor_inputs=(), sensor_outputs=()))
+    wide = root.add(Pair("wide", sensor_inputs=("a",), sensor_outputs=("b", "c", "d")))
+    plan = root.compile()
+    assert plan.partitions["main"].describe_batches() == []
+    plan.cycle()
+    assert wide.so.tolist() == [3.0, 3.0, 3.0]
+
+
+def test_a_batch_naming_its_failing_row_fails_that_module_only():
+    class Picky(Axis):
+        @classmethod
+        def batch_method(cls, phase, batch):
+            if phase != "sense":
+                return None
+            inner = Axis.batch_method(phase, batch)
+            si = batch.si
+
+            def sense():
+                bad = np.flatnonzero(si[:, 0] > 2.5)
+                if bad.size:
+                    raise MemberError(int(bad[0]), f"input {si[bad[0], 0]} out of range")
+                inner()
+
+            return sense
+
+    root, axes = robot(cls=Picky)  # sources 1, 2, 3: the third is out of range
+    plan = root.compile()
+    with pytest.raises(ModuleError) as error:
+        plan.cycle()
+    assert error.value.path == "robot/arm2/axis" and "out of range" in str(error.value)
+    assert [e.path for e in plan.errors] == ["robot/arm2/axis"]
+    assert [a.so[0] for a in axes] == [1.0, 2.0, 0.0]  # the others ran alone, this cycle
+    plan.cycle()
+    assert [a.so[0] for a in axes] == [2.0, 4.0, 0.0]
+
+
+def test_a_failing_cycle_still_adds_the_time_of_the_steps_before_the_failure():
+    root, axes = robot(cls=FailingAxis)
+    head = root.add(Group("head"))
+    head.add(Constant("source", {"u": 1.0}))
+    partition = root.compile().partitions["main"]
+    totals = np.zeros(len(partition.modules), dtype=np.int64)
+    with pytest.raises(ModuleError):
+        partition.cycle_timed(totals)
+    by_path = dict(zip(partition.step_paths, totals.tolist(), strict=True))
+    assert by_path["robot/arm0/source"] > 0 and by_path["robot/head/source"] > 0

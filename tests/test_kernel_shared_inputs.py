@@ -312,3 +312,28 @@ def test_an_output_written_in_sense_is_no_control_pass_dependency():
         plan.cycle()
         values.append((supervisor.co[0], relay.co[0]))
     assert values == [(1.0, 1.0), (0.0, 0.0), (1.0, 1.0), (0.0, 0.0)]
+
+
+def test_a_failed_modules_input_slots_freeze_as_copies_would():
+    class BreaksAtThree(Watcher):
+        def sense(self):
+            if self.si[0] >= 3.0:
+                raise RuntimeError("overheated")
+            super().sense()
+
+    root = Group("robot")
+    counter = root.add(Counter("counter"))
+    unit = root.add(Group("unit"))
+    fragile = unit.add(BreaksAtThree("fragile"))
+    unit.export("si", fragile)
+    root.sensor_edge(counter, unit)
+    plan = root.compile()
+    slot = plan.slot(fragile, "si", "x")
+    plan.cycle()
+    plan.cycle()
+    with pytest.raises(ModuleError):
+        plan.cycle()
+    assert plan.buffer[slot] == 3.0  # refreshed in the failing cycle, as a copy was made
+    plan.cycle()
+    plan.cycle()
+    assert counter.so[0] == 5.0 and plan.buffer[slot] == 3.0
