@@ -79,7 +79,7 @@ class Partition:
         shared: dict[int, list[Link]] = defaultdict(list)  # consumer index -> its shared links
         for link in plan.links:
             dst_node = plan._node_of_slot(link.dst)
-            if plan.container_of[id(dst_node)] != self.name:
+            if _runner(plan, link, dst_node) != self.name:
                 continue
             if id(link) in plan._shared_ids:
                 shared[plan._index_of[id(dst_node)]].append(link)
@@ -300,6 +300,17 @@ class Partition:
                 leaf.lifecycle = "stopped"
         module.lifecycle = "error"
         return error
+
+
+def _runner(plan: Plan, link: Link, dst_node: Module) -> str:
+    """The container that copies a link: its destination's; for a group's port view whose
+    group has no container of its own running (none of its leaves runs there), the container
+    of the leaf it mirrors, else the first (where the recorder also records that group)."""
+    name = plan.container_of[id(dst_node)]
+    if link.phase != "view" or name in plan.partitions:
+        return name
+    src_name = plan.container_of[id(plan._node_of_slot(link.src))]
+    return src_name if src_name in plan.partitions else next(iter(plan.partitions))
 
 
 def _ancestors(module: Module) -> list[Module]:

@@ -204,3 +204,14 @@ def test_describing_a_running_group_leaves_its_plan_alone_and_recompiling_is_ref
         plan.cycle()
     newer.cycle()
     assert scale.so[0] == 10.0
+
+
+def test_a_group_whose_container_runs_no_leaf_still_shows_its_ports():
+    root = Group("robot")
+    arm = root.add(Group("arm"))  # container "main", but no leaf of its own runs there
+    encoder = arm.add(Constant("encoder", {"q": 1.0}), container="fast")
+    arm.export("so", encoder)
+    plan = root.compile()
+    assert list(plan.partitions) == ["fast"]
+    plan.partitions["fast"].cycle()
+    assert arm.so.tolist() == [1.0]
