@@ -1,14 +1,20 @@
 """Small, real servo blocks: a simulated axis, a low-pass filter, a PD controller, setpoints.
 
 They make up the example group (`mcaframe run example`) and the kernel's tests: simple enough
-to check by hand, real enough to show sensing flowing up and commands flowing down.
+to check by hand, real enough to show sensing flowing up and commands flowing down. The filter
+and the PD controller also have batched forms (`Module.batch_method`): a robot built from many
+per-joint servo groups runs each of them as one numpy call for all joints, with the same
+numbers (IEEE arithmetic on the same operands in the same order).
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from mcaframe import Module, Parameter
+from mcaframe.batch import Batch
 
 
 class SimulatedAxis(Module):
@@ -62,6 +68,36 @@ class LowPassFilter(Module):
         alpha = dt / (dt + 1.0 / (2.0 * math.pi * self.cutoff_hz)) if dt > 0 else 1.0
         self.so += alpha * (self.si - self.so)
 
+    @classmethod
+    def batch_method(cls, phase: str, batch: Batch):
+        if phase != "sense":
+            return None
+        si, so, modules = batch.si, batch.so, batch.modules
+        time = modules[0].time  # one container: one clock for every member
+        corner = 1.0 / (2.0 * math.pi * batch.parameter("cutoff_hz"))
+        unprimed = [k for k, m in enumerate(modules) if not m._primed]
+
+        def sense() -> None:
+            if unprimed:  # first pass after start/reset: the filter starts at its input
+                rows = np.array(unprimed)
+                so[rows] = si[rows]
+                for k in unprimed:
+                    modules[k]._primed = True
+                primed_now = np.zeros(len(modules), dtype=bool)
+                primed_now[rows] = True
+                unprimed.clear()
+            else:
+                primed_now = None
+            dt = time.dt
+            alpha = dt / (dt + corner) if dt > 0 else np.ones_like(corner)
+            if primed_now is None:
+                so[:] += alpha * (si - so)
+            else:
+                keep = ~primed_now
+                so[keep] += alpha[keep] * (si[keep] - so[keep])
+
+        return sense
+
 
 class PDController(Module):
     """Position PD control: measured state comes up the sensor side, the target down."""
@@ -80,6 +116,20 @@ class PDController(Module):
     def control(self) -> None:
         tau = self.kp * (self.ci[0] - self.si[0]) - self.kd * self.si[1]
         self.co[0] = min(max(tau, -self.tau_max), self.tau_max)
+
+    @classmethod
+    def batch_method(cls, phase: str, batch: Batch):
+        si, so, ci, co = batch.si, batch.so, batch.ci, batch.co
+        if phase == "sense":
+            return lambda: np.subtract(ci[:, :1], si[:, :1], out=so)
+        kp, kd = batch.parameter("kp"), batch.parameter("kd")
+        tau_max = batch.parameter("tau_max")
+
+        def control() -> None:
+            tau = kp * (ci[:, :1] - si[:, :1]) - kd * si[:, 1:2]
+            np.minimum(np.maximum(tau, -tau_max), tau_max, out=co)
+
+        return control
 
 
 class SetpointGenerator(Module):

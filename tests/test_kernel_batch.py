@@ -315,3 +315,31 @@ def test_a_failing_cycle_still_adds_the_time_of_the_steps_before_the_failure():
         partition.cycle_timed(totals)
     by_path = dict(zip(partition.step_paths, totals.tolist(), strict=True))
     assert by_path["robot/arm0/source"] > 0 and by_path["robot/head/source"] > 0
+
+
+def test_the_servo_blocks_batch_per_joint_groups_with_identical_numbers():
+    from mcaframe.executor import Executor
+    from mcaframe.groups.example import build_axis
+    from mcaframe.modules.servo import SetpointGenerator
+
+    def arm():
+        root = Group("arm")
+        setpoints = root.add(SetpointGenerator("setpoints", high=0.8, period_s=0.5))
+        for k in range(6):
+            axis = root.add(build_axis(f"joint{k}", inertia=0.05 * (k + 1)))
+            axis.child("filter").cutoff_hz = 10.0 + 7.0 * k
+            axis.child("pd").kp = 3.0 + k
+            root.control_edge(setpoints, axis)
+        return root
+
+    batched_root, alone_root = arm(), arm()
+    batched_plan, alone_plan = batched_root.compile(), alone_root.compile(batch=False)
+    found = {(b["phase"], b["class"], len(b["modules"]))
+             for b in batched_plan.partitions["main"].describe_batches()}
+    assert found == {("sense", "LowPassFilter", 6), ("sense", "PDController", 6),
+                     ("control", "PDController", 6)}
+    for plan in (batched_plan, alone_plan):
+        Executor(plan, rates=200.0, clock="sim", print_table=False).run(duration=1.2)
+    np.testing.assert_array_equal(batched_plan.buffer, alone_plan.buffer)
+    heavy = batched_root.find("joint5/plant").so[0]
+    assert 0.05 < heavy < 1.0  # it moved toward the 0.8 rad target, not a trivial zero
