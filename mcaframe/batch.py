@@ -203,7 +203,7 @@ def batch_groups(plan, phase: str, order: list[int], level: dict[int, int]) -> l
         candidates.setdefault((level[index], cls), []).append(index)
     groups = []
     for indices in candidates.values():
-        if len(indices) < 2:
+        if len(indices) < max(2, plan.nodes[indices[0]].batch_min_members):
             continue
         modules = [plan.nodes[i] for i in indices]
         views = strided_views(plan.buffer, modules)

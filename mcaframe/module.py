@@ -177,6 +177,10 @@ class Module:
     def control(self) -> None:
         """Compute controller outputs from controller inputs. Runs top-down every cycle."""
 
+    batch_min_members: int = 2
+    """Fewest same-class modules worth one batched call (see `batch_method`): scalar Python
+    code alone beats a numpy call over a few instances, so such classes set it higher."""
+
     @classmethod
     def batch_method(cls, phase: str, batch: Batch) -> Callable[[], None] | None:
         """One call that runs `phase` ("sense" or "control") for every module of `batch` at

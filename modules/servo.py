@@ -51,6 +51,7 @@ class LowPassFilter(Module):
     """First-order low-pass on every sensor element; the cut-off is a run-time parameter."""
 
     cutoff_hz = Parameter(50.0, range=(0.01, 10000.0), doc="-3 dB frequency")
+    batch_min_members = 5  # measured: a servo group's cycle breaks even at 4-5 joints
 
     def __init__(self, name: str, elements: tuple[str, ...] = ("q", "dq"), **params):
         super().__init__(name, sensor_inputs=elements, sensor_outputs=elements, **params)
@@ -109,6 +110,7 @@ class PDController(Module):
     kp = Parameter(4.0, range=(0.0, 1e4), doc="N m/rad")
     kd = Parameter(0.6, range=(0.0, 1e3), doc="N m s/rad")
     tau_max = Parameter(2.0, range=(0.0, 1e3), doc="torque saturation, N m")
+    batch_min_members = 5  # measured: a servo group's cycle breaks even at 4-5 joints
 
     def sense(self) -> None:
         self.so[0] = self.ci[0] - self.si[0]

@@ -343,3 +343,13 @@ def test_the_servo_blocks_batch_per_joint_groups_with_identical_numbers():
     np.testing.assert_array_equal(batched_plan.buffer, alone_plan.buffer)
     heavy = batched_root.find("joint5/plant").so[0]
     assert 0.05 < heavy < 1.0  # it moved toward the 0.8 rad target, not a trivial zero
+
+
+def test_a_class_can_ask_for_more_members_before_it_batches():
+    class Picky(Axis):
+        batch_min_members = 4
+
+    three, _ = robot(cls=Picky)
+    assert three.compile().partitions["main"].describe_batches() == []
+    four, _ = robot(count=4, cls=Picky)
+    assert len(four.compile().partitions["main"].describe_batches()) == 2
