@@ -8,8 +8,8 @@ per instance. `Batch` hands it the members' vectors as (instances, elements) vie
 (no copies) plus helpers for per-instance state and parameters.
 
 When it is sound (all decided by the plan, see `Partition`):
-- members are leaves of exactly the same class, in the same container, at the same level of
-  the pass (longest path from the pass's sources), so none depends on another within the pass
+- at least the class's `batch_min_members` (default 2) are leaves of exactly that class, in
+  the same container, at the same level of the pass (longest path from the pass's sources), so none depends on another within the pass
   and running the pass level by level is a valid topological order;
 - every vector of every member is equally spaced in the buffer (inputs read in place included);
 - no member has its method replaced on the instance (replay silences modules that way);
