@@ -9,15 +9,14 @@ per instance. `Batch` hands it the members' vectors as (instances, elements) vie
 
 When it is sound (all decided by the plan, see `Partition`):
 - at least the class's `batch_min_members` (default 2) are leaves of exactly that class, in
-  the same container, at the same level of the pass (longest path from the pass's sources), so none depends on another within the pass
-  and running the pass level by level is a valid topological order;
+  the same container, at the same level of the pass (longest path from the pass's sources),
+  so none depends on another and running the pass level by level is a topological order;
 - every vector of every member is equally spaced in the buffer (inputs read in place included);
 - no member has its method replaced on the instance (replay silences modules that way);
+- the class that defines `batch_method` is the one that defines the method, or a subclass of
+  it (a subclass changing `control()` but inheriting the batched form runs alone);
 - for the control pass, every member's group is active and no member's unit has failed:
   otherwise that cycle runs the members one by one, exactly as without batching.
-
-- the class that defines `batch_method` is the one that defines the method, or a subclass of
-  it (a subclass changing `control()` but inheriting the batched form runs alone).
 
 A batch is rebuilt at the next cycle boundary when a member's parameter changes, on reset and
 on every activation change, so `parameter()` and `stack()` always describe the current modules.
