@@ -19,7 +19,10 @@ When it is sound (all decided by the plan, see `Partition`):
   otherwise that cycle runs the members one by one, exactly as without batching.
 
 A batch is rebuilt at the next cycle boundary when a member's parameter changes, on reset and
-on every activation change, so `parameter()` and `stack()` always describe the current modules.
+on every activation change, so `parameter()` and `stack()` always describe the current modules
+(a parameter changed by another module during a cycle reaches a batch one cycle later than a
+module running alone). A batched form that raises while being built is logged and its
+members run one by one.
 
 What batching changes: within a pass, modules run level by level (independent modules may run
 in another order than without batching), and failures are as fine-grained as the batched code
@@ -31,6 +34,7 @@ cannot take these members raises `BatchDeclined` or returns None.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -40,6 +44,7 @@ from mcaframe.errors import MCAFrameError
 from mcaframe.module import Module
 from mcaframe.ports import VECTORS
 
+log = logging.getLogger("mcaframe.plan")
 _ITEM = 8  # float64
 _NO_BATCH = Module.batch_method.__func__
 
@@ -169,6 +174,10 @@ class BatchGroup:
         try:
             run = type(self.modules[0]).batch_method(self.phase, batch)
         except BatchDeclined:
+            run = None
+        except Exception:  # noqa: BLE001 - a broken batched form must not stop the partition
+            log.exception("batched %s() of %s failed to build; its %d members run one by one",
+                          self.phase, type(self.modules[0]).__name__, len(self.modules))
             run = None
         if run is None:
             return None

@@ -54,7 +54,8 @@ class Module:
     output_passes: dict[str, str] = {"so": "sense", "co": "control"}
     """Which method writes each output vector. The plan lets consumers read an output in place
     only in the pass that writes it; a module writing its controller outputs in `sense()`
-    declares `{"so": "sense", "co": "sense"}`. `compile(check_passes=True)` verifies it."""
+    declares `{"so": "sense", "co": "sense"}` (and keeps writing them while its group is gated
+    off, as CoordinationModule must). `compile(check_passes=True)` verifies it."""
 
     sensor_inputs: Iterable[str] = ()
     sensor_outputs: Iterable[str] = ()

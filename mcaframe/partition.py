@@ -13,7 +13,7 @@ from mcaframe.batch import BatchGroup, BatchStep, MemberError, batch_groups
 from mcaframe.copies import Link, copy_ops, merge_ranges
 from mcaframe.errors import ModuleError, StructureError
 from mcaframe.module import CycleTime, Module, overrides
-from mcaframe.pass_check import checked_method
+from mcaframe.pass_check import checked_method, output_pass
 from mcaframe.ports import VECTORS
 
 if TYPE_CHECKING:
@@ -86,7 +86,7 @@ class Partition:
                 continue
             if link.phase == "view":
                 vector = plan._slot_owner[link.dst][1]
-                views["sense" if vector in ("si", "so") else "control"].append(link)
+                views[_view_pass(plan, link, vector)].append(link)
             elif link.phase == "end":
                 ends[plan._index_of[id(dst_node)]].append(link)
             elif link.phase in ("sense", "control"):
@@ -304,13 +304,21 @@ class Partition:
 
 def _runner(plan: Plan, link: Link, dst_node: Module) -> str:
     """The container that copies a link: its destination's; for a group's port view whose
-    group has no container of its own running (none of its leaves runs there), the container
-    of the leaf it mirrors, else the first (where the recorder also records that group)."""
+    group has no container of its own running (none of its leaves runs there), the first,
+    which is also where the recorder records that group."""
     name = plan.container_of[id(dst_node)]
     if link.phase != "view" or name in plan.partitions:
         return name
-    src_name = plan.container_of[id(plan._node_of_slot(link.src))]
-    return src_name if src_name in plan.partitions else next(iter(plan.partitions))
+    return next(iter(plan.partitions))
+
+
+def _view_pass(plan: Plan, link: Link, vector: str) -> str:
+    """The pass after which a group port view is copied: the one its leaf writes it in."""
+    src_node = plan._node_of_slot(link.src)
+    src_vector = plan._slot_owner[link.src][1]
+    if not src_node.is_group and src_vector in ("so", "co"):
+        return output_pass(src_node, src_vector)
+    return "sense" if vector in ("si", "so") else "control"
 
 
 def _ancestors(module: Module) -> list[Module]:
@@ -334,8 +342,9 @@ def _failing_modules(exc: BaseException, modules: list[Module], step) -> tuple[l
             return [candidate], frame.f_code.co_name
         tb = tb.tb_next
     if isinstance(step, BatchStep):
-        if isinstance(exc, MemberError) and 0 <= exc.row < len(step.members):
-            return [step.members[exc.row]], step.batch.phase
+        row = exc.row if isinstance(exc, MemberError) else getattr(exc, "batch_row", None)
+        if row is not None and 0 <= row < len(step.members):
+            return [step.members[row]], step.batch.phase
         return list(step.members), step.batch.phase
     return [], ""
 

@@ -82,9 +82,11 @@ def checked_batch(batch, run: Callable[[], None]) -> Callable[[], None]:
             if rows.size:
                 module = batch.modules[int(rows[0])]
                 name = module.element_names(vector)[int(columns[0])]
-                raise PassError(
+                error = PassError(
                     f"{module.path}: the batched {phase}() of {type(module).__name__} wrote "
                     f"{vector} element {name}, but output_passes declares {vector} for "
                     f"{output_pass(module, vector)}()")
+                error.batch_row = int(rows[0])  # only that member fails (see Partition)
+                raise error
 
     return checked

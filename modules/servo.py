@@ -127,9 +127,13 @@ class PDController(Module):
         kp, kd = batch.parameter("kp"), batch.parameter("kd")
         tau_max = batch.parameter("tau_max")
 
-        def control() -> None:
+        low = -tau_max
+        where = np.where
+
+        def control() -> None:  # min(max(...)) as Python picks on ties: -0.0 stays -0.0
             tau = kp * (ci[:, :1] - si[:, :1]) - kd * si[:, 1:2]
-            np.minimum(np.maximum(tau, -tau_max), tau_max, out=co)
+            tau = where(low > tau, low, tau)
+            np.copyto(co, where(tau_max < tau, tau_max, tau))
 
         return control
 

@@ -95,7 +95,8 @@ def test_batched_and_unbatched_plans_compute_the_same_buffer():
     for _ in range(4):
         drive(batched_root, batched_plan, 1)
         drive(alone_root, alone_plan, 1)
-        np.testing.assert_array_equal(batched_plan.buffer, alone_plan.buffer)
+        np.testing.assert_array_equal(batched_plan.buffer.view(np.int64),
+                                      alone_plan.buffer.view(np.int64))
     assert [a.alone for a in batched] == [0, 0, 0]
     assert [a.alone for a in alone] == [8, 8, 8]
     assert batched[2].state[0] == -2.0 * 3.0 * 4  # rows of the stack are each axis's state
@@ -175,6 +176,7 @@ def test_check_passes_covers_batched_calls():
     assert isinstance(error.value.cause, PassError)
     assert "robot/arm0/axis: the batched sense() of LoudAxis wrote co element cmd" in str(
         error.value)
+    assert [e.path for e in plan.errors] == ["robot/arm0/axis"]  # the row it names only
 
 
 def test_timed_cycles_split_a_batch_between_its_members():
@@ -340,7 +342,9 @@ def test_the_servo_blocks_batch_per_joint_groups_with_identical_numbers():
                      ("control", "PDController", 6)}
     for plan in (batched_plan, alone_plan):
         Executor(plan, rates=200.0, clock="sim", print_table=False).run(duration=1.2)
-    np.testing.assert_array_equal(batched_plan.buffer, alone_plan.buffer)
+    # bit for bit, signed zeros included
+    np.testing.assert_array_equal(batched_plan.buffer.view(np.int64),
+                                  alone_plan.buffer.view(np.int64))
     heavy = batched_root.find("joint5/plant").so[0]
     assert 0.05 < heavy < 1.0  # it moved toward the 0.8 rad target, not a trivial zero
 
@@ -353,3 +357,49 @@ def test_a_class_can_ask_for_more_members_before_it_batches():
     assert three.compile().partitions["main"].describe_batches() == []
     four, _ = robot(count=4, cls=Picky)
     assert len(four.compile().partitions["main"].describe_batches()) == 2
+
+
+def test_the_pd_batch_clamps_like_python_even_on_ties():
+    from mcaframe.modules.servo import PDController
+
+    def pds(batch):
+        root = Group("arm")
+        gains = []
+        for k in range(5):
+            group = root.add(Group(f"joint{k}"))
+            pd = group.add(PDController("pd", tau_max=0.0 if k % 2 else 1.0))
+            group.export("si", pd)
+            group.export("ci", pd)
+            gains.append((group, pd))
+        return root.compile(batch=batch), gains
+
+    results = []
+    for batch in (True, False):
+        plan, gains = pds(batch)
+        for k, (group, _) in enumerate(gains):
+            group.si[:] = (0.5 * k, 0.1)
+            group.ci[0] = -1.0 if k % 2 else 2.0
+        plan.cycle()
+        results.append([pd.co[0] for _, pd in gains])
+    batched, alone = results
+    assert np.array(batched).view(np.int64).tolist() == np.array(alone).view(np.int64).tolist()
+    assert str(alone[1]) == "-0.0"  # tau < 0 clamped to the tie max(tau, -0.0)
+
+
+def test_a_batched_form_that_fails_to_build_later_lets_the_members_run_alone(caplog):
+    class Fussy(Axis):
+        @classmethod
+        def batch_method(cls, phase, batch):
+            if (batch.parameter("gain") == 0.0).any():
+                raise ValueError("gain 0 not supported by the batched form")
+            return Axis.batch_method(phase, batch)
+
+    root, axes = robot(cls=Fussy)
+    plan = root.compile()
+    drive(root, plan, 1)
+    axes[0].gain = 0.0
+    drive(root, plan, 2)
+    assert plan.errors == []
+    assert [a.so[0] for a in axes] == [1.0, 6.0, 9.0]
+    assert [a.alone for a in axes] == [4, 4, 4]  # two cycles of sense and control, alone
+    assert "failed to build" in caplog.text

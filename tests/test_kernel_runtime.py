@@ -215,3 +215,25 @@ def test_a_group_whose_container_runs_no_leaf_still_shows_its_ports():
     assert list(plan.partitions) == ["fast"]
     plan.partitions["fast"].cycle()
     assert arm.so.tolist() == [1.0]
+
+
+def test_a_group_port_shows_an_output_after_the_pass_that_writes_it():
+    class LateEstimate(Module):
+        output_passes = {"so": "control", "co": "control"}
+        sensor_outputs = ("x",)
+
+        def __init__(self, name):
+            super().__init__(name)
+            self.count = 0.0
+
+        def control(self):
+            self.count += 1.0
+            self.so[0] = self.count
+
+    root = Group("robot")
+    arm = root.add(Group("arm"))
+    arm.export("so", arm.add(LateEstimate("estimate")))
+    plan = root.compile(check_passes=True)
+    for cycle in range(1, 4):
+        plan.cycle()
+        assert arm.so.tolist() == [float(cycle)]
