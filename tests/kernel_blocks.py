@@ -58,3 +58,18 @@ class Explodes(Module):
 
     def stop(self) -> None:
         self.stopped = True
+
+
+class LateEstimate(Module):
+    """Writes its sensor output in control() and declares so."""
+
+    output_passes = {"so": "control", "co": "control"}
+    sensor_outputs = ("x",)
+
+    def __init__(self, name):
+        super().__init__(name)
+        self.count = 0.0
+
+    def control(self):
+        self.count += 1.0
+        self.so[0] = self.count

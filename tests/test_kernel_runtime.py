@@ -1,7 +1,7 @@
 """Run-time behaviour of a plan: failures, gating, containers, lifecycle hooks."""
 
 import pytest
-from kernel_blocks import Constant, Explodes, Relay, Scale
+from kernel_blocks import Constant, Explodes, LateEstimate, Relay, Scale
 
 from mcaframe import Group, Module, ModuleError
 
@@ -218,18 +218,6 @@ def test_a_group_whose_container_runs_no_leaf_still_shows_its_ports():
 
 
 def test_a_group_port_shows_an_output_after_the_pass_that_writes_it():
-    class LateEstimate(Module):
-        output_passes = {"so": "control", "co": "control"}
-        sensor_outputs = ("x",)
-
-        def __init__(self, name):
-            super().__init__(name)
-            self.count = 0.0
-
-        def control(self):
-            self.count += 1.0
-            self.so[0] = self.count
-
     root = Group("robot")
     arm = root.add(Group("arm"))
     arm.export("so", arm.add(LateEstimate("estimate")))

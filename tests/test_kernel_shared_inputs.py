@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from kernel_blocks import Constant, Relay, Scale
+from kernel_blocks import Constant, LateEstimate, Relay, Scale
 
 from mcaframe import Group, Module, ModuleError, PassError, StructureError
 
@@ -256,21 +256,6 @@ def test_a_bad_output_passes_declaration_is_refused_at_compile():
     root.add(Confused("confused"))
     with pytest.raises(StructureError, match=r"robot/confused: Confused.output_passes has 'co'"):
         root.compile()
-
-
-class LateEstimate(Module):
-    """Writes its sensor output in control() and declares so."""
-
-    output_passes = {"so": "control", "co": "control"}
-    sensor_outputs = ("x",)
-
-    def __init__(self, name):
-        super().__init__(name)
-        self.count = 0.0
-
-    def control(self):
-        self.count += 1.0
-        self.so[0] = self.count
 
 
 class ControlReader(Module):
