@@ -4,7 +4,9 @@ Compiling flattens the hierarchy. Every element of every vector gets a slot in o
 float64 buffer (each module as [si, so, ci, co], each group's subtree contiguous, depth first),
 so a recorder can write a whole subsystem as one memory range. Edges through group boundaries
 are resolved to the leaf that really produces the value, and each cycle is a flat tuple of
-calls: module methods and vectorised copies, with no per-element Python work.
+calls: module methods (or one batched call for many same-class modules, mcaframe.batch) and
+vectorised copies, with no per-element Python work. Sensor inputs read their producers' slots
+in place where a copy would be redundant (mcaframe.sharing).
 
 One cycle of a partition, in this order, and why:
   1. gates and activation changes are applied (cycle boundary: a group never switches mid-pass);
@@ -12,8 +14,11 @@ One cycle of a partition, in this order, and why:
   3. the sense pass runs bottom-up along sensor edges, so every module sees this cycle's data;
   4. the control pass runs top-down along control edges, after sensing, so commands are computed
      from fresh measurements (MCA2 ran Sense then Control for the same reason);
-  5. delay edges and co -> si cross edges are copied: their destinations see the value next cycle;
+  5. delay edges and co -> si cross edges are copied: their destinations see the value next cycle,
+     and the slots of inputs read in place are refreshed, so the buffer is complete;
   6. outputs read by other containers are published.
+Within a pass the order follows each output's writing pass (`Module.output_passes`); with
+batches the pass runs level by level.
 """
 
 from __future__ import annotations
