@@ -52,7 +52,8 @@ class Parameter(property):
 
     def __set_name__(self, owner, name: str) -> None:
         self.name = name
-        super().__init__(attrgetter(storage_name(name)), self._assign, None, self.doc or None)
+        super().__init__(attrgetter(storage_name(name)), self._assign, None,
+                         self.doc or f"parameter {name} ({self.describe_allowed()})")
 
     def _assign(self, instance, value) -> None:
         instance.set_parameter(self.name, value)
