@@ -52,8 +52,7 @@ class Parameter(property):
 
     def __set_name__(self, owner, name: str) -> None:
         self.name = name
-        super().__init__(attrgetter(storage_name(name)), self._assign, None,
-                         self.doc or f"parameter {name} ({self.describe_allowed()})")
+        super().__init__(attrgetter(storage_name(name)), self._assign, None, self.doc or None)
 
     def _assign(self, instance, value) -> None:
         instance.set_parameter(self.name, value)
