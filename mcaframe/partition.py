@@ -242,32 +242,40 @@ class Partition:
         ns_out += totals[:-1]
 
     def _recover(self, exc: Exception, steps: tuple, owners: tuple, failed_step) -> None:
-        """Stop the failing module's unit, finish the rest of this cycle, raise ModuleError."""
+        """Mark the failing module's unit failed, finish the rest of this cycle, stop the unit,
+        raise ModuleError."""
         plan = self.plan
         errors: list[ModuleError] = []
+        stopping: list[Module] = []
         index = next(k for k, step in enumerate(steps) if step is failed_step)
-        while True:
-            failing, phase = _failing_modules(exc, self.modules, steps[index])
-            if not failing:
-                raise exc
-            errors.extend(self._fail(module, phase, exc) for module in failing)
-            skip = {self._position[i] for i in self._leaf_indices
-                    if self._unit[i] in plan._failed_units}
-            # a batch that named its failing row changed nothing: run the others alone now
-            again_from = index if isinstance(exc, MemberError) and isinstance(
-                steps[index], BatchStep) else index + 1
-            exc = None
-            for k in range(again_from, len(steps)):
-                if owners[k] in skip:
-                    continue
-                try:
-                    self._run_around(steps[k], skip)
-                except Exception as again:  # noqa: BLE001
-                    exc, index = again, k
+        try:
+            while True:
+                failing, phase = _failing_modules(exc, self.modules, steps[index])
+                if not failing:
+                    raise exc
+                errors.extend(self._fail(module, phase, exc, stopping) for module in failing)
+                skip = {self._position[i] for i in self._leaf_indices
+                        if self._unit[i] in plan._failed_units}
+                # a batch that named its failing row changed nothing: run the others alone now
+                again_from = index if isinstance(exc, MemberError) and isinstance(
+                    steps[index], BatchStep) else index + 1
+                exc = None
+                for k in range(again_from, len(steps)):
+                    if owners[k] in skip:
+                        continue
+                    try:
+                        self._run_around(steps[k], skip)
+                    except Exception as again:  # noqa: BLE001
+                        exc, index = again, k
+                        break
+                if exc is None:
                     break
-            if exc is None:
-                break
-        self.cycle_count += 1  # the cycle did complete, minus the failed unit
+            self.cycle_count += 1  # the cycle did complete, minus the failed unit
+        finally:
+            for leaf in stopping:
+                _stop_quietly(leaf)
+                if leaf.lifecycle == "running":
+                    leaf.lifecycle = "stopped"
         first = errors[0]
         raise first from first.cause
 
@@ -285,7 +293,11 @@ class Partition:
             if position not in skip and method is not None:
                 method()
 
-    def _fail(self, module: Module, phase: str, exc: BaseException) -> ModuleError:
+    def _fail(self, module: Module, phase: str, exc: BaseException,
+              stopping: list[Module]) -> ModuleError:
+        """Record the failure and mark the unit failed; its leaves join `stopping`, stopped
+        when the rest of the cycle has run (so a stop hook never changes what the other
+        units read in this cycle, whether they copy their inputs or read them in place)."""
         plan = self.plan
         error = ModuleError(module.path, phase, self.cycle_count, exc)
         module.error = exc
@@ -295,9 +307,8 @@ class Partition:
         plan.errors.append(error)
         log.error("%s; stopping '%s'", error, unit.path)
         for leaf in _leaves(unit) if unit.is_group else [unit]:
-            if leaf.lifecycle == "running":
-                _stop_quietly(leaf)
-                leaf.lifecycle = "stopped"
+            if leaf.lifecycle == "running" and all(leaf is not m for m in stopping):
+                stopping.append(leaf)
         module.lifecycle = "error"
         return error
 

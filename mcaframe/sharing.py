@@ -9,8 +9,8 @@ else, so from the consumer's copy slot to the end of its control pass it reads e
 copy would hold. A copy costs as much as a small module (0.14 µs per edge on 7 floats,
 measured); Simulink and Drake share upstream outputs the same way.
 
-Hooks should not write sensor outputs either: `stop()` runs as soon as a module's unit fails,
-mid-cycle, and a consumer reading in place would see what it wrote that same cycle.
+A failed unit's `stop()` hooks run after the rest of its cycle (`Partition._recover`), so what
+they write reaches consumers from the next cycle on, read in place or copied alike.
 
 Controller inputs are always copied: a consumer reads them until its next control pass, across
 the cycle boundary, where controller outputs also change outside `control()` (safe outputs of a

@@ -322,3 +322,49 @@ def test_a_failed_modules_input_slots_freeze_as_copies_would():
     plan.cycle()
     plan.cycle()
     assert counter.so[0] == 5.0 and plan.buffer[slot] == 3.0
+
+
+def test_a_failed_units_stop_hooks_run_after_the_rest_of_the_cycle():
+    class Driver(Module):
+        sensor_outputs = ("q",)
+        controller_inputs = ("go",)
+
+        def __init__(self, name):
+            super().__init__(name)
+            self.calls = 0
+
+        def sense(self):
+            self.so[0] = 1.0
+
+        def control(self):
+            self.calls += 1
+            if self.calls == 2:
+                raise RuntimeError("bus off")
+
+        def stop(self):
+            self.so[:] = np.nan  # marks its measurements invalid
+
+    class Consumer(Module):
+        sensor_inputs = ("q",)
+        controller_outputs = ("cmd",)
+
+        def control(self):
+            self.co[0] = 2.0 * self.si[0]
+
+    root = Group("robot")
+    arm = root.add(Group("arm"))
+    driver = arm.add(Driver("driver"))
+    arm.export("so", driver)
+    controller = root.add(Group("controller"))
+    consumer = controller.add(Consumer("pd"))
+    controller.export("si", consumer)
+    root.sensor_edge(arm, controller)
+    plan = root.compile()
+    plan.start()
+    assert np.shares_memory(consumer.si, driver.so)
+    assert plan.structure()["order"]["control"] == ["robot/arm/driver", "robot/controller/pd"]
+    plan.cycle()
+    with pytest.raises(ModuleError, match="bus off"):
+        plan.cycle()
+    assert consumer.co[0] == 2.0  # computed from what was sensed in the failing cycle
+    assert np.isnan(driver.so[0]) and driver.lifecycle == "error"  # then the unit stopped
