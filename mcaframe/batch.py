@@ -215,8 +215,11 @@ def batch_groups(plan, phase: str, order: list[int], level: dict[int, int]) -> l
             continue
         modules = [plan.nodes[i] for i in indices]
         views = strided_views(plan.buffer, modules)
-        if views is not None and BatchGroup(phase, indices, modules, views).step() is not None:
-            groups.append(BatchGroup(phase, indices, modules, views))  # the class accepts
+        if views is None:
+            continue
+        group = BatchGroup(phase, indices, modules, views)
+        if group.step() is not None:  # the class accepts these members
+            groups.append(group)
     return groups
 
 

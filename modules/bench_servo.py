@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import statistics
-import time
 
 
 def _arm(joints: int):
@@ -28,15 +27,10 @@ def _arm(joints: int):
     return root
 
 
-def _per_cycle_us(cycle, calls: int) -> float:
-    start = time.perf_counter()
-    for _ in range(calls):
-        cycle()
-    return (time.perf_counter() - start) / calls * 1e6
-
-
 def measure(joints: int, rounds: int = 15, calls: int = 1000) -> dict:
     import numpy as np
+
+    from mcaframe.bench.kernel import time_per_call
 
     plans = {}
     for batched in (True, False):
@@ -52,7 +46,7 @@ def measure(joints: int, rounds: int = 15, calls: int = 1000) -> dict:
     times: dict[bool, list[float]] = {True: [], False: []}
     for _ in range(rounds):
         for batched, plan in plans.items():
-            times[batched].append(_per_cycle_us(plan.partitions["main"].cycle, calls))
+            times[batched].append(time_per_call(plan.partitions["main"].cycle, calls))
     batched_us, alone_us = statistics.median(times[True]), statistics.median(times[False])
     return {"joints": joints,
             "batches": len(plans[True].partitions["main"].describe_batches()),

@@ -126,18 +126,11 @@ def test_control_edges_are_copied_so_commands_changed_at_the_boundary_wait_a_cyc
             self.count += 1.0
             self.co[0] = self.count
 
-    class SensesItsCommand(Module):
-        controller_inputs = ("u",)
-        sensor_outputs = ("u",)
-
-        def sense(self):
-            self.so[:] = self.ci
-
     root = Group("robot")
     arm = root.add(Group("arm"))
     commander = arm.add(Commander("commander"))
     arm.export("co", commander)
-    reader = root.add(SensesItsCommand("reader"))
+    reader = root.add(ReadsCommandWhileSensing("reader"))
     root.control_edge(arm, reader)
     plan = root.compile()
     assert not np.shares_memory(reader.ci, commander.co)

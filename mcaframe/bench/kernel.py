@@ -16,7 +16,8 @@ import numpy as np
 from mcaframe.bench.kernel_workloads import build_chain, build_tree, hand_loop
 
 
-def _time_per_call(fn, calls: int) -> float:
+def time_per_call(fn, calls: int) -> float:
+    """µs per call of `fn`, over `calls` back-to-back calls."""
     start = time.perf_counter()
     for _ in range(calls):
         fn()
@@ -38,11 +39,11 @@ def measure(shape: str, n: int, rounds: int = 15, budget_s: float = 0.02) -> dic
                                                                        strict=True)):
         raise AssertionError("hand loop and plan disagree; the benchmark would compare apples "
                              "with pears")
-    calls = max(10, int(budget_s / max(_time_per_call(partition.cycle, 5) * 1e-6, 1e-7)))
+    calls = max(10, int(budget_s / max(time_per_call(partition.cycle, 5) * 1e-6, 1e-7)))
     plan_us, hand_us = [], []
     for _ in range(rounds):
-        plan_us.append(_time_per_call(partition.cycle, calls))
-        hand_us.append(_time_per_call(hand, calls))
+        plan_us.append(time_per_call(partition.cycle, calls))
+        hand_us.append(time_per_call(hand, calls))
     plan_median = statistics.median(plan_us)
     hand_median = statistics.median(hand_us)
     return {
