@@ -42,3 +42,42 @@ def test_unknown_scenario_is_a_clear_error(capsys):
     code = main(["run", "armar", "--scenario", "juggling", "--sim"])
     assert code == 1
     assert "no scenario 'juggling'" in capsys.readouterr().err
+
+
+def test_scenario_without_options_refuses_an_unknown_flag(capsys):
+    code = main(["run", "armar", "--scenario", "table2", "--sim", "--slips", "1"])
+    assert code == 1
+    assert "takes no option '--slips 1'" in capsys.readouterr().err
+
+
+def test_unknown_flag_without_a_scenario_is_a_usage_error(capsys):
+    code = main(["run", "example", "--sim", "--duration", "0.01", "--slips", "1"])
+    assert code == 2
+    assert "unrecognized arguments: --slips 1" in capsys.readouterr().err
+
+
+def test_scenario_options_reach_the_scenario(monkeypatch, capsys):
+    """A scenario declares its flags with `add_arguments`; the CLI parses them and passes them
+    as keyword arguments."""
+    import mcaframe.cli.run as run_command
+
+    seen = {}
+
+    def scenario(**kwargs):
+        seen.update(kwargs)
+        return {"scenario": "probe", "success": True, "metrics": {}, "firings": [],
+                "duration_s": 0.0, "reason": ""}
+
+    scenario.add_arguments = lambda parser: parser.add_argument("--slips", type=int, default=0)
+
+    class EntryPoint:
+        name = "armar.probe"
+
+        def load(self):
+            return scenario
+
+    monkeypatch.setattr(run_command, "entry_points", lambda group: [EntryPoint()])
+    assert main(["run", "armar", "--scenario", "probe", "--sim", "--slips", "2"]) == 0
+    assert seen["slips"] == 2 and seen["sim"] is True
+    assert main(["run", "armar", "--scenario", "probe", "--sim", "--slipz", "2"]) == 1
+    assert "has no option '--slipz 2'" in capsys.readouterr().err

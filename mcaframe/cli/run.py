@@ -6,6 +6,7 @@ With `--scenario NAME` the run is handed to a registered scenario (entry-point g
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from importlib.metadata import entry_points
@@ -89,8 +90,9 @@ def _run_scenario(args) -> int:
             f"(known: {', '.join(known) or 'none'})"
         )
     scenario = scenarios[key].load()
+    options = _scenario_options(scenario, key, args.extra_arguments)
     verdict = scenario(sim=args.sim, record=args.record, duration=args.duration,
-                       seed=args.seed, quiet=args.json)
+                       seed=args.seed, quiet=args.json, **options)
     if args.json:
         print(json.dumps(verdict, indent=2, default=float))
     else:
@@ -102,6 +104,29 @@ def _run_scenario(args) -> int:
             print(f"  reason: {verdict['reason']}")
         print(f"  firings: {' '.join(verdict['firings'])}")
     return 0 if verdict["success"] else 1
+
+
+def _scenario_options(scenario, key: str, extra: list[str]) -> dict:
+    """Options a scenario declares for itself (`scenario.add_arguments(parser)`), parsed from
+    what the `run` command did not know; the kernel's CLI knows no scenario's flags."""
+    target, _, name = key.partition(".")
+    add_arguments = getattr(scenario, "add_arguments", None)
+    if add_arguments is None:
+        if extra:
+            raise TargetError(f"scenario '{name}' of '{target}' takes no option "
+                              f"{' '.join(extra)!r}")
+        return {}
+    parser = argparse.ArgumentParser(prog=f"mcaframe run {target} --scenario {name}",
+                                     add_help=False, exit_on_error=False)
+    add_arguments(parser)
+    try:
+        options, unknown = parser.parse_known_args(extra)
+    except argparse.ArgumentError as error:
+        raise TargetError(f"scenario '{name}': {error}") from None
+    if unknown:
+        raise TargetError(f"scenario '{name}' of '{target}' has no option "
+                          f"{' '.join(unknown)!r}; {parser.format_usage().strip()}")
+    return vars(options)
 
 
 def register(subparsers) -> None:
@@ -118,6 +143,7 @@ def register(subparsers) -> None:
     parser.add_argument("--seed", type=int, default=1, help="random seed of a scenario")
     parser.add_argument("--strict", action="store_true", help="unconnected inputs are errors")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.set_defaults(takes_extra_arguments=True)  # a scenario's own options
     parser.set_defaults(func=_checked)
 
 
@@ -127,6 +153,10 @@ def _checked(args) -> int:
         return 2
     if args.duration is not None and args.duration <= 0:
         print(f"mcaframe run: --duration must be > 0 s (got {args.duration:g})", file=sys.stderr)
+        return 2
+    if args.extra_arguments and not args.scenario:
+        print(f"mcaframe run: unrecognized arguments: {' '.join(args.extra_arguments)}",
+              file=sys.stderr)
         return 2
     if args.cycles is not None and args.cycles <= 0:
         print(f"mcaframe run: --cycles must be > 0 (got {args.cycles})", file=sys.stderr)
