@@ -260,7 +260,7 @@ def build_group() -> Group:
 def run(sim: bool = True, record: str | None = None, duration: float | None = None,
         seed: int = 1, quiet: bool = False, *, slow_right: float | None = None) -> dict:
     """Run the dual-arm lift and return its verdict."""
-    options = None if sim else {"board_timing": "thread"}
+    options = None  # the boards step in lock with the bus on either clock
     root, parts = build(seed, slow_right=slow_right, driver_options=options)
     plan = compile_group(root, quiet=quiet)
     coordination = parts["coordination"]

@@ -168,7 +168,7 @@ def run(sim: bool = True, record: str | None = None, duration: float | None = No
     that stops answering during the grasp; `slips=n` makes the first n grasps slip."""
     if fault is not None and fault not in FAULTS:
         raise TargetError(f"unknown fault {fault!r} (known: {', '.join(FAULTS)})")
-    options = None if sim else {"board_timing": "thread"}
+    options = None  # the boards step in lock with the bus on either clock
     root, parts = build(seed, slips=slips, driver_options=options)
     plan = compile_group(root, quiet=quiet)
     coordination, task = parts["coordination"], parts["task"]

@@ -147,7 +147,7 @@ def build_group() -> Group:
 def run(sim: bool = True, record: str | None = None, duration: float | None = None,
         seed: int = 1, quiet: bool = False) -> dict:
     """Run person tracking and return its verdict."""
-    options = None if sim else {"board_timing": "thread"}
+    options = None  # the boards step in lock with the bus on either clock
     root, parts = build(seed, driver_options=options)
     plan = compile_group(root, quiet=quiet)
     person = parts["person"]

@@ -6,17 +6,25 @@ tick and reports latched faults in BOARD_STATUS frames. `SimulatedBoards` puts s
 on one python-can connection (like boards behind one bus segment; one connection keeps the
 virtual bus's per-receiver copy cost low) and drives them either
 
-* in simulated time: `boards.advance(dt)` handles every pending frame, then integrates `dt` in
-  ticks of `period`; deterministic, so tests and simulated runs are repeatable; or
-* in real time: `boards.start(rate_hz)` runs the same firmware in a thread that wakes on every
+* in lock with the bus: `boards.advance(dt)` handles every pending frame, then integrates `dt`
+  in ticks of `period`; deterministic, so tests and simulated runs are repeatable, and the
+  default on the real-time clock too (the driver steps its boards once per cycle); or
+* in a thread: `boards.start(rate_hz)` runs the same firmware in a thread that wakes on every
   frame and ticks at `rate_hz` (1 kHz by default); `boards.stop()` ends it.
+
+Simulated boards share the host with the PC side, so a stall of the host (a busy machine, a
+long garbage collection) stops both. Their heartbeat watchdogs do not count such a stall: in
+lock with the bus the driver passes it (`advance(dt, host_stall=...)`, the part of `dt` its own
+executor overran), and the thread notices its own late wake-up. A board whose PC really stops
+sending heartbeats while the host runs still brakes, as hardware would.
 """
 
 from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 
 import can
 
@@ -26,6 +34,7 @@ from .spec import JointSpec, check_layout
 from .virtual_link import poller, sender
 
 SendFrame = Callable[[int, bytes], None]
+_HOST_STALL_TICKS = 3  # a thread wake-up later than this many ticks is a stall of the host
 _POSITION_SCALE = p.POSITION_SCALE
 _VELOCITY_SCALE = p.VELOCITY_SCALE
 _CURRENT_SCALE = p.CURRENT_SCALE
@@ -138,6 +147,11 @@ class SimulatedBoard:
             self.reset(now)
         else:
             self.bad_frames += 1
+
+    def excuse_host_stall(self, seconds: float, until: float) -> None:
+        """The host (and so this simulated board's firmware) stood still for `seconds` before
+        `until`: the PC could not send heartbeats either, so the watchdog does not count it."""
+        self.last_heartbeat = min(self.last_heartbeat + seconds, until)
 
     # ---- time ----
     def tick(self, now: float, h: float) -> None:
@@ -294,13 +308,26 @@ class SimulatedBoards:
         with self._lock:
             self.board(node).silent = silent
 
+    @contextmanager
+    def hold(self) -> Iterator[None]:
+        """Hold every board's firmware while the block runs: what a stall of the host they
+        share with the PC side does to simulated boards (fault injection, in thread mode)."""
+        with self._lock:
+            yield
+
     # ---- simulated time ----
-    def advance(self, dt: float) -> None:
-        """Handle every pending frame at the current time, then integrate `dt` seconds."""
+    def advance(self, dt: float, host_stall: float = 0.0) -> None:
+        """Handle every pending frame at the current time, then integrate `dt` seconds.
+
+        `host_stall`: the part of `dt` during which the host stood still (the caller's
+        executor overran); the joints integrate all of `dt`, the heartbeat watchdogs skip it."""
         if self._thread is not None:
             raise p.ProtocolError("advance() while the boards run in their own thread")
         with self._lock:
             self._poll(self.now)
+            if host_stall > 0.0:
+                for board in self.boards.values():
+                    board.excuse_host_stall(min(host_stall, dt), self.now + dt)
             steps = max(1, round(dt / self.period))
             h = dt / steps
             for _ in range(steps):
@@ -377,6 +404,10 @@ class SimulatedBoards:
                         message = None
                 now = self._clock()
                 if now >= next_tick:
+                    stalled = now - last_tick - _HOST_STALL_TICKS * tick_period
+                    if stalled > 0.0:  # this thread could not run: the host stood still
+                        for board in self.boards.values():
+                            board.excuse_host_stall(stalled, now)
                     # after a stall, integrate at most two ticks: catching up on all of it
                     # would cost more CPU than the stall and stall the next cycle in turn
                     elapsed = min(now - last_tick, 2 * self.period)

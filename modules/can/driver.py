@@ -49,7 +49,7 @@ class DriverCounters:
     """Running totals since start(); what a user looks at after a run on a flaky bus."""
 
     __slots__ = ("tx", "rx", "tx_errors", "rx_errors", "error_frames", "missing", "late",
-                 "corrupt", "ignored")
+                 "corrupt", "ignored", "host_stalls")
 
     def __init__(self) -> None:
         for name in self.__slots__:
@@ -94,10 +94,19 @@ class JointDriver(Module):
     Simulated boards: `boards="auto"` (default) creates a SimulatedBoards set for `joints` when
     the interface is virtual; pass a SimulatedBoards you made (to reach its joints and faults;
     one driver per set, since the driver steps it), or None for none.
-    `board_timing="step"` advances them by `time.dt` inside sense() (simulated clock:
-    deterministic), integrating in ticks of `board_period` (1 ms: the boards' 1 kHz firmware
-    loop; larger ticks cost less simulation time); `"thread"` runs their own loop at
-    `board_rate_hz` from start() to stop() (real time).
+    `board_timing="step"` advances them by `time.dt` inside sense(), in lock with the bus,
+    integrating in ticks of `board_period` (1 ms: the boards' 1 kHz firmware loop; larger ticks
+    cost less simulation time): deterministic on the simulated clock, and on the real-time
+    clock the boards cost no thread of their own. `"thread"` runs their loop at
+    `board_rate_hz` from start() to stop(), concurrently with the driver (a test of the
+    driver's timing on a live bus; each such thread competes with the control loop for the
+    interpreter).
+
+    Host stalls: staleness counts in the driver's own cycles. A cycle right after this
+    executor overran (`time.missed > 0`) in which every board is late is a stall of the host,
+    not of the boards: its elements are marked stale, `counters.host_stalls` counts it, and no
+    joint comes nearer to a fault. Stepped boards get the overrun too and their heartbeat
+    watchdogs skip it (SimulatedBoards.advance).
 
     Frames: every frame sent and received is passed to `frame_listeners` (callables or
     python-can Listeners, e.g. a recorder topic or can.BLFWriter) with the cycle time as
@@ -206,6 +215,7 @@ class JointDriver(Module):
         self._no_joints_fresh = [False] * n
         self._no_joints_missing = [0] * n
         self._no_joints_stale = [0.0] * n
+        self._all_joints_stale = [1.0] * n
         # q, dq, i, status, stale, then fault, fault_joint, fault_board, fault_code
         self._pack_values = struct.Struct(f"={5 * n + 4}d").pack_into
         self._init_state()
@@ -319,8 +329,10 @@ class JointDriver(Module):
     # ---- sense: replies in ----
     def sense(self) -> None:
         boards = self.boards
+        time = self.time
+        host_stalled = time.missed > 0  # this executor overran: the whole host stood still
         if boards is not None and self.board_timing == "step":
-            boards.advance(self.time.dt)
+            boards.advance(time.dt, max(0.0, time.dt - time.period) if host_stalled else 0.0)
         n = self._n
         fresh = self._fresh
         fresh[:] = self._no_joints_fresh
@@ -338,6 +350,12 @@ class JointDriver(Module):
         if asked and all(fresh):  # the usual cycle: every joint answered
             self._missing[:] = self._no_joints_missing
             values[4 * n:5 * n] = self._no_joints_stale
+        elif asked and host_stalled and not any(fresh):
+            # every board late at once, right after this executor's own overrun: the host
+            # stood still, not the boards. The data is stale, but no joint is a step nearer
+            # to its fault (a dead board stays silent after the host has caught up).
+            values[4 * n:5 * n] = self._all_joints_stale
+            self.counters.host_stalls += 1
         elif asked:
             missing = self._missing
             limit = self.stale_limit
