@@ -12,7 +12,7 @@ one method, by default as in MCA2: sensor outputs in `sense()`, controller outpu
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -38,6 +38,15 @@ class CycleTime:
 
     def __repr__(self) -> str:
         return f"CycleTime(now={self.now}, dt={self.dt}, missed={self.missed}, cycle={self.cycle})"
+
+
+class SideRecording(Protocol):
+    """What `Module.record_side_topics` returns: flushed after each cycle, closed (a last
+    flush, then detached from the module) before the recorder finishes its file."""
+
+    def flush(self) -> None: ...
+
+    def close(self) -> None: ...
 
 
 class Module:
@@ -209,6 +218,13 @@ class Module:
 
     def safe_state(self) -> None:
         """Called when the executor escalates overruns: bring hardware to a safe state."""
+
+    def record_side_topics(self, recorder) -> SideRecording | None:
+        """Called by a Recorder of this module's plan: traffic that is not port vectors (a
+        driver's raw bus frames) goes into the same log through `recorder.log_json` and the
+        like. Return what the recorder flushes after every cycle and closes with its file, or
+        None (the default: nothing beside the ports)."""
+        return None
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.path}>"

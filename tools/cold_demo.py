@@ -50,9 +50,11 @@ def make_cold(clone: Path) -> int:
 def run_once(clone: Path, hogs: int, log: Path) -> tuple[int, str, float]:
     workers = [subprocess.Popen([sys.executable, "-c", HOG]) for _ in range(hogs)]
     started = time.perf_counter()
+    # as on a user's machine: the run compiles and writes its bytecode as it imports
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     try:
         with log.open("w") as out:
-            code = subprocess.run(["make", "demo"], cwd=clone, stdout=out,
+            code = subprocess.run(["make", "demo"], cwd=clone, stdout=out, env=env,
                                   stderr=subprocess.STDOUT).returncode
     finally:
         for worker in workers:

@@ -47,8 +47,9 @@ def build_robot(
     driver_options: dict | None = None,
     name: str = "armar",
 ) -> Group:
-    """The robot group. `driver_options` go to every JointDriver (e.g. board_timing="thread"
-    for real time, or interface/channel for hardware: one bus per subsystem)."""
+    """The robot group. `driver_options` go to every JointDriver (e.g. interface/channel for
+    hardware: one bus per subsystem; board_timing="thread" runs the simulated boards
+    concurrently instead of in lock with the bus)."""
     robot = load_model(model_path)
     root = Group(name, doc="ARMAR-like humanoid: head, two arms, torso, mobile platform")
     options = dict(driver_options or {})

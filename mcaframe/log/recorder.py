@@ -147,6 +147,9 @@ class Recorder:
         self._describe(config, net_pnml, nets)
         for module in nets:
             module.add_listener(self._firing_listener(module))
+        # what modules record beside their ports (a CAN driver's frames on /can/<bus>)
+        self._side = [side for leaf in plan.leaves
+                      if (side := leaf.record_side_topics(self)) is not None]
         self._taps: dict[str, _Tap] = {}
         layouts = topic_layouts(self.structure, granularity)
         first = next(iter(plan.partitions))
@@ -243,6 +246,8 @@ class Recorder:
         tap.times[row] = t_intended
         tap.sequences[row] = partition.cycle_count - 1  # cycle() has counted itself
         tap.written += 1
+        for side in self._side:
+            side.flush()
         if self._thread is not None:
             if tap.written - tap.taken >= tap.high_water:
                 self._wake.set()
@@ -412,6 +417,8 @@ class Recorder:
         """Flush, write the summary and footer; safe to call twice."""
         if self._closed:
             return
+        for side in self._side:  # the stop hooks' last frames (the boards' DISABLE) too
+            side.close()
         self._record_executor_stats()
         self._closed = True
         atexit.unregister(self._atexit)

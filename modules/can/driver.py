@@ -25,7 +25,7 @@ from mcaframe import Module, Parameter
 from . import protocol as p
 from .board import SimulatedBoards
 from .faults import CanDriverError, FaultEvent, FaultKind
-from .frames import FrameCallback, as_callback, new_frame
+from .frames import FrameCallback, RecorderFrames, as_callback, new_frame
 from .spec import JointSpec, board_joints, check_layout
 from .virtual_link import poller, sender
 
@@ -321,6 +321,23 @@ class JointDriver(Module):
     def reset(self) -> None:
         self._init_state()
         self._write_initial_outputs()
+
+    def record_side_topics(self, recorder) -> RecorderFrames:
+        """Every frame this driver sends and receives goes into the run's log on
+        `/can/<bus>` (see `bus_name`), one message per cycle, decodable against
+        joint_boards.dbc."""
+        frames = _DriverFrames(self, recorder, self.bus_name)
+        self.frame_listeners.append(frames)
+        return frames
+
+    @property
+    def bus_name(self) -> str:
+        """The bus's name in logs: the channel of a hardware interface (`can0`), else the
+        driver's path (virtual channels are process-local names, often with a counter)."""
+        channel = self.bus_config["channel"]
+        if self.bus_config["interface"] not in (None, "virtual") and channel is not None:
+            return str(channel)
+        return self.path
 
     def safe_state(self) -> None:
         if self.bus is not None:
@@ -663,3 +680,16 @@ class JointDriver(Module):
     def errors(self) -> list[FaultEvent]:
         """The error events kept in `events` (warnings left out)."""
         return [e for e in self.events if e.severity == "error"]
+
+
+class _DriverFrames(RecorderFrames):
+    """A driver's frames into a recorder, detached from the driver when the recorder closes."""
+
+    def __init__(self, driver: JointDriver, recorder, bus: str):
+        super().__init__(recorder, bus)
+        self._driver = driver
+
+    def close(self) -> None:
+        super().close()
+        if self in self._driver.frame_listeners:
+            self._driver.frame_listeners.remove(self)
