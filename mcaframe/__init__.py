@@ -4,6 +4,8 @@ Modules with four uniform port vectors are wired into groups, compiled into a pl
 one buffer, scheduled by an executor, gated by coordination nets and recorded to MCAP.
 """
 
+from importlib.metadata import PackageNotFoundError, version
+
 from mcaframe.errors import (
     AlgebraicLoopError,
     MCAFrameError,
@@ -16,6 +18,11 @@ from mcaframe.group import Group
 from mcaframe.module import CycleTime, Module
 from mcaframe.parameter import Parameter
 from mcaframe.plan import Partition, Plan
+
+try:
+    __version__ = version("mcaframe")
+except PackageNotFoundError:  # a source tree on sys.path without an install
+    __version__ = "0+unknown"
 
 __all__ = [
     "AlgebraicLoopError",

@@ -13,6 +13,7 @@ import os
 import pkgutil
 import sys
 
+from mcaframe import __version__
 from mcaframe.errors import MCAFrameError
 
 
@@ -21,6 +22,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="mcaframe",
         description="Compose, run, record, replay and draw MCA2-style controller groups.",
     )
+    parser.add_argument("--version", action="version", version=f"mcaframe {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda i: i.name):
         command = importlib.import_module(f"{__name__}.{info.name}")
