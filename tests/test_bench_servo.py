@@ -5,11 +5,11 @@ from __future__ import annotations
 import json
 
 from mcaframe.cli import main
-from mcaframe.modules import bench_servo
+from mcaframe.groups import example_bench
 
 
 def test_small_arms_run_alone_and_larger_ones_batch_three_levels():
-    small, large = bench_servo.measure(2, rounds=1, calls=5), bench_servo.measure(6, 1, 5)
+    small, large = example_bench.measure(2, rounds=1, calls=5), example_bench.measure(6, 1, 5)
     assert small["batches"] == 0
     assert large["batches"] == 3  # filter and PD sensing, PD control
     assert large["batched_us"] > 0 and large["alone_us"] > 0

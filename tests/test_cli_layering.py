@@ -8,7 +8,8 @@ import sys
 from mcaframe.cli import build_parser
 build_parser()
 heavy = sorted(m for m in sys.modules
-               if m.startswith(("mcaframe.groups.armar", "mcaframe.modules.can", "pinocchio")))
+               if m.startswith(("mcaframe.groups", "mcaframe.modules", "mcaframe.nets",
+                                "mcaframe.bench", "pinocchio", "can")))
 print(",".join(heavy))
 """
 
@@ -32,3 +33,15 @@ def test_kernel_sources_never_import_the_packages_built_on_it():
                                                "mcaframe.nets")):
                 offenders.append(f"{source.relative_to(kernel.parent)}:{number}: {text}")
     assert offenders == []
+
+
+def test_benchmarks_live_with_what_they_measure_without_shims():
+    """Every benchmark entry point names the module that measures (and registers) it."""
+    from importlib.metadata import entry_points
+
+    values = {entry.name: entry.value for entry in entry_points(group="mcaframe.benchmarks")}
+    assert values["can"] == "mcaframe.modules.can.bench"
+    assert values["armar"] == "mcaframe.groups.armar.bench"
+    assert values["kernel"] == "mcaframe.bench.kernel"
+    for entry in entry_points(group="mcaframe.benchmarks"):
+        assert callable(entry.load().register), entry.value

@@ -158,3 +158,10 @@ def run(args) -> int:
     print(f"  idle robot (all subsystems holding): p50 {idle['p50_us']:.0f}  "
           f"p99 {idle['p99_us']:.0f} µs (CPU p99 {idle['cpu_p99_us']:.0f})")
     return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("armar", help="µs per full ARMAR robot cycle, busy workload")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument("--cycles", type=int, default=2000, help="measured cycles")
+    parser.set_defaults(func=run)

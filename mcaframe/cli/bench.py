@@ -1,37 +1,50 @@
-"""`mcaframe bench NAME`: benchmark commands.
+"""`mcaframe bench NAME [OPTIONS]`: benchmark commands.
 
-The kernel's own benchmarks are files in `mcaframe.bench`; benchmarks of what is built on the
-kernel (the nets, the CAN driver, the robot) register through the `mcaframe.benchmarks`
-entry-point group, so the kernel never imports them by name. Each provides
-`register(subparsers)`.
+Every benchmark, the kernel's own included, registers through the `mcaframe.benchmarks`
+entry-point group from the package it measures (the nets, the CAN driver, the robot), so the
+kernel never imports them by name. A benchmark module provides `register(subparsers)`; it is
+imported only when its benchmark is run (or listed), so no other command pays for its imports.
 """
 
 from __future__ import annotations
 
-import importlib
-import pkgutil
+import argparse
 from importlib.metadata import entry_points
 
-import mcaframe.bench as bench_package
+from mcaframe.errors import TargetError
 
 ENTRY_POINT_GROUP = "mcaframe.benchmarks"
 
 
+def registered_benchmarks() -> dict:
+    """Name -> entry point (not loaded) of every registered benchmark."""
+    return {entry.name: entry for entry in entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def benchmark_parser(name: str) -> argparse.ArgumentParser:
+    """The parser for `mcaframe bench NAME ...`, built by the benchmark's own register()."""
+    known = registered_benchmarks()
+    if name not in known:
+        raise TargetError(f"no benchmark '{name}' (registered: {', '.join(sorted(known))})")
+    parser = argparse.ArgumentParser(prog="mcaframe bench")
+    known[name].load().register(parser.add_subparsers(dest="benchmark", metavar="BENCHMARK"))
+    return parser
+
+
+def run_benchmark(args) -> int:
+    if args.benchmark is None:
+        args.parser.print_help()
+        return 2
+    options = benchmark_parser(args.benchmark).parse_args([args.benchmark, *args.options])
+    return int(options.func(options) or 0)
+
+
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("bench", help="run a benchmark (kernel, rt, net, record, ...)")
-    inner = parser.add_subparsers(dest="benchmark", metavar="BENCHMARK")
-    registrars = {}
-    for info in pkgutil.iter_modules(bench_package.__path__):
-        if info.name.startswith("_"):
-            continue
-        module = importlib.import_module(f"{bench_package.__name__}.{info.name}")
-        if hasattr(module, "register"):
-            registrars[info.name] = module.register
-    for entry in entry_points(group=ENTRY_POINT_GROUP):
-        registrars.setdefault(entry.name, entry)
-    for name in sorted(registrars):
-        registrar = registrars[name]
-        if not callable(getattr(registrar, "register", None)) and hasattr(registrar, "load"):
-            registrar = registrar.load()
-        (registrar.register if hasattr(registrar, "register") else registrar)(inner)
-    parser.set_defaults(func=lambda args: parser.print_help() or 2)
+    names = sorted(registered_benchmarks())
+    parser = subparsers.add_parser(
+        "bench", help=f"run a benchmark ({', '.join(names)}; `mcaframe list benchmarks`)",
+        description="Run a benchmark; `mcaframe bench NAME --help` shows its options.")
+    parser.add_argument("benchmark", nargs="?", choices=names, metavar="BENCHMARK",
+                        help=", ".join(names))
+    parser.add_argument("options", nargs=argparse.REMAINDER, help="the benchmark's options")
+    parser.set_defaults(func=run_benchmark, parser=parser)

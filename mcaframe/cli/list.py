@@ -7,10 +7,8 @@ benchmark files), so a robot package that registers a target shows up here too.
 from __future__ import annotations
 
 import argparse
-import importlib
 import inspect
 import json
-import pkgutil
 import re
 from collections.abc import Callable
 from importlib.metadata import entry_points
@@ -64,13 +62,7 @@ class _HelpRecorder:
 
 def _benchmarks() -> dict[str, str]:
     """Each benchmark's help line, from the same `register` calls that `mcaframe bench` makes."""
-    import mcaframe.bench as kernel_benchmarks
-
     recorder = _HelpRecorder()
-    for info in pkgutil.iter_modules(kernel_benchmarks.__path__):
-        module = importlib.import_module(f"{kernel_benchmarks.__name__}.{info.name}")
-        if not info.name.startswith("_") and callable(getattr(module, "register", None)):
-            module.register(recorder)
     for entry in entry_points(group="mcaframe.benchmarks"):
         entry.load().register(recorder)
     return recorder.helps

@@ -197,3 +197,13 @@ def run(args) -> int:
     print(f"  step mode (boards inside the cycle): p50 {s['p50_us']} µs, p99 {s['p99_us']} µs, "
           f"driver {s['cpu_us_per_joint']} µs/joint, boards {s['board_cpu_us']} µs")
     return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("can", help="CAN joint driver request/reply cycle")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument("--joints", type=int, default=23, help="joints on the bus (<= 32)")
+    parser.add_argument("--cycles", type=int, default=2000, help="measured cycles")
+    parser.add_argument("--no-realtime", dest="realtime", action="store_false",
+                        help="skip SCHED_FIFO/mlockall (measure as an ordinary process)")
+    parser.set_defaults(func=run)
