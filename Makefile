@@ -24,8 +24,10 @@ system-deps:
 demo: $(STAMP) system-deps
 	$(VENV)/bin/mcaframe demo --out out
 
-test: $(STAMP) system-deps
+lint: $(STAMP)
 	$(PY) -m ruff check .
+
+test: lint system-deps
 	$(PY) -m pytest
 
 bench-deps: $(STAMP)
