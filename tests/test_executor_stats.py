@@ -198,3 +198,14 @@ def test_partition_percentiles_agree_with_numpy(values, ps):
     assert np.allclose(percentiles(samples, ps), np.percentile(samples, ps))
     table = np.stack([samples, samples[::-1] * 2], axis=1)
     assert np.allclose(percentiles(table, ps, axis=0), np.percentile(table, ps, axis=0))
+
+
+def test_long_names_are_shortened_in_the_middle_keeping_both_ends():
+    from mcaframe.executor.stats import shorten_middle
+
+    path = "fetch_and_place/armar/right_arm/task/hand_controller/ik_solver"
+    short = shorten_middle(path, 43)
+    assert len(short) == 43
+    assert short.startswith("fetch_and_place/") and short.endswith("controller/ik_solver")
+    assert "…" in short
+    assert shorten_middle("example/axis_a/pd", 43) == "example/axis_a/pd"

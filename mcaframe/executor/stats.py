@@ -206,6 +206,16 @@ class ContainerStats:
         return result
 
 
+def shorten_middle(text: str, width: int) -> str:
+    """`text` in at most `width` characters, cut in the middle: a module path keeps its top
+    group and its module name, the two ends a reader looks for."""
+    if len(text) <= width:
+        return text
+    keep = width - 1
+    head = (keep + 1) // 2 - 1
+    return f"{text[:head]}…{text[len(text) - (keep - head):]}"
+
+
 def format_table(containers: dict[str, dict], modules: dict[str, dict],
                  top_modules: int = 10) -> str:
     """The end-of-run table: containers, then the slowest modules by p99."""
@@ -216,7 +226,8 @@ def format_table(containers: dict[str, dict], modules: dict[str, dict],
     for name, s in containers.items():
         lat = s["latency"]
         lines.append(
-            f"{name:<14}{s['rate_hz']:>9g}{s['achieved_rate_hz']:>10.2f}{s['cycles']:>9}"
+            f"{shorten_middle(name, 13):<14}{s['rate_hz']:>9g}{s['achieved_rate_hz']:>10.2f}"
+            f"{s['cycles']:>9}"
             f"{s['overruns']:>9}{s['missed']:>8}{lat['p50_us']:>9.1f}{lat['p99_us']:>8.1f}"
             f"{lat['p999_us']:>8.1f}{lat['max_us']:>9.1f}"
         )
@@ -225,7 +236,8 @@ def format_table(containers: dict[str, dict], modules: dict[str, dict],
         lines.append(f"{'module (slowest by p99)':<44}{'p50':>9}{'p99':>9}{'max':>9}  (us)")
         for path, s in ranked[:top_modules]:
             lines.append(
-                f"{path[-44:]:<44}{s['p50_us']:>9.2f}{s['p99_us']:>9.2f}{s['max_us']:>9.2f}")
+                f"{shorten_middle(path, 43):<44}{s['p50_us']:>9.2f}{s['p99_us']:>9.2f}"
+                f"{s['max_us']:>9.2f}")
         if len(ranked) > top_modules:
             lines.append(f"... {len(ranked) - top_modules} more modules in Executor.stats()")
     return "\n".join(lines)
