@@ -262,7 +262,7 @@ class Group(Module):
         """Check the whole structure and derive the execution plan (see mcaframe.plan).
 
         `share_inputs=False` copies every edge, for modules that must write into their own
-        inputs; results are the same either way (see mcaframe.sharing.share_inputs). `check_passes=True`
+        inputs; results are the same either way (see sharing.share_inputs). `check_passes=True`
         verifies every call against `Module.output_passes` (for tests: it costs copies); by
         default it is on when the environment sets MCAFRAME_CHECK_PASSES=1. `batch=False` runs
         every module alone even where its class offers a batched form (`Module.batch_method`)."""

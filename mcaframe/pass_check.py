@@ -1,6 +1,6 @@
 """Checked cyclic methods: verify that a module writes each output in its declared pass.
 
-Sharing an output with its consumers (see `mcaframe.sharing.share_inputs`) relies on `output_passes`;
+Sharing an output with its consumers (`sharing.share_inputs`) relies on `output_passes`;
 `compile(check_passes=True)` runs every method through `checked_method`, which compares the
 outputs the method must not write before and after the call. It costs a copy per vector per
 call, so it is for tests and commissioning, not for the real-time loop.
