@@ -4,10 +4,11 @@ a lightweight dumbbell lifted by both arms, synchronised by the coordination net
 The object trajectory (`DumbbellPlan`) is a chain of segments for the dumbbell's centre:
 approach the handles from above, close both grippers on them, lift, raise to the goal height.
 Each arm's hand trajectory is derived from it (centre plus half the grasp width along the bar)
-by a `HandFromObject` follower that advances its own progress only while the net keeps its arm
-active. The end of each segment is a synchronisation point: the follower reports it, the net
-gates that arm back to ready, and starts the next segment for both arms together once both
-have arrived (nets/dual_arm.py), so neither arm can run ahead.
+by a `HandFromObject` follower, which runs a segment on a clock started when the net starts
+that segment and holds its arm while the net does. The end of each segment is a
+synchronisation point: the follower reports it, the net gates that arm back to ready, and
+starts the next segment for both arms together once both have arrived (nets/dual_arm.py), so
+neither arm can run ahead.
 
 The arms are not alike: the right arm is the slower one (`right_speed`, by default half the
 left arm's hand speed, acceleration and joint-speed limits, as for an arm with slower drives
@@ -108,9 +109,9 @@ class HandFromObject(Module):
     yet, which the synchronisation points rule out) it follows its share of the object
     trajectory without correction: there is no object between the hands to control.
 
-    Runs in a group gated by the same net flag as the arm's task group, so its progress along a
-    segment stops whenever the net holds the arm at a synchronisation point. Its inputs
-    `seg_<segment>` are the net's marking of the segment places this arm follows.
+    Runs in a group gated by the same net flag as the arm's task group, so it is held whenever
+    the net holds the arm at a synchronisation point. Its inputs `seg_<segment>` are the net's
+    marking of the segment places this arm follows.
     """
 
     close_time = Parameter(0.4, range=(0.0, 5.0), doc="time the gripper takes to close (s)")
@@ -150,9 +151,10 @@ class HandFromObject(Module):
         self.motion: MinJerkSegment | None = None
 
     def sense(self) -> None:
-        # sense() runs while the net holds the arm: the cycle the net starts a segment is seen
-        # by both followers, so both arms' clocks for it agree, though the arm that was still
-        # active when the segment started controls one cycle before the one that waited
+        # sense() runs even while the net holds the arm, so both followers see the cycle in
+        # which the net starts a segment and run it on one clock. (The arm that arrived last
+        # is still active in that cycle, the one that waited is released a cycle later:
+        # counting each follower's own control cycles would put the hands a cycle apart.)
         k = next((i for i in range(len(SEGMENTS)) if self.si[i] > 0.5), -1)
         if k != self.marked:
             self.marked = k
@@ -219,8 +221,8 @@ class HandFromObject(Module):
 
 
 class LiftMonitor(Module):
-    """Measures the lift: worst tilt from the first grip on (one hand lifting its end tilts the
-    bar as much as two hands out of step), worst stretch while both hands carry it."""
+    """Measures the lift: worst tilt from the first grip on (one hand lifting its end alone
+    tilts the bar too), worst stretch while both hands carry it."""
 
     sensor_inputs = ("held_left", "held_right", "lifted", "dropped", "stretch", "tilt_deg", "z")
 
