@@ -311,7 +311,7 @@ def build_group() -> Group:
 def run(sim: bool = True, record: str | None = None, duration: float | None = None,
         seed: int = 1, quiet: bool = False, *, sync: bool = True,
         right_speed: float = RIGHT_SPEED) -> dict:
-    """Run the dual-arm lift and return its verdict."""
+    """The dual-arm lift, synchronised (or, --no-sync, not) by the net, and its verdict."""
     options = None  # the boards step in lock with the bus on either clock
     root, parts = build(seed, sync=sync, right_speed=right_speed, driver_options=options)
     plan = compile_group(root, quiet=quiet)

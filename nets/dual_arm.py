@@ -82,5 +82,4 @@ def build(*, sync: bool = True) -> Net:
                    doc="Lift a dumbbell with both arms, synchronised by the net "
                        "(seed paper, Sec. 5)")
     return Net("dual_arm_no_sync", places, transitions, mode="ce",
-               doc="The dumbbell lift without synchronisation points: each arm runs through "
-                   "the segments on its own (the control experiment)")
+               doc="The dumbbell lift without synchronisation points: each arm on its own")
