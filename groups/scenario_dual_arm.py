@@ -308,6 +308,11 @@ def build_group() -> Group:
     return build()[0]
 
 
+def build_group_no_sync() -> Group:
+    """The group of a `--no-sync` run, for replaying its log."""
+    return build(sync=False)[0]
+
+
 def run(sim: bool = True, record: str | None = None, duration: float | None = None,
         seed: int = 1, quiet: bool = False, *, sync: bool = True,
         right_speed: float = RIGHT_SPEED) -> dict:
