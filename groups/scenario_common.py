@@ -6,7 +6,9 @@ simulated (lockstep, deterministic) or the real-time clock until the scenario's 
 predicate says the task is over (or the duration runs out), optionally recording everything to
 MCAP, and collects the coordination nets' firings in order. The scenario then turns what its
 monitors measured into the verdict: `scenario`, `success`, `metrics`, `firings`, `duration_s`,
-`reason` (empty on success) — the keys `mcaframe run --scenario --json` prints.
+`reason` (empty on success), `failures` (each module failure's path, phase, cycle, time, file and
+line; any failure makes the verdict a FAILURE) — the keys `mcaframe run --scenario --json`
+prints.
 """
 
 from __future__ import annotations
@@ -175,6 +177,7 @@ def verdict(scenario: str, outcome: Outcome, metrics: dict, failures: Sequence[s
         "firings": outcome.names,
         "duration_s": round(outcome.duration_s, 4),
         "reason": "; ".join(reasons),
+        "failures": [error.to_dict() for error in outcome.result.errors],
     }
 
 

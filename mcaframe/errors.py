@@ -1,5 +1,9 @@
 """The project's exception types: every error a user can cause is one of these."""
 
+from __future__ import annotations
+
+from dataclasses import dataclass
+
 
 class MCAFrameError(Exception):
     """Base of every error mcaframe raises on purpose."""
@@ -21,22 +25,77 @@ class ParameterError(MCAFrameError):
     """A parameter value is refused (wrong type, out of range, unknown name)."""
 
 
-class ModuleError(MCAFrameError):
-    """A module raised inside sense()/control(); carries its full path and the cycle."""
+class VectorRebindError(MCAFrameError):
+    """Code assigned a new array to a module's si/so/ci/co instead of writing into it.
 
-    def __init__(self, path: str, phase: str, cycle: int, cause: BaseException):
+    After compiling, each vector is a view of the plan buffer that consumers read; a new array
+    in its place would reach nobody, so the assignment is refused where it happens."""
+
+    def __init__(self, path: str, vector: str, action: str = "assigned"):
+        self.path = path
+        self.vector = vector
+        super().__init__(
+            f"'{path}.{vector}' cannot be {action}: a module's vectors are fixed (after "
+            f"compile() they are views of the plan buffer, read by the connected modules); "
+            f"write in place, e.g. self.{vector}[:] = values or self.{vector}[i] = value"
+        )
+
+
+@dataclass(frozen=True)
+class SourceLocation:
+    """Where in the user's code an exception was raised: file, line and function."""
+
+    file: str
+    line: int
+    function: str
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line} in {self.function}()"
+
+
+class ModuleError(MCAFrameError):
+    """A module raised inside sense()/control(); carries its full path, the cycle, the cycle's
+    time, the top-level group the failure stopped (`unit`) and where in the user's code the
+    exception was raised (`location`, None when no frame outside the kernel was found)."""
+
+    def __init__(self, path: str, phase: str, cycle: int, cause: BaseException, *,
+                 time: float | None = None, unit: str | None = None,
+                 location: SourceLocation | None = None, container: str | None = None):
         self.path = path
         self.phase = phase
         self.cycle = cycle
         self.cause = cause
+        self.time = time
+        self.unit = unit
+        self.location = location
+        self.container = container
         hint = ""
         if isinstance(cause, ValueError) and "read-only" in str(cause):
             hint = (" (an input driven by an edge is read-only to its module: it may be the "
                     "producer's output itself; compute into a local array or an output)")
+        where = f" (raised at {location})" if location is not None else ""
         super().__init__(
             f"module '{path}' failed in {phase}() at cycle {cycle}: "
-            f"{type(cause).__name__}: {cause}{hint}"
+            f"{type(cause).__name__}: {cause}{hint}{where}"
         )
+
+    def to_dict(self) -> dict:
+        """The failure as JSON-able fields (the CLI's `--json` and the log's failure topic)."""
+        location = self.location
+        return {
+            "path": self.path,
+            "unit": self.unit,
+            "container": self.container,
+            "phase": self.phase,
+            "cycle": self.cycle,
+            "time": self.time,
+            "error": f"{type(self.cause).__name__}: {self.cause}",
+            "type": type(self.cause).__name__,
+            "file": location.file if location is not None else None,
+            "line": location.line if location is not None else None,
+            "function": location.function if location is not None else None,
+            "message": str(self),
+        }
 
 
 class TargetError(MCAFrameError):

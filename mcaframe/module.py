@@ -7,6 +7,12 @@ place (`self.so[:] = ...`, `self.co[i] = ...`) and never rebind them. Inputs dri
 read-only (often they are the producer's output itself), and each output vector is written in
 one method, by default as in MCA2: sensor outputs in `sense()`, controller outputs in
 `control()` (`output_passes` declares otherwise).
+
+Rebinding a vector (`self.so = np.zeros(3)`) is refused where it happens (VectorRebindError):
+the new array would reach no consumer. The guard is an instance `__setattr__` rather than a
+class-level descriptor because reads of `self.so` are the hot path: with no descriptor on the
+class, CPython keeps specialising them as plain instance-attribute loads, so a read costs what
+it cost before. The price is on attribute writes of modules (see README, "Module vectors").
 """
 
 from __future__ import annotations
@@ -16,9 +22,12 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
-from mcaframe.errors import ParameterError, StructureError
+from mcaframe.errors import ParameterError, StructureError, VectorRebindError
 from mcaframe.parameter import Parameter, storage_name
 from mcaframe.ports import VECTORS, ElementIndex, check_element_names
+
+_VECTOR_NAMES = frozenset(VECTORS)
+_store_attribute = object.__setattr__
 
 if TYPE_CHECKING:
     from mcaframe.batch import Batch
@@ -109,11 +118,37 @@ class Module:
             self.set_parameter(key, value)
 
     # -- vectors -----------------------------------------------------------------------------
+    def __setattr__(self, name: str, value: Any, _store=_store_attribute,
+                    _vectors=_VECTOR_NAMES) -> None:
+        # defaults as locals: this runs for every attribute a module assigns
+        if name in _vectors:
+            if value is getattr(self, name, None):
+                return  # `self.so += x`: numpy worked in place, the name keeps its array
+            raise VectorRebindError(self._described_path(), name)
+        _store(self, name, value)
+
+    def __delattr__(self, name: str) -> None:
+        if name in _VECTOR_NAMES:
+            raise VectorRebindError(self._described_path(), name, "deleted")
+        object.__delattr__(self, name)
+
+    def _described_path(self) -> str:
+        """The path for an error raised before or during __init__ as well."""
+        try:
+            return self.path
+        except AttributeError:  # before Module.__init__ named it
+            return f"<{type(self).__name__} under construction>"
+
+    def _bind_vector(self, vector: str, array: np.ndarray) -> None:
+        """The kernel's own (re)binding of a vector: a fresh array at construction, a view of
+        the plan buffer when compiled. Nothing else may rebind one (see __setattr__)."""
+        _store_attribute(self, vector, array)
+
     def _set_vector(self, vector: str, names: Iterable[str]) -> None:
         names = check_element_names(names, f"{self.name}.{vector}")
         self._names[vector] = names
         setattr(self, vector.upper(), ElementIndex(names, self, vector))
-        setattr(self, vector, np.zeros(len(names)))
+        self._bind_vector(vector, np.zeros(len(names)))
 
     def element_names(self, vector: str) -> tuple[str, ...]:
         """Element names of one of 'si', 'so', 'ci', 'co'."""

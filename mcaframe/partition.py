@@ -12,6 +12,7 @@ import numpy as np
 from mcaframe.batch import BatchGroup, BatchStep, MemberError, batch_groups
 from mcaframe.copies import Link, copy_ops, merge_ranges
 from mcaframe.errors import ModuleError, StructureError
+from mcaframe.failure_site import user_location
 from mcaframe.module import CycleTime, Module, overrides
 from mcaframe.pass_check import checked_method, output_pass
 from mcaframe.ports import VECTORS
@@ -299,9 +300,11 @@ class Partition:
         when the rest of the cycle has run (so a stop hook never changes what the other
         units read in this cycle, whether they copy their inputs or read them in place)."""
         plan = self.plan
-        error = ModuleError(module.path, phase, self.cycle_count, exc)
-        module.error = exc
         unit = plan.unit_of(module)
+        error = ModuleError(module.path, phase, self.cycle_count, exc, time=self.time.now,
+                            unit=unit.path, location=user_location(exc, module),
+                            container=self.name)
+        module.error = exc
         plan._failed_units.add(id(unit))
         plan._version += 1
         plan.errors.append(error)

@@ -130,7 +130,7 @@ class Plan:
             for vector in VECTORS:
                 start = self.offsets[id(node)][vector]
                 view = self.buffer[start:start + len(node.element_names(vector))]
-                setattr(node, vector, view)
+                node._bind_vector(vector, view)
             node._changed_snapshots = {}
 
     def slot(self, module: Module, vector: str, element: int | str) -> int:

@@ -63,6 +63,6 @@ def share_inputs(plan: Plan, enabled: bool) -> list[Link]:
         if not plan.bound:
             continue
         if shareable:
-            setattr(node, vector, plan.buffer[start:start + width])
+            node._bind_vector(vector, plan.buffer[start:start + width])
         getattr(node, vector).flags.writeable = False
     return shared

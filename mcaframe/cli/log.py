@@ -9,6 +9,7 @@ import sys
 def info_dict(path: str) -> dict:
     """The `log info --json` document (also used by tests and the demo)."""
     from mcaframe.log import open_log
+    from mcaframe.log.failures import read_failures
 
     with open_log(path) as log:
         spans: dict[int, list[int]] = {}
@@ -48,6 +49,7 @@ def info_dict(path: str) -> dict:
             "topics": topics,
             "modules": modules,
             "firings": log.firings(),
+            "failures": read_failures(log),
             "config": log.config,
             "has_net": bool(log.nets),
             "nets": [path or "(given)" for path in log.nets],
@@ -68,6 +70,14 @@ def _info(args) -> int:
     print(f"  structure: {len(document['modules'])} nodes ({groups} groups), "
           f"nets {', '.join(document['nets']) or 'none'}, "
           f"{document['firings']} net firings")
+    for failure in document["failures"]:
+        where = f" at {failure['file']}:{failure['line']}" if failure.get("file") else ""
+        marked = ", ".join(m["topic"] for m in failure.get("marked", [])) or "nothing"
+        t = failure.get("time")
+        when = f" (t={t:.6g} s)" if t is not None else ""
+        print(f"  FAILURE: '{failure['path']}' in {failure['phase']}() at cycle "
+              f"{failure['cycle']}{when}{where}: {failure['error']}; '{failure['unit']}' "
+              f"stopped, its elements are NaN from there on in {marked}")
     if document["config"]:
         print("  config: " + ", ".join(f"{k}={v}" for k, v in document["config"].items()))
     width = max((len(t["topic"]) for t in document["topics"]), default=5)

@@ -48,6 +48,17 @@ def _check_window(args, duration_s: float) -> None:
         raise ReplayError(f"--rate must be >= 0 (0 = as fast as possible; got {args.rate:g})")
 
 
+def _verdict(result, args) -> str:
+    if result.passed:
+        return "PASS"
+    if result.compared == 0:
+        why = ("the log's first recorded failure comes before any of them"
+               if result.ended_at_failure is not None
+               else "the log (or the --start/--duration window) holds no readable cycle of it")
+        return f"FAIL: 0 cycles of '{args.check}' compared: {why}"
+    return f"FAIL: errors beyond tolerance {args.tolerance:g}"
+
+
 def run_replay(args) -> int:
     from mcaframe.log import open_log
     from mcaframe.log.rebuild import build_graph
@@ -67,12 +78,17 @@ def run_replay(args) -> int:
             else:
                 print(f"re-simulated '{args.check}' over {result.steps} cycles "
                       f"({result.first_s} .. {result.last_s} s of log time), "
-                      f"{len(result.played)} modules played, {len(result.live)} live")
+                      f"{result.compared} compared, {len(result.played)} modules played, "
+                      f"{len(result.live)} live")
+                failure = result.ended_at_failure
+                if failure is not None:
+                    print(f"  comparing ended at the recorded failure of '{failure['path']}' "
+                          f"in {failure['phase']}() at cycle {failure['cycle']}: from there on "
+                          f"the log holds NaN marks for '{failure['unit']}', not values")
                 for key, error in sorted(result.errors.items()):
                     flag = "" if error <= args.tolerance else "   EXCEEDS TOLERANCE"
                     print(f"  {key:<50} max |error| = {error:.3g}{flag}")
-                print("PASS" if result.passed else
-                      f"FAIL: errors beyond tolerance {args.tolerance:g}")
+                print(_verdict(result, args))
             return 0 if result.passed else 1
         observers = []
         if args.record:

@@ -54,7 +54,8 @@ def run_target(args) -> int:
             "target": args.target, "rate": args.rate, "clock": "sim" if args.sim else "real"})
         observers.append(recorder)
     executor = Executor(plan, _parse_rates(args.rate), "sim" if args.sim else "real",
-                        observers=observers, print_table=not args.json)
+                        observers=observers, print_table=not args.json,
+                        keep_going=args.keep_going)
     result = executor.run(duration=args.duration, cycles=args.cycles)
     if args.json:
         print(json.dumps({
@@ -62,11 +63,16 @@ def run_target(args) -> int:
             "reason": result.reason,
             "exit_code": result.exit_code,
             "errors": [str(error) for error in result.errors],
+            "failures": [error.to_dict() for error in result.errors],
             "stats": executor.stats(),
             "outputs": {vector: group.named(vector) for vector in ("so", "co")},
         }, indent=2, default=float))
     else:
         print(f"{args.target}: {result.reason}")
+        for error in result.errors:
+            where = f" at {error.location}" if error.location is not None else ""
+            print(f"  FAILED: '{error.path}' in {error.phase}() at cycle {error.cycle}{where}: "
+                  f"{type(error.cause).__name__}: {error.cause}")
         for vector in ("so", "co"):
             values = list(group.named(vector).items())
             if values:
@@ -143,6 +149,9 @@ def register(subparsers) -> None:
     parser.add_argument("--seed", type=int, default=1, help="random seed of a scenario")
     parser.add_argument("--strict", action="store_true", help="unconnected inputs are errors")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument("--keep-going", action="store_true",
+                        help="after a module failure, stop only its top-level group and run "
+                        "the others to the end (the run still exits 1)")
     parser.set_defaults(takes_extra_arguments=True)  # a scenario's own options
     parser.set_defaults(func=_checked)
 
@@ -157,6 +166,10 @@ def _checked(args) -> int:
     if args.extra_arguments and not args.scenario:
         print(f"mcaframe run: unrecognized arguments: {' '.join(args.extra_arguments)}",
               file=sys.stderr)
+        return 2
+    if args.keep_going and args.scenario:
+        print("mcaframe run: --keep-going applies to a plain run of TARGET; a scenario stops at "
+              "its first module failure and reports a FAILURE", file=sys.stderr)
         return 2
     if args.cycles is not None and args.cycles <= 0:
         print(f"mcaframe run: --cycles must be > 0 (got {args.cycles})", file=sys.stderr)

@@ -54,8 +54,9 @@ def _stderr_line(line: str) -> None:
 
 @dataclass
 class RunResult:
-    """How a run ended. `exit_code`: 0 normal end, 128+signal after a signal, 1 when an error
-    (root failure, escalation to stop, internal error) ended it."""
+    """How a run ended. `exit_code`: 0 normal end, 128+signal after a signal, 1 when the run
+    failed: any module failed (`errors`; with keep_going too, where the run went on without
+    the failed group), or an escalation to stop or an internal error ended it."""
 
     reason: str
     signal: int | None = None
@@ -90,6 +91,10 @@ class Executor:
     module_sample_every: time every module on every k-th cycle (Partition.cycle_timed); the
       default k gives about 10 samples per second per container (1 kHz: every 100th cycle), as
       timing every step costs a few hundred ns per module.
+    keep_going: what a module failure does. False (default): the failing cycle is finished
+      without the failed module's top-level group, then the run stops (every stop hook runs).
+      True: only that group stops (its stop hooks run at once), the others run on to the end.
+      Either way the failure is reported and the run fails (exit code 1).
     """
 
     def __init__(self, plan, rates: dict[str, float] | float, clock: str | Clock = "sim", *,
@@ -98,7 +103,7 @@ class Executor:
                  log: Callable[[str], None] | None = None, handle_signals: bool = True,
                  print_table: bool = True, stats_capacity: int = 1 << 18,
                  module_sample_every: int | None = None,
-                 phases: dict[str, float] | str | None = None):
+                 phases: dict[str, float] | str | None = None, keep_going: bool = False):
         partitions = getattr(plan, "partitions", None)
         if not partitions:
             raise ExecutorError(f"{plan!r} has no partitions: pass a compiled Plan")
@@ -110,6 +115,7 @@ class Executor:
         self.log = log or _stderr_line
         self.handle_signals = handle_signals
         self.print_table = print_table
+        self.keep_going = bool(keep_going)
         self._pending: deque[str] = deque()
         # the main thread sleeps on this (lines to print, a stop, a container ended) rather than
         # polling: each poll would take the GIL from a container, and a SCHED_OTHER main
@@ -312,19 +318,25 @@ class Executor:
                        f"called on {', '.join(called) or 'nothing'}")
 
     def _report_module_error(self, container: Container, error: ModuleError) -> None:
+        """Any module failure fails the run; keep_going only decides whether it goes on."""
+        self._failed = True
         plan = self.plan
         try:
             unit = plan.unit_of(plan.find(error.path))
         except Exception:  # noqa: BLE001 - the report must not fail on an odd path
             unit = None
+        if not self.keep_going:
+            self._emit(f"error: container '{container.name}': {error}; stopping the run "
+                       "(keep going without the failed group: --keep-going)")
+            self.stop(f"module error: {error}")
+            return
         if unit is None or unit is plan.root or self._every_unit_failed():
             self._emit(f"error: container '{container.name}': {error}; nothing left running: "
                        "stopping the run")
-            self._failed = True
             self.stop(f"module error: {error}")
             return
         self._emit(f"error: container '{container.name}': {error}; '{unit.path}' stopped, the "
-                   "other groups keep running")
+                   "other groups keep running (the run still fails)")
 
     def _every_unit_failed(self) -> bool:
         plan = self.plan

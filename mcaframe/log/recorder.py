@@ -31,6 +31,7 @@ import numpy as np
 
 from mcaframe.log import metadata as meta
 from mcaframe.log.errors import LogError
+from mcaframe.log.failures import FAILURE_SCHEMA, FAILURE_SCHEMA_NAME, FAILURES_TOPIC, FailureMarks
 from mcaframe.log.mcap_file import BlockBuffer, BlockLayout, McapFileWriter
 from mcaframe.log.schema import GRANULARITIES, TopicLayout, topic_layouts
 
@@ -107,6 +108,7 @@ class _Tap:
         self.taken = 0  # rows turned into chunks (writer side only)
         self.high_water = self.capacity // 2
         self.last_flush = time.monotonic()
+        self.frozen_columns: np.ndarray | None = None  # NaN from a failure on (failures.py)
 
 
 class Recorder:
@@ -163,6 +165,11 @@ class Recorder:
             ids = [self._port_channel(lay) for lay in mine]
             self._taps[name] = _Tap(name, mine, ids, plan.buffer, self._clock_channel(name))
         self._by_partition_id: dict[int, _Tap] = {}
+        # module failures: a record each, and NaN for the failed group's elements (failures.py)
+        self._plan_errors = plan.errors
+        self._failures = FailureMarks(self.structure, plan.links,
+                                      {name: tap.layouts for name, tap in self._taps.items()})
+        self.add_json_topic(FAILURES_TOPIC, FAILURE_SCHEMA_NAME, FAILURE_SCHEMA)
         self._wake = threading.Event()
         self._thread = None
         if writer_thread:
@@ -233,8 +240,12 @@ class Recorder:
             tap = self._tap_for(partition)
         if tap.written - tap.taken >= tap.capacity:
             self._flush_tap(tap)  # writer fell behind a whole ring: flush here, drop nothing
+        if len(self._plan_errors) != self._failures.logged:
+            self._note_failures(partition.name, t_intended)
         row = tap.written % tap.capacity
         tap.copiers[row]()
+        if tap.frozen_columns is not None:
+            tap.values[row, tap.frozen_columns] = np.nan
         clock = partition.time
         stamp = tap.clock_rows[row]
         stamp[0] = clock.now
@@ -288,7 +299,43 @@ class Recorder:
         self._stats_logged = time.monotonic()
         self.log_stats(self._latest_time(), stats)
 
+    def _note_failures(self, partition: str, t_intended: float) -> None:
+        """New module failures of the plan: their unit's columns are NaN in every ring from
+        the next row on (whichever container's thread sees them first), and each gets its
+        record at the log time of its failing cycle (written by its own container)."""
+        marks = self._failures
+        with marks.lock:
+            errors = list(self._plan_errors)
+            if len(errors) < marks.marked:  # plan.reset(): the failed groups run again
+                for tap in self._taps.values():
+                    tap.frozen_columns = None
+                marks.reset(len(errors))
+                return
+            for error in errors[marks.marked:]:
+                for name, hit in marks.mark(error).items():
+                    tap = self._taps[name]
+                    tap.frozen_columns = hit if tap.frozen_columns is None else \
+                        np.union1d(tap.frozen_columns, hit)
+            for number, error in enumerate(errors):
+                if number in marks.written or (error.container != partition
+                                               and error.container in self._taps):
+                    continue
+                self.log_json(FAILURES_TOPIC, t_intended, marks.record(error))
+                marks.written.add(number)
+            marks.logged = len(marks.written)
+
     # ---- side topics -------------------------------------------------------------------------
+    def add_json_topic(self, topic: str, schema_name: str, schema: dict) -> None:
+        """Declare a JSON topic with its own JSON schema (Foxglove shows its fields) before
+        anything is logged on it; `log_json` on an undeclared topic uses a bare object schema."""
+        with self._lock:
+            if topic in self._json_channels:
+                raise LogError(f"JSON topic '{topic}' is already declared in '{self.path}'")
+            schema_id = self._file.add_schema(schema_name, "jsonschema",
+                                              json.dumps(schema).encode())
+            self._json_channels[topic] = self._file.add_channel(topic, "json", schema_id,
+                                                                {meta.KIND_KEY: "json"})
+
     def log_json(self, topic: str, t: float, obj: Any) -> None:
         """A JSON message on any topic (Foxglove decodes `json` channels natively)."""
         data = json.dumps(obj, default=str).encode()

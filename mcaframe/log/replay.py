@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mcaframe.log.errors import ReplayError
+from mcaframe.log.failures import read_failure_times
 from mcaframe.log.reader import LogFile, TopicData
 from mcaframe.log.recorder import CLOCK_TOPIC_PREFIX
 from mcaframe.log.schema import VECTORS, topic_layouts
@@ -48,12 +49,18 @@ class ReplayResult:
     live: list[str] = field(default_factory=list)
     errors: dict[str, float] | None = None  # check only: "path.vector" -> max abs error
     tolerance: float | None = None
+    compared: int = 0  # check only: cycles in which recorded values were compared
+    # check only: the recorded module failure at which comparing ended (its log record)
+    ended_at_failure: dict | None = None
 
     @property
     def passed(self) -> bool:
+        """A check passes when it compared at least one cycle and every error is within the
+        tolerance: a window or a log with nothing to compare proves nothing."""
         if self.errors is None:
             return True
-        return all(err <= (self.tolerance or 0.0) for err in self.errors.values())
+        return self.compared > 0 and all(err <= (self.tolerance or 0.0)
+                                         for err in self.errors.values())
 
     def to_dict(self) -> dict:
         out = {"steps": self.steps, "first_s": self.first_s, "last_s": self.last_s,
@@ -63,6 +70,8 @@ class ReplayResult:
             worst = max(self.errors.items(), key=lambda kv: kv[1], default=(None, 0.0))
             out.update({"errors": self.errors, "tolerance": self.tolerance,
                         "worst": {"vector": worst[0], "error": worst[1]},
+                        "compared_cycles": self.compared,
+                        "ended_at_failure": self.ended_at_failure,
                         "passed": self.passed})
         return out
 
@@ -130,8 +139,15 @@ class Replayer:
         self.plan = group.compile()
         self._write, self._compare = self._index_maps(compare_under)
         self._errors = None
+        self._compare_before_ns: int | None = None
+        self._ending_failure: dict | None = None
         if compare_under is not None:
             self._errors = {key: 0.0 for key in self._compare_keys}
+            # from a recorded failure on, the failed group's values are NaN marks, not data
+            failures = read_failure_times(log)
+            if failures:
+                t, self._ending_failure = failures[0]
+                self._compare_before_ns = int(round(t * 1e9))
         self.plan.reset()
         # Played values are written by a step at the very start of the cycle, after the cycle
         # boundary's gate evaluation (kernel order: gates, then hand-over fetchers): a gate then
@@ -294,7 +310,11 @@ class Replayer:
                     previous[name] = t
                     partition.cycle()
                     if self._errors is not None:
-                        self._check(rows)
+                        if self._compare_before_ns is not None and \
+                                t_ns >= self._compare_before_ns:
+                            result.ended_at_failure = self._ending_failure
+                        elif self._check(rows):
+                            result.compared += 1
                     for observer in self.observers:
                         observer.on_cycle(partition, t)
                     result.steps += 1
@@ -322,14 +342,17 @@ class Replayer:
             if entry is not None:
                 buffer[entry[1]] = values[entry[0]]
 
-    def _check(self, rows) -> None:
+    def _check(self, rows) -> bool:
+        """Compare this cycle's recorded rows of the checked subtree; False if none."""
         buffer = self.plan.buffer
         errors = self._errors
         keys = self._compare_keys
+        compared = False
         for topic, values in rows:
             entry = self._compare.get(topic)
             if entry is None:
                 continue
+            compared = True
             cols, slots, key_ids = entry
             recorded = values[cols]
             live = buffer[slots]
@@ -341,6 +364,7 @@ class Replayer:
             for k in np.nonzero(worst)[0].tolist():
                 if worst[k] > errors[keys[k]]:
                     errors[keys[k]] = float(worst[k])
+        return compared
 
 
 class _Feed:
