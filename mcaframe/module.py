@@ -12,7 +12,7 @@ Rebinding a vector (`self.so = np.zeros(3)`) is refused where it happens (Vector
 the new array would reach no consumer. The guard is an instance `__setattr__` rather than a
 class-level descriptor because reads of `self.so` are the hot path: with no descriptor on the
 class, CPython keeps specialising them as plain instance-attribute loads, so a read costs what
-it cost before. The price is on attribute writes of modules (see README, "Module vectors").
+it cost before. The price is on attribute writes of modules (README, "When a module fails").
 """
 
 from __future__ import annotations

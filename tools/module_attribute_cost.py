@@ -1,7 +1,9 @@
 """ns per `self.so` read, per attribute write and per element write inside a module method,
-for this checkout's Module and, side by side in the same process, another checkout's.
+for this checkout's Module and, side by side in the same process, another checkout's; with
+`--armar`, also the busy ARMAR robot's CPU time per cycle with and without the vector
+rebinding guard (Module.__setattr__ removed for the "without" rounds), interleaved.
 
-    python tools/module_attribute_cost.py --other /path/to/other/checkout
+    python tools/module_attribute_cost.py --other /path/to/other/checkout [--armar]
 
 The other checkout's `mcaframe/module.py` is loaded under another name (its imports resolve
 to this checkout's kernel). Rounds alternate between the classes; each figure is the minimum
@@ -82,10 +84,54 @@ def measure(classes: dict[str, type], rounds: int) -> dict[str, dict[str, float]
                    for case in ("reads", "writes", "element_writes")} for name in objects}
 
 
+def armar_guard_cost(rounds: int = 30, block: int = 40) -> tuple[float, float]:
+    """Median CPU µs per busy ARMAR cycle (bench armar's workload) with and without the guard,
+    in alternating blocks of cycles so both sample the whole trajectory."""
+    import statistics
+
+    from mcaframe.groups.armar import build_robot
+    from mcaframe.groups.armar.bench import PERIOD, _script, busy_map
+    from mcaframe.groups.armar.sim import SimulatedRun
+    from mcaframe.module import Module
+
+    guard = Module.__dict__["__setattr__"]
+    run = SimulatedRun(build_robot(known_map=busy_map(), start=(-2.0, 0.0, 0.0)), PERIOD)
+    partition = next(iter(run.plan.partitions.values()))
+    samples: dict[bool, list[int]] = {True: [], False: []}
+    k = 0
+
+    def cycles(n: int, out: list[int] | None) -> None:
+        nonlocal k
+        for _ in range(n):
+            _script(run, k)
+            start = time.thread_time_ns()
+            partition.cycle()
+            if out is not None:
+                out.append(time.thread_time_ns() - start)
+            k += 1
+
+    try:
+        cycles(100, None)
+        for _ in range(rounds):
+            for guarded in (True, False):
+                if guarded:
+                    Module.__setattr__ = guard
+                else:
+                    del Module.__setattr__
+                cycles(10, None)  # the interpreter re-specialises after the class changed
+                cycles(block, samples[guarded])
+    finally:
+        Module.__setattr__ = guard
+        run.stop()
+    return (statistics.median(samples[True]) / 1e3, statistics.median(samples[False]) / 1e3)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--other", type=Path, required=True, help="another checkout's root")
     parser.add_argument("--rounds", type=int, default=60)
+    parser.add_argument("--armar", action="store_true",
+                        help="also the ARMAR cycle with and without the rebinding guard")
     args = parser.parse_args()
     from mcaframe.module import Module
 
@@ -96,6 +142,10 @@ def main() -> int:
                         ("element_writes", "self.so[0] = 1.0")):
         other, this = result["other"][case], result["this"][case]
         print(f"{label:<26} {other:>8.1f} {this:>8.1f} {this / other:>10.2f}")
+    if args.armar:
+        guarded, bare = armar_guard_cost()
+        print(f"busy ARMAR cycle, median CPU µs: without guard {bare:.1f}, with guard "
+              f"{guarded:.1f}, ratio {guarded / bare:.3f}")
     return 0
 
 
