@@ -124,3 +124,25 @@ def test_replay_check_fails_when_the_failure_comes_first(tmp_path, capsys):
     assert "comparing ended at the recorded failure of 'robot/left/encoder'" in out
     assert "FAIL: 0 cycles of 'robot/left/encoder' compared: the log's first recorded " \
            "failure comes before any of them" in out
+
+
+def test_after_plan_reset_the_failed_group_is_recorded_live_again(tmp_path):
+    path = tmp_path / "reset.mcap"
+    plan = build_failing().compile()
+    partition = plan.partitions["main"]
+    plan.start()
+    with mlog.Recorder(str(path), plan, writer_thread=False) as recorder:
+        for k, cycle in enumerate((FAIL_AT - 1, FAIL_AT, FAIL_AT + 1, None)):
+            if cycle is None:
+                plan.reset()  # the failed group runs again
+                cycle = 0
+            partition.time.cycle = cycle
+            try:
+                partition.cycle()
+            except ModuleError:
+                assert cycle == FAIL_AT
+            recorder.on_cycle(partition, k * 0.01)
+    with mlog.open(str(path)) as log:
+        left = log.read("/robot/left")["encoder.so.n"]
+        assert len(read_failures(log)) == 1
+    assert left[0] == 1.0 and np.isnan(left[1:3]).all() and left[3] == 1.0

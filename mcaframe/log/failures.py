@@ -15,7 +15,7 @@ and time, with which error, where in the user's code, and which topics carry the
 from __future__ import annotations
 
 import threading
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -86,18 +86,42 @@ class FailureMarks:
                 spans.append((layout.topic, start, layout.fields))
                 start += len(layout.indices)
             self._columns[name] = (index, spans)
-        self.lock = threading.Lock()
-        self.marked = 0  # failures of the plan whose columns are marked
-        self.written: set[int] = set()  # failures (by position) whose record is written
-        self.logged = 0  # len(written): the recorder's per-cycle check compares with it
-        self._records: dict[int, dict] = {}
+        self._lock = threading.Lock()
+        self._marked = 0  # failures of the plan whose columns are marked
+        self._written: set[int] = set()  # failures (by position) whose record is written
+        self.logged = 0  # records written: the recorder's per-cycle check compares with it
+        self._frozen: dict[str, np.ndarray] = {}  # container -> its ring's frozen columns
+        self._pending: dict[int, dict] = {}  # records marked but not yet written
 
-    def reset(self, count: int) -> None:
-        """The plan's failures were cleared (`Plan.reset`); `count` are left."""
-        self.marked = count
-        self.written = set(range(count))
-        self.logged = count
-        self._records.clear()
+    def note(self, errors: Sequence, partition: str, t: float,
+             log_json: Callable[[str, float, dict], None]) -> dict[str, np.ndarray | None]:
+        """Take in the plan's failures (`errors`, as `Plan.errors`) as container `partition`
+        records its cycle at log time `t`: new ones are marked at once, whichever container
+        sees them first; each record is written by its own container's next recorded cycle,
+        the failing one, so it carries that cycle's log time. Returns every container's
+        frozen columns (None: nothing frozen) for its ring."""
+        with self._lock:
+            errors = list(errors)
+            if len(errors) < self._marked:  # Plan.reset(): the failed groups run again
+                self._marked = self.logged = len(errors)
+                self._written = set(range(len(errors)))
+                self._frozen.clear()
+                self._pending.clear()
+            for error in errors[self._marked:]:
+                record, columns = self._mark(error)
+                for name, hit in columns.items():
+                    previous = self._frozen.get(name)
+                    self._frozen[name] = hit if previous is None else np.union1d(previous, hit)
+                self._pending[id(error)] = record
+                self._marked += 1
+            for number, error in enumerate(errors):
+                if number in self._written or (error.container != partition
+                                               and error.container in self._columns):
+                    continue
+                log_json(FAILURES_TOPIC, t, self._pending.pop(id(error)))
+                self._written.add(number)
+            self.logged = len(self._written)
+            return {name: self._frozen.get(name) for name in self._columns}
 
     def frozen_slots(self, unit: str) -> np.ndarray:
         """Buffer slots that stop being live when `unit` fails."""
@@ -106,9 +130,9 @@ class FailureMarks:
         slots.update(dst for src, dst in self._views if src in slots)
         return np.fromiter(sorted(slots), dtype=np.int64, count=len(slots))
 
-    def mark(self, error) -> dict[str, np.ndarray]:
-        """Per container, the ring columns a ModuleError freezes (to write as NaN from now
-        on); its record is kept for `record`."""
+    def _mark(self, error) -> tuple[dict, dict[str, np.ndarray]]:
+        """A ModuleError's record (FAILURE_SCHEMA) and, per container, the ring columns it
+        freezes."""
         unit = error.unit or error.path
         slots = self.frozen_slots(unit)
         columns: dict[str, np.ndarray] = {}
@@ -122,13 +146,7 @@ class FailureMarks:
                 inside = hit[(hit >= start) & (hit < start + len(fields))] - start
                 if inside.size:
                     marked.append({"topic": topic, "fields": [fields[k] for k in inside]})
-        self._records[id(error)] = {**error.to_dict(), "unit": unit, "marked": marked}
-        self.marked += 1
-        return columns
-
-    def record(self, error) -> dict:
-        """The failure record (FAILURE_SCHEMA) of a marked ModuleError."""
-        return self._records.pop(id(error))
+        return {**error.to_dict(), "unit": unit, "marked": marked}, columns
 
 
 def read_failure_times(log) -> list[tuple[float, dict]]:

@@ -300,29 +300,10 @@ class Recorder:
         self.log_stats(self._latest_time(), stats)
 
     def _note_failures(self, partition: str, t_intended: float) -> None:
-        """New module failures of the plan: their unit's columns are NaN in every ring from
-        the next row on (whichever container's thread sees them first), and each gets its
-        record at the log time of its failing cycle (written by its own container)."""
-        marks = self._failures
-        with marks.lock:
-            errors = list(self._plan_errors)
-            if len(errors) < marks.marked:  # plan.reset(): the failed groups run again
-                for tap in self._taps.values():
-                    tap.frozen_columns = None
-                marks.reset(len(errors))
-                return
-            for error in errors[marks.marked:]:
-                for name, hit in marks.mark(error).items():
-                    tap = self._taps[name]
-                    tap.frozen_columns = hit if tap.frozen_columns is None else \
-                        np.union1d(tap.frozen_columns, hit)
-            for number, error in enumerate(errors):
-                if number in marks.written or (error.container != partition
-                                               and error.container in self._taps):
-                    continue
-                self.log_json(FAILURES_TOPIC, t_intended, marks.record(error))
-                marks.written.add(number)
-            marks.logged = len(marks.written)
+        """New module failures: records, and NaN columns from this row on (failures.py)."""
+        frozen = self._failures.note(self._plan_errors, partition, t_intended, self.log_json)
+        for name, columns in frozen.items():
+            self._taps[name].frozen_columns = columns
 
     # ---- side topics -------------------------------------------------------------------------
     def add_json_topic(self, topic: str, schema_name: str, schema: dict) -> None:
