@@ -13,6 +13,7 @@ from mcaframe.errors import (
     ParameterError,
     PassError,
     StructureError,
+    VectorRebindError,
 )
 from mcaframe.group import Group
 from mcaframe.module import CycleTime, Module
@@ -37,4 +38,5 @@ __all__ = [
     "PassError",
     "Plan",
     "StructureError",
+    "VectorRebindError",
 ]
