@@ -1,15 +1,23 @@
 """Visual and acoustic person tracking (seed paper, Section 5).
 
-A person stands in front of the robot gesturing, then walks to the robot's left beyond the
-head's pan range, behind a room divider (out of the cameras' sight), round to the robot's back,
-and calls. While the person is seen, the head follows their head and both arms mimic their
+A person stands in front of the robot gesturing and talking, walks to the robot's left beyond
+the head's pan range, behind a room divider (out of the cameras' sight), round to the robot's
+back, and calls. While the person is seen, the head follows their head and both arms mimic their
 hands; beyond the head's range the platform turns after them; lost, every subsystem is gated
 back to ready until the microphones localise the voice, the platform turns to it, and the
 cameras find the person again (nets/person_tracking.py).
 
-Verdict (issue 9): gaze error <= 5 deg at the 95th percentile while the person is visible;
-visual reacquisition within 3 s after the person speaks while lost; mimicked hand position error
-<= 10 cm at the 95th percentile (arms judged after a settling time once they became active).
+Hearing is signal processing, not a copy of the truth: the head's two microphones record the
+voice with the delays the geometry sets, plus noise (`MicrophonePair`); GCC-PHAT turns the
+frames into a lateral angle (`PairLocaliser`), the pair's own turning tells front from back
+(`FrontBackResolver`), and a Kalman filter fuses that bearing with vision's
+(`BearingFilter`); the head follows the fused bearing.
+
+Verdict: gaze error <= 5 deg at the 95th percentile while the person is visible; visual
+reacquisition within 3 s after the person speaks while lost; mimicked hand position error
+<= 10 cm at the 95th percentile (arms judged after a settling time once they became active);
+over the cycles where both senses have the person, the fused bearing's 95th-percentile error at
+most 1.1 x the better sense's; and a fused estimate in every cycle of the run.
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ from mcaframe.groups.scenario_common import (
     verdict,
 )
 from mcaframe.groups.scenario_perception import PointTracker
+from mcaframe.groups.scenario_tracking_bearing import BearingMonitor
 from mcaframe.groups.scenario_tracking_task import (
     EVENTS,
     PHASES,
@@ -31,11 +40,12 @@ from mcaframe.groups.scenario_tracking_task import (
     TrackingMonitor,
     TrackingTask,
 )
+from mcaframe.modules.audio import BearingFilter, FrontBackResolver, PairLocaliser
 from mcaframe.modules.world import (
+    MicrophonePair,
     Person,
     Step,
     StereoCamera,
-    StereoMicrophones,
     open_scene,
     scene_map,
 )
@@ -47,16 +57,21 @@ DEFAULT_DURATION_S = 60.0
 GAZE_LIMIT_DEG = 5.0
 REACQUIRE_LIMIT_S = 3.0
 MIMIC_LIMIT_M = 0.10
+FUSION_LIMIT = 1.1  # fused bearing p95 over the better sense's
+MIN_BOTH_SAMPLES = 100  # cycles with both senses needed for the fusion's verdict
 EXPECTED = ["seen", "out_of_range", "centred", "lost_tracking", "heard", "reacquired"]
 
 
 def person_script() -> list[Step]:
-    """Gesture in front, walk left past the head's range, hide behind the divider, come round
-    to the robot's back, call, gesture again."""
+    """Gesture in front (talking after a second), walk left past the head's range (talking on
+    the first stretch), hide behind the divider, come round to the robot's back, call, gesture
+    again."""
     robot = (0.0, 0.0)
     return [
-        Step(duration=4.0, face=robot, hands="circle", period=6.0, amplitude=0.1),
-        Step(walk_to=(1.6, 1.2), speed=0.6, face=robot, hands="wave", period=6.0, amplitude=0.1),
+        Step(duration=1.0, face=robot, hands="circle", period=6.0, amplitude=0.1),
+        Step(duration=3.0, face=robot, speak=True, hands="circle", period=6.0, amplitude=0.1),
+        Step(walk_to=(1.6, 1.2), speed=0.6, face=robot, speak=True, hands="wave", period=6.0,
+             amplitude=0.1),
         Step(walk_to=(0.6, 1.7), speed=0.6, face=robot, hands="wave", period=6.0, amplitude=0.1),
         Step(duration=2.5, face=robot, hands="circle", period=6.0, amplitude=0.1),
         Step(walk_to=(2.3, 2.0), speed=1.0),
@@ -80,7 +95,10 @@ def build(seed: int = 1, *, driver_options: dict | None = None):
     points = ("person_head", "left_hand", "right_hand")
     camera = root.add(StereoCamera("camera", points, pose="rpy", occluders=scene.obstacles,
                                    seed=seed))
-    mics = root.add(StereoMicrophones("microphones", pose="yaw", seed=seed + 1))
+    mics = root.add(MicrophonePair("microphones", seed=seed + 1))
+    hearing = root.add(PairLocaliser("localiser"))
+    resolver = root.add(FrontBackResolver("front_back"))
+    fusion = root.add(BearingFilter("bearing"))
     # the hands' stereo depth noise at 2 m is ~4 cm per frame: smooth them harder than the head
     trackers = {p: root.add(PointTracker(f"{p}_track", smoothing=0.2 if p == "person_head"
                                          else 0.12)) for p in points}
@@ -94,10 +112,19 @@ def build(seed: int = 1, *, driver_options: dict | None = None):
     root.sensor_edge(robot, camera, {f"head_camera_{a}": f"cam_{a}" for a in pose})
     root.sensor_edge(person, camera, {f"{p if p != 'person_head' else 'head'}_{a}": f"{p}_{a}"
                                       for p in points for a in xyz})
-    root.sensor_edge(robot, mics, {"head_camera_x": "head_x", "head_camera_y": "head_y",
-                                   "head_camera_yaw": "head_yaw"})
+    mic_position = {f"head_{m}_mic_{a}": f"{m}_{a}" for m in SIDES for a in xyz}
+    root.sensor_edge(robot, mics, mic_position)
     root.sensor_edge(person, mics, {"head_x": "speaker_x", "head_y": "speaker_y",
-                                    "speaking": "speaking"})
+                                    "head_z": "speaker_z", "speaking": "speaking"})
+    root.sensor_edge(mics, hearing)  # the frames, sample by sample
+    root.sensor_edge(hearing, resolver, {e: e for e in ("valid", "lateral", "lateral_sigma")})
+    root.sensor_edge(robot, resolver, {k: v for k, v in mic_position.items() if v[-1] != "z"})
+    root.sensor_edge(resolver, fusion, {"centre_x": "origin_x", "centre_y": "origin_y",
+                                    "valid": "acoustic_valid", "bearing": "acoustic_bearing",
+                                    "mirror": "acoustic_mirror", "resolved": "acoustic_resolved",
+                                    "sigma": "acoustic_sigma"})
+    root.sensor_edge(camera, fusion, {f"person_head_{e}": f"vision_{e}"
+                                      for e in ("seen", "x", "y")})
     for p, tracker in trackers.items():
         root.sensor_edge(camera, tracker, {f"{p}_{e}": e for e in ("seen", *xyz)})
     root.sensor_edge(trackers["person_head"], task,
@@ -108,7 +135,10 @@ def build(seed: int = 1, *, driver_options: dict | None = None):
     root.sensor_edge(robot, task, {n: n for n in (
         "head_q_head_pan", "platform_base_x", "platform_base_y", "platform_base_theta",
         "platform_base_omega", "platform_nav_status")})
-    root.sensor_edge(mics, task, {"valid": "voice_valid", "azimuth": "voice_azimuth"})
+    root.sensor_edge(resolver, task, {"valid": "voice_valid", "resolved": "voice_resolved",
+                                  "azimuth": "voice_azimuth", "heading": "mic_heading"})
+    root.sensor_edge(fusion, task, {e: f"fused_{e}" for e in ("valid", "bearing", "sigma", "x",
+                                                              "y")})
     root.sensor_edge(coordination, task, {f"m_{p}": f"m_{p}" for p in PHASES})
     root.control_edge(task, robot)
     root.cross_edge(task, "co", coordination, "si", {e: e for e in EVENTS})
@@ -124,9 +154,19 @@ def build(seed: int = 1, *, driver_options: dict | None = None):
                      | {f"platform_base_{a}": f"base_{a}" for a in ("x", "y", "theta")})
     root.sensor_edge(trackers["person_head"], monitor, {"visible": "visible"})
     root.sensor_edge(coordination, monitor, {f"m_{p}": f"m_{p}" for p in PHASES})
+
+    referee = root.add(BearingMonitor("bearing_monitor"))
+    root.sensor_edge(resolver, referee, {"centre_x": "origin_x", "centre_y": "origin_y",
+                                     "valid": "acoustic_valid", "bearing": "acoustic_bearing"})
+    root.sensor_edge(person, referee, {"head_x": "true_x", "head_y": "true_y"})
+    root.sensor_edge(camera, referee, {f"person_head_{e}": f"vision_{e}"
+                                       for e in ("seen", "x", "y")})
+    root.sensor_edge(fusion, referee, {"valid": "fused_valid", "bearing": "fused_bearing"})
     _tune(robot)
     return root, {"robot": robot, "person": person, "coordination": coordination,
-                  "task": task, "monitor": monitor, "net": net, "camera": camera}
+                  "task": task, "monitor": monitor, "net": net, "camera": camera,
+                  "microphones": mics, "localiser": hearing, "front_back": resolver,
+                  "bearing": fusion, "bearing_monitor": referee}
 
 
 def _tune(robot: Group) -> None:
@@ -163,7 +203,7 @@ def run(sim: bool = True, record: str | None = None, duration: float | None = No
 
 
 def _judge(outcome, parts) -> dict:
-    monitor = parts["monitor"]
+    monitor, referee = parts["monitor"], parts["bearing_monitor"]
     gaze95 = percentile(monitor.gaze_errors, 95)
     mimic95 = percentile(monitor.mimic_errors, 95)
     reacquired = monitor.reacquisitions
@@ -177,6 +217,7 @@ def _judge(outcome, parts) -> dict:
         "mimic_samples": len(monitor.mimic_errors),
         "reacquisition_s": [round(t, 3) for t in reacquired],
         "phase_time_s": {p: round(t, 2) for p, t in monitor.phase_time.items()},
+        **_bearing_metrics(referee),
         "wall_s": round(outcome.wall_s, 3),
         "missed_events": dict(parts["coordination"].missed_events),
     }
@@ -193,7 +234,39 @@ def _judge(outcome, parts) -> dict:
         failures.append("the person spoke while lost but was not seen again")
     elif max(reacquired) > REACQUIRE_LIMIT_S:
         failures.append(f"reacquisition took {max(reacquired):.2f} s > {REACQUIRE_LIMIT_S} s")
+    failures += _bearing_failures(referee)
     for name in ("out_of_range", "centred", "lost_tracking", "heard", "reacquired"):
         if name not in names:
             failures.append(f"transition '{name}' never fired (firings: {names})")
     return verdict(SCENARIO, outcome, metrics, failures)
+
+
+def _bearing_metrics(referee: BearingMonitor) -> dict:
+    """p95 bearing errors over the cycles where both senses have the person, and coverage."""
+    both = referee.both
+    return {
+        **{f"bearing_error_{sense}_deg": round(percentile(errors, 95), 3)
+           for sense, errors in both.items()},
+        "bearing_samples": len(both["fused"]),
+        "bearing_error_acoustic_all_deg": round(percentile(referee.acoustic_all, 95), 3),
+        "acoustic_frames": len(referee.acoustic_all),
+        "fused_cycles": referee.fused_cycles,
+        "cycles": referee.cycles,
+    }
+
+
+def _bearing_failures(referee: BearingMonitor) -> list[str]:
+    both = referee.both
+    if len(both["fused"]) < MIN_BOTH_SAMPLES:
+        return [f"only {len(both['fused'])} cycles had the person both seen and heard "
+                f"(< {MIN_BOTH_SAMPLES}): the fusion cannot be judged"]
+    failures = []
+    vision, acoustic, fused = (percentile(both[s], 95) for s in ("vision", "acoustic", "fused"))
+    better = min(vision, acoustic)
+    if fused > FUSION_LIMIT * better:
+        failures.append(f"fused bearing error p95 {fused:.3f} deg > {FUSION_LIMIT} x the better "
+                        f"sense's {better:.3f} deg (vision {vision:.3f}, sound {acoustic:.3f})")
+    if referee.fused_cycles < referee.cycles:
+        failures.append(f"no fused bearing in {referee.cycles - referee.fused_cycles} of "
+                        f"{referee.cycles} cycles")
+    return failures

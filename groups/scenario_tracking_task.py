@@ -1,15 +1,22 @@
 """The person-tracking task program and its referee.
 
 `TrackingTask` supplies what each subsystem does in each phase of the person-tracking net: the
-head looks at the tracked head, the arms mimic the tracked hands (mirrored, mapped to the
-robot's shoulders: human-like postures come from the hand controller's posture term), the
-platform turns after a person who leaves the head's range, or towards a voice when the person
-is lost. It also turns perception into the net's events.
+head looks along the fused (vision + sound) bearing of the person, the arms mimic the tracked
+hands (mirrored, mapped to the robot's shoulders: human-like postures come from the hand
+controller's posture term), the platform turns after a person who leaves the head's range, or
+towards a voice when the person is lost. It also turns perception into the net's events.
+
+Turning to a voice: a microphone pair cannot tell front from back until it has turned a
+little, so while the side is undecided the platform turns towards the voice's side (90 deg from
+the pair's heading, where front and back meet); the resolver decides during that turn, and the
+goal is renewed towards the voice, and to the fused bearing once that is confident.
 
 `TrackingMonitor` judges against the world's ground truth: gaze error (camera axis to the true
 head) while the person is visible, mimic error (robot hand to the mapping of the true hand)
 while the person faces the robot (the mapping's premise) and once the arms had time to settle,
-and the time from the person starting to speak while lost to the cameras seeing them again.
+the time from the person starting to speak while lost to the cameras seeing them again, and the
+bearing errors of vision alone, sound alone and the fused estimate (from the microphone pair's
+midpoint to the true head).
 """
 
 from __future__ import annotations
@@ -78,6 +85,10 @@ class TrackingTask(Module):
                             doc="head pan under which the platform may stop turning")
     retarget_deg = Parameter(15.0, range=(1.0, 90.0),
                              doc="a platform heading goal this far off the wanted one is renewed")
+    confident_deg = Parameter(10.0, range=(0.1, 90.0),
+                              doc="fused bearing sigma under which the platform turns to it")
+    voice_frames = Parameter(3, range=(1, 1000),
+                             doc="consecutive localised frames that count as a voice heard")
 
     def __init__(self, name: str, **parameters):
         sensed = tuple(f"m_{p}" for p in PHASES) + (
@@ -85,7 +96,9 @@ class TrackingTask(Module):
             "left_hand_visible", "left_hand_x", "left_hand_y", "left_hand_z",
             "right_hand_visible", "right_hand_x", "right_hand_y", "right_hand_z",
             "head_q_head_pan", "platform_base_x", "platform_base_y", "platform_base_theta",
-            "platform_base_omega", "platform_nav_status", "voice_valid", "voice_azimuth")
+            "platform_base_omega", "platform_nav_status", "voice_valid", "voice_resolved",
+            "voice_azimuth", "mic_heading", "fused_valid", "fused_bearing", "fused_sigma",
+            "fused_x", "fused_y")
         commands = ("head_gaze_x", "head_gaze_y", "head_gaze_z", "head_gaze_mode")
         commands += tuple(f"{s}_arm_target_{a}" for s in SIDES for a in ARM_ELEMENTS)
         commands += ("platform_goal_x", "platform_goal_y", "platform_goal_theta",
@@ -99,6 +112,8 @@ class TrackingTask(Module):
         self.goal_theta: float | None = None
         self.goal_xy = (0.0, 0.0)
         self.arm_targets: dict[str, list[float] | None] = dict.fromkeys(SIDES)
+        self.voice_run = 0
+        self.probe: float | None = None  # the heading turned to while front/back is undecided
 
     def _in(self, name: str) -> float:
         return float(self.si[self.SI[name]])
@@ -113,12 +128,15 @@ class TrackingTask(Module):
         if phase != self.phase:
             self.phase = phase
             self.goal_theta = None
+            self.probe = None
         co = self.co
         co[self.CO.person_seen:self.CO.voice_heard + 1] = 0.0
         pan = self._in("head_q_head_pan")
         visible = self._in("person_visible") > 0.5
+        self.voice_run = self.voice_run + 1 if self._in("voice_valid") > 0.5 else 0
         if phase == "lost":
-            self._out(person_seen=float(visible), voice_heard=self._in("voice_valid"))
+            self._out(person_seen=float(visible),
+                      voice_heard=float(self.voice_run >= self.voice_frames))
             return
         if phase == "orienting":
             self._orient()
@@ -130,15 +148,23 @@ class TrackingTask(Module):
             self._out(platform_goal_mode=0.0,
                       head_at_limit=float(abs(pan) > math.radians(self.head_range_deg)))
         else:  # turning: bring the person back to the middle of the head's range
-            bearing = math.atan2(self._in("person_y") - self._in("platform_base_y"),
-                                 self._in("person_x") - self._in("platform_base_x"))
-            self._turn_to(bearing)
+            self._turn_to(self._person_bearing())
             still = abs(self._in("platform_base_omega")) < 0.05
             centred = abs(pan) < math.radians(self.centred_deg)
             self._out(head_centred=float(centred and still))
 
+    def _person_bearing(self) -> float:
+        """World bearing of the person: the fused estimate, or the visual track before it."""
+        if self._in("fused_valid") > 0.5:
+            return self._in("fused_bearing")
+        return math.atan2(self._in("person_y") - self._in("platform_base_y"),
+                          self._in("person_x") - self._in("platform_base_x"))
+
     def _follow(self) -> None:
-        self._out(head_gaze_x=self._in("person_x"), head_gaze_y=self._in("person_y"),
+        """The head looks along the fused bearing, at the seen range and height."""
+        fused = self._in("fused_valid") > 0.5
+        self._out(head_gaze_x=self._in("fused_x" if fused else "person_x"),
+                  head_gaze_y=self._in("fused_y" if fused else "person_y"),
                   head_gaze_z=self._in("person_z"), head_gaze_mode=1.0)
         head = (self._in("person_x"), self._in("person_y"), self._in("person_z"))
         base = (self._in("platform_base_x"), self._in("platform_base_y"),
@@ -169,14 +195,26 @@ class TrackingTask(Module):
 
     def _orient(self) -> None:
         """Turn the platform so the cameras (which the head holds at its last pan) face the
-        voice: the direction of arrival is relative to the head's heading."""
-        theta = self._in("platform_base_theta")
-        if self._in("voice_valid") > 0.5 and (
-                self.goal_theta is None or self._in("platform_nav_status") == ARRIVED):
-            wanted = _wrap(theta + self._in("voice_azimuth"))
-            if self.goal_theta is None or abs(_wrap(wanted - self.goal_theta)) > \
+        person: along the fused bearing once it is confident, else along the voice's resolved
+        bearing, else towards the voice's side to let the microphones tell front from back."""
+        wanted = None
+        if self._in("fused_valid") > 0.5 and \
+                self._in("fused_sigma") < math.radians(self.confident_deg):
+            wanted = self._in("fused_bearing")
+        elif self._in("voice_valid") > 0.5:
+            heading, azimuth = self._in("mic_heading"), self._in("voice_azimuth")
+            if self._in("voice_resolved") > 0.5:
+                wanted = heading + azimuth
+                self.probe = wanted  # aimed: an undecided frame later keeps this aim
+            else:
+                if self.probe is None:
+                    self.probe = heading + math.copysign(math.pi / 2.0, azimuth)
+                wanted = self.probe
+        if wanted is not None:
+            goal = _wrap(wanted - self._in("head_q_head_pan"))  # cameras = platform + pan
+            if self.goal_theta is None or abs(_wrap(goal - self.goal_theta)) > \
                     math.radians(self.retarget_deg):
-                self.goal_theta = wanted
+                self.goal_theta = goal
                 self.goal_xy = (self._in("platform_base_x"), self._in("platform_base_y"))
         if self.goal_theta is not None:
             self._out(platform_goal_x=self.goal_xy[0], platform_goal_y=self.goal_xy[1],

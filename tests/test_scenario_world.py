@@ -19,7 +19,6 @@ from mcaframe.modules.world import (
     Scene,
     Step,
     StereoCamera,
-    StereoMicrophones,
     WorldError,
 )
 
@@ -100,34 +99,6 @@ def test_camera_dropouts_are_seeded_and_at_the_given_rate():
     assert first == again
     assert first != other
     assert 1.0 - np.mean(first) == pytest.approx(0.2, abs=0.025)
-
-
-def test_microphones_report_the_voice_direction_only_while_speaking():
-    mics = StereoMicrophones("mics", sigma_deg=0.0, dropout=0.0)
-    mics.si[:] = (1.0, 1.0, 0.0, 1.0, 0.0, 3.0, 0.0)  # head looks along +y; voice at -x side
-    _tick(mics)
-    assert mics.so[0] == 0.0
-    mics.si[6] = 1.0
-    _tick(mics)
-    valid, azimuth, distance = mics.so
-    assert valid == 1.0
-    assert azimuth == pytest.approx(math.atan2(1.0, 2.0))  # 2 m ahead, 1 m to the left
-    assert distance == pytest.approx(math.hypot(1.0, 2.0))
-
-
-def test_microphone_noise_is_larger_towards_the_side():
-    def spread(speaker_y: float) -> float:
-        mics = StereoMicrophones("mics", sigma_deg=3.0, max_sigma_deg=30.0, dropout=0.0, seed=5)
-        mics.si[:] = (0.0, 0.0, 1.0, 0.0, 3.0, speaker_y, 1.0)
-        values = []
-        for _ in range(1000):
-            _tick(mics)
-            values.append(mics.so[1])
-        return float(np.std(values))
-
-    ahead, side = spread(0.0), spread(5.0)  # 0 deg and 59 deg: 1/cos = 1.94
-    assert math.degrees(ahead) == pytest.approx(3.0, rel=0.1)
-    assert side / ahead == pytest.approx(1.0 / math.cos(math.atan2(5.0, 3.0)), rel=0.12)
 
 
 def test_person_walks_at_its_speed_and_faces_the_robot():
@@ -329,13 +300,6 @@ def test_camera_does_not_see_through_occluders():
     low.si[9:12] = (2.0, 2.0, 1.0)  # straight through the 1.2 m pillar
     _tick(low)
     assert low.so[0] == 0.0
-
-
-def test_microphones_take_the_heading_as_a_yaw_angle():
-    mics = StereoMicrophones("mics", pose="yaw", sigma_deg=0.0, dropout=0.0)
-    mics.si[:] = (0.0, 0.0, math.pi / 2, -1.0, 1.0, 1.0)  # facing +y; voice at 45 deg left
-    _tick(mics)
-    assert mics.so[1] == pytest.approx(math.pi / 4)
 
 
 def test_hands_move_to_a_new_pose_continuously():

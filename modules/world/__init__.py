@@ -1,5 +1,5 @@
 """The simulated world of the scenarios: a person, a table, obstacles, a dumbbell, and the
-robot's simulated senses of it (stereo-camera detections, microphone direction of arrival,
+robot's simulated senses of it (stereo-camera detections, the microphones' signals,
 grasp contact and wrist load). Each piece is a Module, so the world runs in the same plan, on
 the same clock and into the same log as the robot it surrounds.
 """
@@ -7,7 +7,7 @@ the same clock and into the same log as the robot it surrounds.
 from .bottle import Bottle
 from .dumbbell import Dumbbell
 from .errors import WorldError
-from .microphones import StereoMicrophones
+from .microphones import MicrophonePair
 from .obstacles import ObstacleField
 from .person import Person
 from .person_script import Step
@@ -19,6 +19,6 @@ from .table import Table
 
 __all__ = [
     "Bottle", "Box", "Circle", "Dumbbell", "ObstacleField", "Person", "RobotBody", "Scene",
-    "Step", "StereoCamera", "StereoMicrophones", "Table", "WorldError", "dumbbell_scene",
+    "MicrophonePair", "Step", "StereoCamera", "Table", "WorldError", "dumbbell_scene",
     "fetch_scene", "open_scene", "scene_map",
 ]

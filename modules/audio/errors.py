@@ -1,0 +1,7 @@
+"""Errors of the audio modules."""
+
+from mcaframe.errors import MCAFrameError
+
+
+class AudioError(MCAFrameError):
+    """An audio module is configured inconsistently (frame size, sample rate, band, spacing)."""
