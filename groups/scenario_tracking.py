@@ -157,7 +157,8 @@ def build(seed: int = 1, *, driver_options: dict | None = None):
 
     referee = root.add(BearingMonitor("bearing_monitor"))
     root.sensor_edge(resolver, referee, {"centre_x": "origin_x", "centre_y": "origin_y",
-                                     "valid": "acoustic_valid", "bearing": "acoustic_bearing"})
+                                     "valid": "acoustic_valid", "bearing": "acoustic_bearing",
+                                     "resolved": "acoustic_resolved"})
     root.sensor_edge(person, referee, {"head_x": "true_x", "head_y": "true_y"})
     root.sensor_edge(camera, referee, {f"person_head_{e}": f"vision_{e}"
                                        for e in ("seen", "x", "y")})
@@ -248,8 +249,12 @@ def _bearing_metrics(referee: BearingMonitor) -> dict:
         **{f"bearing_error_{sense}_deg": round(percentile(errors, 95), 3)
            for sense, errors in both.items()},
         "bearing_samples": len(both["fused"]),
+        **{f"bearing_error_{sense}_sound_only_deg": round(percentile(errors, 95), 3)
+           for sense, errors in referee.sound_only.items()},
+        "sound_only_samples": len(referee.sound_only["fused"]),
         "bearing_error_acoustic_all_deg": round(percentile(referee.acoustic_all, 95), 3),
         "acoustic_frames": len(referee.acoustic_all),
+        "acoustic_unresolved_frames": referee.unresolved,
         "fused_cycles": referee.fused_cycles,
         "cycles": referee.cycles,
     }

@@ -5,8 +5,10 @@ is measured from), judged against the true head of the simulated person. Vision'
 that of the cameras' raw detection in the cycle (no smoothing), sound's the front/back
 resolver's, the fused one the Kalman filter's. The comparison the verdict makes is over the
 cycles where both senses have the person (the cameras detect the head and the voice is
-localised), where fusion has something to fuse; the fused estimate is also counted over every
-cycle, since a tracker must always answer.
+localised), where fusion has something to fuse. Beside it: the cycles where only the voice has
+the person (the cameras do not detect them) and its side is resolved, where sound is all there
+is; the frames heard before front and back were told apart; and the fused estimate counted
+over every cycle, since a tracker must always answer.
 """
 
 from __future__ import annotations
@@ -26,8 +28,8 @@ class BearingMonitor(Module):
     """Bearing errors of vision, sound and the fused estimate against the ground truth."""
 
     sensor_inputs = ("origin_x", "origin_y", "true_x", "true_y", "vision_seen", "vision_x",
-                     "vision_y", "acoustic_valid", "acoustic_bearing", "fused_valid",
-                     "fused_bearing")
+                     "vision_y", "acoustic_valid", "acoustic_bearing", "acoustic_resolved",
+                     "fused_valid", "fused_bearing")
     sensor_outputs = ("vision_error_deg", "acoustic_error_deg", "fused_error_deg")
 
     def __init__(self, name: str, **parameters):
@@ -36,12 +38,14 @@ class BearingMonitor(Module):
 
     def reset(self) -> None:
         self.both = {"vision": [], "acoustic": [], "fused": []}  # cycles with both senses
+        self.sound_only = {"acoustic": [], "fused": []}  # heard (side resolved), not seen
+        self.unresolved = 0  # frames heard before front and back were told apart
         self.acoustic_all: list[float] = []
         self.cycles = 0
         self.fused_cycles = 0
 
     def sense(self) -> None:
-        (ox, oy, tx, ty, seen, vx, vy, heard, acoustic, fused_valid,
+        (ox, oy, tx, ty, seen, vx, vy, heard, acoustic, resolved, fused_valid,
          fused) = self.si.tolist()
         truth = math.atan2(ty - oy, tx - ox)
         vision_error = _error_deg(math.atan2(vy - oy, vx - ox), truth) if seen > 0.5 \
@@ -52,6 +56,10 @@ class BearingMonitor(Module):
         self.fused_cycles += fused_valid > 0.5
         if heard > 0.5:
             self.acoustic_all.append(acoustic_error)
+            self.unresolved += resolved <= 0.5
+        if heard > 0.5 and resolved > 0.5 and seen <= 0.5 and fused_valid > 0.5:
+            self.sound_only["acoustic"].append(acoustic_error)
+            self.sound_only["fused"].append(fused_error)
         if seen > 0.5 and heard > 0.5 and fused_valid > 0.5:
             self.both["vision"].append(vision_error)
             self.both["acoustic"].append(acoustic_error)

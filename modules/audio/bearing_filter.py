@@ -5,9 +5,10 @@ its bearing from the reference point (the microphone pair's midpoint, where the 
 bearing is measured from) is accurate to a fraction of a degree. Sound gives a bearing while
 the person speaks, a few degrees wide, and possibly the wrong one of a front/back pair. The
 filter keeps [bearing, bearing rate] in the world frame, so the robot's own turning does not
-enter the motion model: a person's bearing changes only as the person walks. The rate decays
-towards zero while nothing is measured (time constant `rate_decay`): a person who stopped being
-seen is not assumed to walk on for ever.
+enter the motion model: a person's bearing changes only as the person walks (constant rate
+plus white angular acceleration). Once nothing has been measured for `coast_after` s the rate
+decays towards zero (time constant `rate_decay`): a person who stopped being seen is not
+assumed to walk on for ever.
 
 Each cycle it predicts, then takes what arrived: vision always (a vision bearing far outside the
 prediction means the track was wrong: it restarts there); sound after a gate on the
@@ -51,6 +52,8 @@ class BearingFilter(Module):
                              doc="angular acceleration noise density (rad/s^2 per sqrt(Hz))")
     rate_decay = Parameter(2.0, range=(0.01, 1000.0),
                            doc="time constant of the rate while nothing is measured (s)")
+    coast_after = Parameter(0.25, range=(0.0, 60.0),
+                            doc="time without a measurement after which the rate decays (s)")
     initial_rate_deg = Parameter(30.0, range=(0.0, 1000.0),
                                  doc="sigma of the rate when a track starts (deg/s)")
     gate = Parameter(3.0, range=(1.0, 100.0), doc="innovation gate (standard deviations)")
@@ -106,8 +109,11 @@ class BearingFilter(Module):
 
     # -- the filter ---------------------------------------------------------------------------
     def _predict(self, dt: float) -> None:
-        decay = math.exp(-dt / self.rate_decay)
-        reach = self.rate_decay * (1.0 - decay)  # bearing gained per unit rate over dt
+        if self.since_update > self.coast_after:
+            decay = math.exp(-dt / self.rate_decay)
+            reach = self.rate_decay * (1.0 - decay)  # bearing gained per unit rate over dt
+        else:
+            decay, reach = 1.0, dt
         (p00, p01), (_, p11) = self.p
         q = self.acceleration ** 2
         q00, q01, q11 = q * dt ** 3 / 3.0, q * dt ** 2 / 2.0, q * dt

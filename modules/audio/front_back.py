@@ -13,8 +13,10 @@ while the heading changes (slope near 0): that says nothing, and the last decisi
 Once decided, the side carries over by continuity in the world: a frame the regression cannot
 decide takes the candidate nearer the last resolved bearing. That is what carries a decision
 through the pair's axis (`endfire_deg`), where front and back merge and the regression folds:
-a turn towards a source behind passes it through the axis to the front, and the nearer
-candidate on the way out is the front one. The decision lapses when the source has been silent
+a turn towards a source behind passes it through the axis to the front, and the candidate
+nearer the bearing it had before the axis is, on the way out, the front one. (Near the axis the
+remembered bearing is not updated: there both candidates are close, and following either would
+let it drift with the turn.) The decision lapses when the source has been silent
 for `hold` s (it may have moved). Undecided, the resolver reports the front direction
 (`resolved` = 0) and the mirror one beside it, for a consumer that can tell them apart
 otherwise (a tracker that knows where the source was).
@@ -84,7 +86,8 @@ class FrontBackResolver(Module):
         if valid > 0.5:
             self.last_valid = now
             decided = None
-            if abs(lateral) > math.radians(self.endfire_deg):
+            near_axis = abs(lateral) > math.radians(self.endfire_deg)
+            if near_axis:
                 self._forget()  # the regression folds at the axis: start it afresh beyond
             else:
                 decided = self._learn(heading, lateral)
@@ -93,7 +96,7 @@ class FrontBackResolver(Module):
                     abs(wrap(back - self.resolved_bearing))
                 decided = "front" if nearer_front else "back"
             self.decision = decided
-            if decided is not None:
+            if decided is not None and not near_axis:  # near it, either side would do
                 self.resolved_bearing = front if decided == "front" else back
         elif self.last_valid is not None and now - self.last_valid > self.hold:
             self.decision = self.resolved_bearing = None
