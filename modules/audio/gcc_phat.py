@@ -71,6 +71,7 @@ class GccPhat:
             raise AudioError(f"GCC-PHAT: band {band} Hz holds only {len(bins)} frequency bins "
                              f"at nfft {nfft}; widen it or use a longer window")
         self.bins = bins
+        self._band = slice(int(bins[0]), int(bins[-1]) + 1)  # the bins are contiguous
         self.omega = 2.0 * math.pi * bins / nfft  # rad per sample
         self.omega2 = self.omega * self.omega
         self.lags = np.arange(-max_lag, max_lag + 1)
@@ -87,15 +88,16 @@ class GccPhat:
     def spectra(self, pair: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """In-band cross-spectrum conj(F) S and mean power (|F|^2 + |S|^2) / 2 of a 2 x size
         array of windows: the first channel, then the second."""
-        spectra = np.fft.rfft(pair * self.window, n=self.nfft)[:, self.bins]
-        power = 0.5 * (spectra.real ** 2 + spectra.imag ** 2).sum(axis=0)
-        return np.conj(spectra[0]) * spectra[1], power
+        spectra = np.fft.rfft(pair * self.window, n=self.nfft)[:, self._band]
+        power = (spectra * spectra.conj()).real.sum(axis=0)
+        power *= 0.5
+        return spectra[0].conj() * spectra[1], power
 
     @staticmethod
     def whiten(cross: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
         """The phase transform: each bin scaled to unit magnitude (times its weight)."""
         magnitude = np.abs(cross)
-        np.maximum(magnitude, max(float(magnitude.max()) * 1e-12, 1e-300), out=magnitude)
+        magnitude += 1e-300  # a bin of exactly zero stays zero instead of dividing by it
         if weights is None:
             return cross / magnitude
         return cross * (weights / magnitude)

@@ -61,7 +61,7 @@ class PairLocaliser(Module):
                           doc="weight of the newest window in the averaged cross-spectrum")
     noise_learning = Parameter(0.1, range=(0.0, 1.0),
                                doc="weight of a noise-only window in the noise spectrum")
-    delay_sigma = Parameter(0.3, range=(0.001, 10.0),
+    delay_sigma = Parameter(0.15, range=(0.001, 10.0),
                             doc="standard deviation of the delay (samples), for lateral_sigma")
 
     def __init__(self, name: str, *, frame: int = 160, sample_rate: float = 16000.0,
@@ -133,11 +133,12 @@ class PairLocaliser(Module):
             self.noise = bin_power
         elif not speech:
             self.noise += self.noise_learning * (bin_power - self.noise)
-        snr = np.maximum(bin_power / np.maximum(self.noise, 1e-30) - 1.0, 0.0)
-        weights = snr / (1.0 + snr)
+        # Wiener gain snr / (1 + snr) with snr = power / noise - 1, i.e. 1 - noise / power
+        weights = np.divide(self.noise, bin_power + 1e-300)
+        np.subtract(1.0, weights, out=weights)
+        np.maximum(weights, 0.0, out=weights)
         a = self.averaging
-        self.average *= 1.0 - a
-        self.average += a * self.gcc.whiten(cross, weights)
+        self.average += a * (self.gcc.whiten(cross, weights) - self.average)
         self.average_weight = (1.0 - a) * self.average_weight + a * float(weights.sum())
         tdoa = self.gcc.locate(self.average, max(self.average_weight, 1e-12))
         lateral = lateral_angle(tdoa.delay, self.spacing, self.speed_of_sound)
