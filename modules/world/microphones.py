@@ -1,6 +1,8 @@
 """A pair of microphones in the world: what each one records of a person's voice.
 
-Each cycle the person's voice (`VoiceSource`, while they speak) advances by one frame, and each
+Each cycle the person's voice (`VoiceSource`, while they speak) advances by one frame (the
+frame must last one cycle, checked at start; the sound's clock is the cycle count, so a cycle
+the executor skips loses no sound), and each
 microphone's frame is that voice as it arrives there: delayed by its path length over the
 speed of sound and attenuated as 1 / distance, directly and once more off the floor (an image
 source below the floor, scaled by the floor's reflection coefficient), plus the microphone's
