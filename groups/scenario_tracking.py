@@ -95,10 +95,6 @@ def build(seed: int = 1, *, driver_options: dict | None = None):
     points = ("person_head", "left_hand", "right_hand")
     camera = root.add(StereoCamera("camera", points, pose="rpy", occluders=scene.obstacles,
                                    seed=seed))
-    mics = root.add(MicrophonePair("microphones", seed=seed + 1))
-    hearing = root.add(PairLocaliser("localiser"))
-    resolver = root.add(FrontBackResolver("front_back"))
-    fusion = root.add(BearingFilter("bearing"))
     # the hands' stereo depth noise at 2 m is ~4 cm per frame: smooth them harder than the head
     trackers = {p: root.add(PointTracker(f"{p}_track", smoothing=0.2 if p == "person_head"
                                          else 0.12)) for p in points}
@@ -112,19 +108,7 @@ def build(seed: int = 1, *, driver_options: dict | None = None):
     root.sensor_edge(robot, camera, {f"head_camera_{a}": f"cam_{a}" for a in pose})
     root.sensor_edge(person, camera, {f"{p if p != 'person_head' else 'head'}_{a}": f"{p}_{a}"
                                       for p in points for a in xyz})
-    mic_position = {f"head_{m}_mic_{a}": f"{m}_{a}" for m in SIDES for a in xyz}
-    root.sensor_edge(robot, mics, mic_position)
-    root.sensor_edge(person, mics, {"head_x": "speaker_x", "head_y": "speaker_y",
-                                    "head_z": "speaker_z", "speaking": "speaking"})
-    root.sensor_edge(mics, hearing)  # the frames, sample by sample
-    root.sensor_edge(hearing, resolver, {e: e for e in ("valid", "lateral", "lateral_sigma")})
-    root.sensor_edge(robot, resolver, {k: v for k, v in mic_position.items() if v[-1] != "z"})
-    root.sensor_edge(resolver, fusion, {"centre_x": "origin_x", "centre_y": "origin_y",
-                                    "valid": "acoustic_valid", "bearing": "acoustic_bearing",
-                                    "mirror": "acoustic_mirror", "resolved": "acoustic_resolved",
-                                    "sigma": "acoustic_sigma"})
-    root.sensor_edge(camera, fusion, {f"person_head_{e}": f"vision_{e}"
-                                      for e in ("seen", "x", "y")})
+    mics, hearing, resolver, fusion = _add_hearing(root, robot, person, camera, seed)
     for p, tracker in trackers.items():
         root.sensor_edge(camera, tracker, {f"{p}_{e}": e for e in ("seen", *xyz)})
     root.sensor_edge(trackers["person_head"], task,
@@ -136,7 +120,7 @@ def build(seed: int = 1, *, driver_options: dict | None = None):
         "head_q_head_pan", "platform_base_x", "platform_base_y", "platform_base_theta",
         "platform_base_omega", "platform_nav_status")})
     root.sensor_edge(resolver, task, {"valid": "voice_valid", "resolved": "voice_resolved",
-                                  "azimuth": "voice_azimuth", "heading": "mic_heading"})
+                                      "azimuth": "voice_azimuth", "heading": "mic_heading"})
     root.sensor_edge(fusion, task, {e: f"fused_{e}" for e in ("valid", "bearing", "sigma", "x",
                                                               "y")})
     root.sensor_edge(coordination, task, {f"m_{p}": f"m_{p}" for p in PHASES})
@@ -157,8 +141,9 @@ def build(seed: int = 1, *, driver_options: dict | None = None):
 
     referee = root.add(BearingMonitor("bearing_monitor"))
     root.sensor_edge(resolver, referee, {"centre_x": "origin_x", "centre_y": "origin_y",
-                                     "valid": "acoustic_valid", "bearing": "acoustic_bearing",
-                                     "resolved": "acoustic_resolved"})
+                                         "valid": "acoustic_valid",
+                                         "bearing": "acoustic_bearing",
+                                         "resolved": "acoustic_resolved"})
     root.sensor_edge(person, referee, {"head_x": "true_x", "head_y": "true_y"})
     root.sensor_edge(camera, referee, {f"person_head_{e}": f"vision_{e}"
                                        for e in ("seen", "x", "y")})
@@ -168,6 +153,30 @@ def build(seed: int = 1, *, driver_options: dict | None = None):
                   "task": task, "monitor": monitor, "net": net, "camera": camera,
                   "microphones": mics, "localiser": hearing, "front_back": resolver,
                   "bearing": fusion, "bearing_monitor": referee}
+
+
+def _add_hearing(root: Group, robot: Group, person: Person, camera: StereoCamera, seed: int):
+    """The microphones on the head, the GCC-PHAT localiser, the front/back resolver and the
+    bearing filter fusing sound with the cameras' detections of the head."""
+    mics = root.add(MicrophonePair("microphones", seed=seed + 1))
+    hearing = root.add(PairLocaliser("localiser"))
+    resolver = root.add(FrontBackResolver("front_back"))
+    fusion = root.add(BearingFilter("bearing"))
+    mic_position = {f"head_{m}_mic_{a}": f"{m}_{a}" for m in SIDES for a in "xyz"}
+    root.sensor_edge(robot, mics, mic_position)  # the microphones move with the head
+    root.sensor_edge(person, mics, {"head_x": "speaker_x", "head_y": "speaker_y",
+                                    "head_z": "speaker_z", "speaking": "speaking"})
+    root.sensor_edge(mics, hearing)  # the frames, sample by sample
+    root.sensor_edge(hearing, resolver, {e: e for e in ("valid", "lateral", "lateral_sigma")})
+    root.sensor_edge(robot, resolver, {k: v for k, v in mic_position.items() if v[-1] != "z"})
+    root.sensor_edge(resolver, fusion, {"centre_x": "origin_x", "centre_y": "origin_y",
+                                        "valid": "acoustic_valid", "bearing": "acoustic_bearing",
+                                        "mirror": "acoustic_mirror",
+                                        "resolved": "acoustic_resolved",
+                                        "sigma": "acoustic_sigma"})
+    root.sensor_edge(camera, fusion, {f"person_head_{e}": f"vision_{e}"
+                                      for e in ("seen", "x", "y")})
+    return mics, hearing, resolver, fusion
 
 
 def _tune(robot: Group) -> None:

@@ -101,3 +101,16 @@ def test_the_pair_pose_comes_from_the_microphone_positions():
     out = resolver.named("so")
     assert out["heading"] == pytest.approx(0.0)
     assert (out["centre_x"], out["centre_y"]) == pytest.approx((1.0, 2.0))
+
+
+def test_near_the_pair_axis_the_bearing_is_as_wide_as_the_gap_between_the_sides():
+    resolver = FrontBackResolver("fb")
+    resolver.si[:] = (1.0, math.radians(85.0), 0.01, 0.0, 0.1, 0.0, -0.1)
+    resolver.sense()
+    assert resolver.named("so")["sigma"] == pytest.approx(math.hypot(0.01, math.radians(5.0)))
+    resolver.si[1] = math.radians(70.0)  # still within 10 deg of where the zone began
+    resolver.sense()
+    assert resolver.named("so")["sigma"] > math.radians(20.0)
+    resolver.si[1] = math.radians(60.0)  # out of it
+    resolver.sense()
+    assert resolver.named("so")["sigma"] == pytest.approx(0.01)

@@ -48,13 +48,13 @@ class BearingFilter(Module):
 
     vision_sigma_deg = Parameter(0.1, range=(0.001, 30.0),
                                  doc="standard deviation of a vision bearing (deg)")
-    acceleration = Parameter(1.0, range=(0.0, 100.0),
+    acceleration = Parameter(0.5, range=(0.0, 100.0),
                              doc="angular acceleration noise density (rad/s^2 per sqrt(Hz))")
     rate_decay = Parameter(2.0, range=(0.01, 1000.0),
                            doc="time constant of the rate while nothing is measured (s)")
     coast_after = Parameter(0.25, range=(0.0, 60.0),
                             doc="time without a measurement after which the rate decays (s)")
-    initial_rate_deg = Parameter(30.0, range=(0.0, 1000.0),
+    initial_rate_deg = Parameter(15.0, range=(0.0, 1000.0),
                                  doc="sigma of the rate when a track starts (deg/s)")
     gate = Parameter(3.0, range=(1.0, 100.0), doc="innovation gate (standard deviations)")
     confident_deg = Parameter(20.0, range=(0.1, 180.0),

@@ -11,15 +11,18 @@ enough: slope near -1 front, near +1 back. A source the head follows keeps its l
 while the heading changes (slope near 0): that says nothing, and the last decision stands.
 
 Once decided, the side carries over by continuity in the world: a frame the regression cannot
-decide takes the candidate nearer the last resolved bearing. That is what carries a decision
-through the pair's axis (`endfire_deg`), where front and back merge and the regression folds:
-a turn towards a source behind passes it through the axis to the front, and the candidate
-nearer the bearing it had before the axis is, on the way out, the front one. (Near the axis the
-remembered bearing is not updated: there both candidates are close, and following either would
-let it drift with the turn.) The decision lapses when the source has been silent
-for `hold` s (it may have moved). Undecided, the resolver reports the front direction
-(`resolved` = 0) and the mirror one beside it, for a consumer that can tell them apart
-otherwise (a tracker that knows where the source was).
+decide takes the candidate nearer the remembered bearing (the decided frames' bearing,
+smoothed, so one noisy frame cannot drag it to the other side). That is what carries a
+decision through the pair's axis (`endfire_deg`), where front and back merge and the
+regression folds: a turn towards a source behind passes it through the axis to the front, and
+the candidate nearer the bearing from before the axis is, on the way out, the front one. Near
+the axis the remembered bearing is not updated (both candidates are close there and the angle
+is at its noisiest; following either would let it drift with the turn), the zone is left only
+10 deg inside where it was entered, and `sigma` widens by the half gap between the two sides.
+
+The decision lapses when the source has been silent for `hold` s (it may have moved).
+Undecided, the resolver reports the front direction (`resolved` = 0) and the mirror one beside
+it, for a consumer that can tell them apart otherwise (a tracker that knows where it was).
 
 Inputs are the two microphones' world positions (they move with the head: give what the
 robot's kinematics says), so the bearing is a world azimuth from the pair's midpoint.
@@ -34,6 +37,10 @@ from mcaframe import Module, Parameter
 INPUTS = ("valid", "lateral", "lateral_sigma", "left_x", "left_y", "right_x", "right_y")
 OUTPUTS = ("valid", "bearing", "mirror", "azimuth", "sigma", "resolved", "front", "heading",
            "centre_x", "centre_y", "slope")
+
+
+AXIS_HYSTERESIS_DEG = 10.0  # back from the axis only this far inside `endfire_deg`
+FOLLOW = 0.3  # weight of a frame's bearing in the remembered one
 
 
 def wrap(angle: float) -> float:
@@ -66,7 +73,8 @@ class FrontBackResolver(Module):
     def reset(self) -> None:
         self.decision: str | None = None  # "front", "back" or undecided
         self.last_valid: float | None = None
-        self.resolved_bearing: float | None = None  # world bearing of the last decided frame
+        self.resolved_bearing: float | None = None  # world bearing of the decided frames
+        self.near_axis = False
         self._forget()
 
     def _forget(self) -> None:
@@ -86,8 +94,10 @@ class FrontBackResolver(Module):
         if valid > 0.5:
             self.last_valid = now
             decided = None
-            near_axis = abs(lateral) > math.radians(self.endfire_deg)
-            if near_axis:
+            # near the axis, with hysteresis: the angle's noise is largest there
+            edge = self.endfire_deg - (AXIS_HYSTERESIS_DEG if self.near_axis else 0.0)
+            self.near_axis = abs(lateral) > math.radians(edge)
+            if self.near_axis:
                 self._forget()  # the regression folds at the axis: start it afresh beyond
             else:
                 decided = self._learn(heading, lateral)
@@ -96,8 +106,13 @@ class FrontBackResolver(Module):
                     abs(wrap(back - self.resolved_bearing))
                 decided = "front" if nearer_front else "back"
             self.decision = decided
-            if decided is not None and not near_axis:  # near it, either side would do
-                self.resolved_bearing = front if decided == "front" else back
+            if decided is not None and not self.near_axis:  # near it, either side would do
+                chosen = front if decided == "front" else back
+                if self.resolved_bearing is None:
+                    self.resolved_bearing = chosen
+                else:  # smoothed: one noisy frame must not drag it to the other side
+                    self.resolved_bearing = wrap(self.resolved_bearing + FOLLOW * wrap(
+                        chosen - self.resolved_bearing))
         elif self.last_valid is not None and now - self.last_valid > self.hold:
             self.decision = self.resolved_bearing = None
             self._forget()
@@ -105,6 +120,8 @@ class FrontBackResolver(Module):
             azimuth, bearing, mirror = wrap(math.pi - lateral), back, front
         else:
             azimuth, bearing, mirror = lateral, front, back
+        if self.near_axis:  # the two sides merge there: the bearing is as wide as their gap
+            sigma = math.hypot(sigma, math.pi / 2.0 - abs(lateral))
         slope = self.cov / self.var_heading if self.var_heading > 0.0 else 0.0
         self.so[:] = (1.0 if valid > 0.5 else 0.0, bearing, mirror, azimuth, sigma,
                       0.0 if self.decision is None else 1.0,
