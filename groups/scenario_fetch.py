@@ -6,19 +6,35 @@ from the person's hand (checked by the wrist force sensor; one failed grasp is r
 one is reported); after a good grasp the platform drives around two obstacles to the table, and
 right arm, platform and head place the bottle on its target together.
 
-Verdict (issue 9): the bottle stands on the table within 3 cm of the target; the platform's
-footprint never touched an obstacle, the table, a wall or the person (minimum clearance > 0,
-measured against the world's true shapes); the firings follow the scenario's intent
-(person_detected, grasp_ok, arrived, placed; with grasp_retry, regrasp_ok after a slip).
-With `fault="right_arm_board"` one of the right arm's CAN boards stops answering while the arm
-reaches for the bottle: the net must end in its `aborted` safe state, and the verdict says why.
+The robot plans on its own map, an occupancy grid that starts from the floor plan and is kept
+up to date from both lasers; the lasers see the world's true shapes, the person included.
+
+Verdict: the bottle stands on the table within 3 cm of the target; the platform's footprint
+never touched an obstacle, the table, a wall or the person (minimum clearance > 0, measured
+against the world's true shapes); the firings follow the scenario's intent (person_detected,
+grasp_ok, arrived, placed; with grasp_retry, regrasp_ok after a slip).
+
+Variants (also as `mcaframe run armar --scenario fetch-and-place` options):
+- `slips=n` (`--slips N`): the first n closures of the gripper slip. One is retried by the net
+  and the task succeeds with two grasp attempts; a second failed grasp makes the net give up:
+  it ends in its `aborted` safe state, and the verdict says why.
+- `unmapped_obstacle=True` (`--unmapped-obstacle`): once the platform is under way, a crate is
+  put down on its planned path. It is in no map: the lasers see it, the occupancy grid takes it
+  in, the navigator replans around it (`replans` >= 1 is required), and the clearance referee
+  measures against the crate too.
+- `fault="right_arm_board"` (`--fault right_arm_board`): one of the right arm's CAN boards
+  stops answering while the arm reaches for the bottle: the net must end in its `aborted` safe
+  state, and the verdict says why.
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import time
 from pathlib import Path
+
+import numpy as np
 
 from mcaframe import Group
 from mcaframe.coordination import CoordinationModule
@@ -31,16 +47,21 @@ from mcaframe.groups.scenario_common import (
 )
 from mcaframe.groups.scenario_fetch_task import EVENTS, PHASES, SENSED, FetchTask
 from mcaframe.groups.scenario_perception import PointTracker
+from mcaframe.modules.platform.navigator import NavStatus
 from mcaframe.modules.world import (
     Bottle,
+    Box,
+    MovingShapes,
     ObstacleField,
     Person,
     Step,
     StereoCamera,
     Table,
+    WorldShapes,
     fetch_scene,
     scene_map,
 )
+from mcaframe.modules.world.person_script import BODY_RADIUS
 from mcaframe.nets import load_net
 from mcaframe.petri.pnml import write_pnml
 
@@ -54,6 +75,9 @@ FAULTS = ("right_arm_board",)
 REPLAY_TARGET = "mcaframe.groups.scenario_fetch:build_group"
 SAFE_STATE_HOLD_S = 0.5  # after an abort the run goes on this long, so the brakes act
 SHOULDER_OFFSET = 0.22  # the right shoulder sits this far right of the platform centre
+CRATE_HALF = 0.2  # the unmapped obstacle: a 0.4 m x 0.4 m crate
+CRATE_AFTER_M = 0.3  # put down once the platform has driven this far ...
+CRATE_AHEAD_M = 1.2  # ... this far ahead of it along the planned path
 
 
 def person_script() -> list[Step]:
@@ -74,14 +98,16 @@ def build(seed: int = 1, *, slips: int = 0, driver_options: dict | None = None):
     table = scene.table
     px, py = scene.place_target
     base_goal = (table.x - table.half_x - 0.5, py + SHOULDER_OFFSET, 0.0)
-    world_map = scene_map(scene)
+    world = WorldShapes(scene, movers={"person": BODY_RADIUS})
     root = Group("fetch_and_place", doc="fetch a bottle from a person, place it on the table")
-    robot = root.add(build_robot(known_map=world_map, world_map=world_map,
+    # the robot's prior map is the floor plan; its lasers see the world as it is
+    robot = root.add(build_robot(known_map=scene_map(scene), world_map=world.laser_map,
                                  driver_options=driver_options))
     person = root.add(Person("person", person_script(), start=(2.4, -1.2)))
+    movers = root.add(MovingShapes("world", world, movers=("person",)))
     bottle = root.add(Bottle("bottle", (table,), start_holder="person", slips=slips))
     root.add(Table("table", table, scene.place_target))
-    field = root.add(ObstacleField("clearance", scene, movers=("person",)))
+    field = root.add(ObstacleField("clearance", world, movers=("person",)))
     camera = root.add(StereoCamera("camera", ["person_head", "bottle"], pose="rpy", seed=seed))
     person_track = root.add(PointTracker("person_track"))
     bottle_track = root.add(PointTracker("bottle_track"))
@@ -110,14 +136,15 @@ def build(seed: int = 1, *, slips: int = 0, driver_options: dict | None = None):
     root.control_edge(task, robot)
     root.cross_edge(task, "co", coordination, "si", {e: e for e in EVENTS})
     root.sensor_edge(robot, field, {"platform_base_x": "base_x", "platform_base_y": "base_y"})
-    root.sensor_edge(person, field, {"x": "person_x", "y": "person_y",
-                                     "radius": "person_radius"})
+    body = {"x": "person_x", "y": "person_y", "radius": "person_radius"}
+    root.sensor_edge(person, field, body)
+    root.sensor_edge(person, movers, body)
     for group in ("right_arm", "platform", "head"):
         coordination.bind(root, group, robot.find(TASK_GROUPS[group]))
     _brisk(robot)
     return root, {"scene": scene, "robot": robot, "person": person, "bottle": bottle,
                   "clearance": field, "coordination": coordination, "task": task, "net": net,
-                  "camera": camera, "base_goal": base_goal}
+                  "camera": camera, "base_goal": base_goal, "world": world}
 
 
 def _brisk(robot: Group) -> None:
@@ -161,18 +188,77 @@ class _BoardSilencer:
             self.at = self.task.time.now
 
 
+class _CratePlacer:
+    """Puts a crate down on the platform's planned path once it is under way (after
+    `CRATE_AFTER_M`, `CRATE_AHEAD_M` further along the path): an obstacle no map has."""
+
+    def __init__(self, world: WorldShapes, robot: Group, task: FetchTask):
+        self.world = world
+        self.navigator = robot.find("platform/task/navigator")
+        self.task = task
+        self.crate: Box | None = None
+        self.at: float | None = None
+        self.route: np.ndarray | None = None  # the path it was put on
+
+    def __call__(self) -> None:
+        nav = self.navigator
+        if self.crate is not None or self.task.phase != "driving" or \
+                nav.so[nav.SO.nav_status] != NavStatus.DRIVING or len(nav.route) < 2:
+            return
+        route = nav.route
+        here = np.array([nav.si[nav.SI.base_x], nav.si[nav.SI.base_y]])
+        travelled = _arc_length_at(route, here)
+        if travelled < CRATE_AFTER_M:
+            return
+        x, y = _point_along(route, travelled + CRATE_AHEAD_M)
+        self.crate = Box("crate", x=x, y=y, z=CRATE_HALF, half_x=CRATE_HALF,
+                         half_y=CRATE_HALF, half_z=CRATE_HALF)
+        self.at = self.task.time.now
+        self.route = route.copy()
+        self.world.place(self.crate, self.at)
+
+
+def _arc_length_at(route: np.ndarray, point: np.ndarray) -> float:
+    """Arc length along the polyline to its point nearest `point`."""
+    best, best_s, s = math.inf, 0.0, 0.0
+    for a, b in zip(route[:-1], route[1:], strict=True):
+        ab = b - a
+        length = float(np.hypot(*ab))
+        t = float(np.clip(np.dot(point - a, ab) / max(length * length, 1e-12), 0.0, 1.0))
+        d = float(np.hypot(*(a + t * ab - point)))
+        if d < best:
+            best, best_s = d, s + t * length
+        s += length
+    return best_s
+
+
+def _point_along(route: np.ndarray, distance: float) -> tuple[float, float]:
+    """The point `distance` along the polyline (its end if it is shorter)."""
+    for a, b in zip(route[:-1], route[1:], strict=True):
+        length = float(np.hypot(*(b - a)))
+        if distance <= length:
+            p = a + (b - a) * (distance / max(length, 1e-12))
+            return float(p[0]), float(p[1])
+        distance -= length
+    return float(route[-1][0]), float(route[-1][1])
+
+
 def run(sim: bool = True, record: str | None = None, duration: float | None = None,
         seed: int = 1, quiet: bool = False, *, fault: str | None = None,
-        slips: int = 0) -> dict:
+        slips: int = 0, unmapped_obstacle: bool = False) -> dict:
     """Run fetch-and-place and return its verdict. `fault="right_arm_board"` injects a board
-    that stops answering during the grasp; `slips=n` makes the first n grasps slip."""
+    that stops answering during the grasp; `slips=n` makes the first n grasps slip;
+    `unmapped_obstacle` puts a crate on the planned path once the platform is under way."""
     if fault is not None and fault not in FAULTS:
         raise TargetError(f"unknown fault {fault!r} (known: {', '.join(FAULTS)})")
+    if not isinstance(slips, int) or isinstance(slips, bool) or not 0 <= slips <= 100:
+        raise TargetError(f"slips must be a whole number in 0..100 (got {slips!r})")
     options = None  # the boards step in lock with the bus on either clock
     root, parts = build(seed, slips=slips, driver_options=options)
     plan = compile_group(root, quiet=quiet)
     coordination, task = parts["coordination"], parts["task"]
     silencer = _BoardSilencer(parts["robot"], task) if fault else None
+    placer = _CratePlacer(parts["world"], parts["robot"], task) if unmapped_obstacle else None
 
     aborted_at: list[float] = []
 
@@ -185,15 +271,43 @@ def run(sim: bool = True, record: str | None = None, duration: float | None = No
                 return "task aborted by the net"
         if silencer is not None:
             silencer()
+        if placer is not None:
+            placer()
         return False
 
     before = silencer.install if silencer is not None else None
     outcome = run_scenario(
         plan, nets=[coordination], done=done, sim=sim, record=record, quiet=quiet,
         duration=duration if duration is not None else DEFAULT_DURATION_S,
-        config={"scenario": SCENARIO, "seed": seed, "fault": fault or "", "slips": slips},
+        config={"scenario": SCENARIO, "seed": seed, "fault": fault or "", "slips": slips,
+                "unmapped_obstacle": bool(unmapped_obstacle)},
         net_pnml=write_pnml(parts["net"]), before_run=before)
-    return _judge(outcome, parts, fault=fault, silencer=silencer)
+    return _judge(outcome, parts, fault=fault, silencer=silencer, placer=placer, slips=slips)
+
+
+def _slip_count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 0 <= value <= 100:
+        raise argparse.ArgumentTypeError(f"{value} is outside 0..100")
+    return value
+
+
+def _add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The scenario's own options of `mcaframe run armar --scenario fetch-and-place`."""
+    parser.add_argument("--slips", type=_slip_count, default=0, metavar="N",
+                        help="the first N gripper closures slip (1: retried, 2 or more: the "
+                             "net gives up and ends in its safe state)")
+    parser.add_argument("--unmapped-obstacle", action="store_true",
+                        help="put a crate on the planned path once the platform is under way")
+    parser.add_argument("--fault", choices=FAULTS, default=None,
+                        help="inject a fault (right_arm_board: a CAN board goes silent "
+                             "mid-grasp)")
+
+
+run.add_arguments = _add_arguments
 
 
 def run_board_fault(sim: bool = True, record: str | None = None, duration: float | None = None,
@@ -204,23 +318,30 @@ def run_board_fault(sim: bool = True, record: str | None = None, duration: float
                fault="right_arm_board")
 
 
-def _judge(outcome, parts, *, fault, silencer) -> dict:
+def _judge(outcome, parts, *, fault, silencer, placer, slips) -> dict:
     scene, bottle, task = parts["scene"], parts["bottle"], parts["task"]
     coordination = parts["coordination"]
+    robot, field = parts["robot"], parts["clearance"]
     obj = bottle.object
     target = scene.place_target
     placed_xy = obj.position[:2] if obj.holder == "support" else None
     error = math.dist(placed_xy, target) if placed_xy is not None else None
-    clearance = parts["clearance"].minimum
+    clearance = field.minimum
     names = outcome.names
     marking = coordination.net_state
+    grid = robot.find("platform/map").grid
+    _, added, cleared = grid.counts()
     metrics = {
         "placement_error_m": round(error, 4) if error is not None else None,
         "bottle_on_table": obj.holder == "support",
         "bottle_holder": obj.holder,
         "min_clearance_m": round(clearance, 4),
+        "min_clearance_to": field.minimum_to,
         "grasp_attempts": obj.attempts,
         "failed_grasps": obj.failed_attempts,
+        "replans": robot.find("platform/task/navigator").replans,
+        "map_cells_added": added,
+        "map_cells_cleared": cleared,
         "final_phase": next((p for p in PHASES if marking.is_marked(p)), ""),
         "wall_s": round(outcome.wall_s, 3),
         "missed_events": dict(coordination.missed_events),
@@ -228,14 +349,16 @@ def _judge(outcome, parts, *, fault, silencer) -> dict:
     if marking.is_marked("aborted"):
         metrics["safe_state"] = not any(
             marking.is_marked(f"{g}_active") for g in ("right_arm", "platform", "head"))
-        driver = parts["robot"].find("right_arm/driver")
+        driver = robot.find("right_arm/driver")
         statuses = [driver.so[driver.SO[f"status_{j.name}"]] for j in driver.joints]
         metrics["right_arm_braked_joints"] = sum(1 for s in statuses if s == BOARD_DISABLED)
     failures = []
+    if placer is not None:
+        failures += _judge_crate(placer, grid, metrics)
     if fault is not None:
         metrics["fault_injected_at_s"] = round(silencer.at, 3) if silencer.at is not None \
             else None
-        driver = parts["robot"].find("right_arm/driver")
+        driver = robot.find("right_arm/driver")
         errors = [e for e in driver.events if e.severity == "error"]
         if errors:
             metrics["driver_error"] = str(errors[0])
@@ -248,18 +371,52 @@ def _judge(outcome, parts, *, fault, silencer) -> dict:
                             f"'{metrics['final_phase']}', not in its safe state")
         return verdict(SCENARIO, outcome, metrics, failures)
     if marking.is_marked("aborted"):
-        failures.append(f"net aborted the task after '{names[-1] if names else '-'}' "
-                        f"({task.fault_reason or 'grasp failed twice'})")
+        why = task.fault_reason or (
+            f"the grasp failed {obj.failed_attempts} of {obj.attempts} times: the bottle "
+            f"slipped from the closing gripper ({bottle.slipped} of {slips} injected "
+            f"slips happened)")
+        failures.append(f"net ended in its safe state 'aborted' after "
+                        f"'{names[-1] if names else '-'}' ({why})")
+        if not metrics["safe_state"]:
+            failures.append("the net aborted, but a subsystem is still active")
+        return verdict(SCENARIO, outcome, metrics, failures)
     if error is None:
         failures.append(f"the bottle is not on the table (holder: {obj.holder})")
     elif error > PLACE_TOLERANCE_M:
         failures.append(f"bottle placed {error * 100:.1f} cm from the target "
                         f"(> {PLACE_TOLERANCE_M * 100:.0f} cm)")
     if clearance <= 0.0:
-        failures.append(f"the platform touched an obstacle (minimum clearance {clearance:.3f} m)")
+        failures.append(f"the platform touched {field.minimum_to} (minimum clearance "
+                        f"{clearance:.3f} m)")
     if names not in (INTENDED, INTENDED_WITH_RETRY):
         failures.append(f"firing order {names} is not the scenario's intent {INTENDED}")
     return verdict(SCENARIO, outcome, metrics, failures)
+
+
+def _judge_crate(placer, grid, metrics: dict) -> list[str]:
+    """The unmapped obstacle: where it was put, whether the grid took it in, and whether the
+    navigator replanned because of it."""
+    crate = placer.crate
+    if crate is None:
+        metrics["crate"] = None
+        return ["the crate was never put down (the platform did not get under way)"]
+    # grid cells whose centre lies on the crate's footprint (or within half a cell of it)
+    reach = 0.5 * grid.resolution
+    inside = [(x, y) for x in np.arange(crate.x - crate.half_x - reach,
+                                        crate.x + crate.half_x + reach + 1e-9, grid.resolution)
+              for y in np.arange(crate.y - crate.half_y - reach,
+                                 crate.y + crate.half_y + reach + 1e-9, grid.resolution)]
+    cells = {grid.cell(p) for p in inside}
+    mapped = sum(1 for i, j in cells if grid.occupied[i, j])
+    metrics["crate"] = {"x": round(crate.x, 3), "y": round(crate.y, 3),
+                        "placed_at_s": round(placer.at, 3), "cells_mapped": mapped}
+    failures = []
+    if mapped == 0:
+        failures.append("the crate on the path never entered the occupancy grid")
+    if metrics["replans"] < 1:
+        failures.append("a crate was put on the planned path, but the navigator never "
+                        "replanned")
+    return failures
 
 
 def demo(out: Path, sim: bool = False, quiet: bool = False) -> int:

@@ -1,21 +1,25 @@
-"""The mobile platform: differential drive over a CAN joint driver, odometry, two lasers,
-and collision-free navigation to a goal pose on a map of known obstacles.
+"""The mobile platform: differential drive over a CAN joint driver, odometry, two lasers, an
+occupancy grid built from their scans, and collision-free navigation to a goal pose on it.
 
     platform
-      task         (group; gate this one)  navigator: A* on the inflated map + path follower
+      task         (group; gate this one)  navigator: A* on the inflated grid + path follower,
+                   replanning when the grid shows something new on the path
       wheels       WheelController: (v, omega) -> wheel angle setpoints, enable sequence
       driver       JointDriver (one board, left_wheel and right_wheel)
       odometry     WheelOdometry: base pose from the measured wheel angles
       front_laser  LaserSensor (Sick-like, 180 deg, 37 beams, at the front, 50 Hz)
       rear_laser   LaserSensor (at the rear, looking back; scans on the other cycles)
+      map          OccupancyMapper: both lasers' scans into the log-odds occupancy grid (5 cm)
 
-`known_map` is what the planner knows; `world_map` is what the lasers see (default: the same).
+`known_map` is the prior the grid starts from; `world_map` is what the lasers see (the world's
+truth; default: the same as the prior).
 
 Task interface:
   ci  goal_x, goal_y, goal_theta (world frame), goal_mode (0 stop, 1 go), disable
   so  base_x, base_y, base_theta, base_v, base_omega, nav_status (NavStatus: 0 idle,
       1 planning, 2 driving, 3 arrived, -1 no path, -2 blocked), distance_to_goal,
-      path_length, clearance (m, footprint to nearest known obstacle), front_min, rear_min
+      path_length, clearance (m, footprint to nearest obstacle on the grid), replans,
+      map_version, map_cells_added, map_cells_cleared, front_min, rear_min
       (nearest laser returns, m), q_left_wheel, q_right_wheel (saturate at +-8.39 rad: see
       WheelOdometry), q_front_support_wheel, q_rear_support_wheel, fault, fault_joint
 """
@@ -31,6 +35,8 @@ from mcaframe.modules.platform.laser_scanner import LaserScanner
 from mcaframe.modules.platform.laser_sensor import LaserSensor
 from mcaframe.modules.platform.navigator import Navigator
 from mcaframe.modules.platform.obstacle_map import ObstacleMap
+from mcaframe.modules.platform.occupancy_grid import OccupancyGrid
+from mcaframe.modules.platform.occupancy_mapper import OccupancyMapper
 from mcaframe.modules.platform.path_follower import FollowerLimits
 from mcaframe.modules.platform.path_planner import GridPlanner
 from mcaframe.modules.platform.wheel_controller import WheelController
@@ -62,6 +68,7 @@ def build_platform(
     start: tuple[float, float, float] = (0.0, 0.0, 0.0),
     limits: FollowerLimits | None = None,
     margin: float = 0.08,
+    map_resolution: float = 0.05,
     driver_options: dict | None = None,
 ) -> Group:
     robot = robot or load_model()
@@ -83,7 +90,10 @@ def build_platform(
     front = platform.add(LaserSensor("front_laser", LaserScanner(world_map, (0.3, 0.0, 0.0))))
     rear = platform.add(LaserSensor("rear_laser", LaserScanner(world_map, (-0.3, 0.0, math.pi)),
                                     phase=1))
-    planner = GridPlanner(known_map, FOOTPRINT_RADIUS, margin=margin)
+    grid = OccupancyGrid(known_map, map_resolution)
+    mapper = platform.add(OccupancyMapper("map", grid, {"front": front.scanner,
+                                                        "rear": rear.scanner}))
+    planner = GridPlanner(grid, FOOTPRINT_RADIUS, margin=margin)
     task = platform.add(Group("task", doc="task level of the platform: gate this group"))
     navigator = task.add(Navigator("navigator", planner, limits))
     for vector in ("si", "so", "ci", "co"):
@@ -96,13 +106,22 @@ def build_platform(
     platform.sensor_edge(odometry, task, {n: n for n in ("base_x", "base_y", "base_theta")})
     platform.sensor_edge(front, task, {"cone_min": "front_cone_min"})
     platform.sensor_edge(rear, task, {"cone_min": "rear_cone_min"})
+    platform.sensor_edge(odometry, mapper, {n: n for n in ("base_x", "base_y", "base_theta")})
+    for key, laser in (("front", front), ("rear", rear)):
+        names = [n for n in laser.element_names("so") if n.startswith("range_")] + ["scans"]
+        platform.sensor_edge(laser, mapper, {n: f"{key}_{n}" for n in names})
+    platform.sensor_edge(mapper, task, {"map_version": "map_version"})
     platform.control_edge(task, wheels)
     platform.control_edge(wheels, driver)
 
     platform.export("ci", task, ["goal_x", "goal_y", "goal_theta", "goal_mode"])
     platform.export("ci", wheels, ["disable"])
     platform.export("so", odometry, list(POSE_ELEMENTS))
-    platform.export("so", task, ["nav_status", "distance_to_goal", "path_length", "clearance"])
+    platform.export("so", task, ["nav_status", "distance_to_goal", "path_length", "clearance",
+                                 "replans"])
+    platform.export("so", mapper, ["map_version", "cells_added", "cells_cleared"],
+                    rename={"cells_added": "map_cells_added",
+                            "cells_cleared": "map_cells_cleared"})
     platform.export("so", front, ["min_range"], rename={"min_range": "front_min"})
     platform.export("so", rear, ["min_range"], rename={"min_range": "rear_min"})
     platform.export("so", driver, [f"q_{n}" for n in WHEEL_JOINTS])

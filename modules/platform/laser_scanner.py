@@ -1,7 +1,9 @@
 """Simulated planar laser scanner (Sick-like): ranges from ray casting the world's obstacles.
 
-The scanner is mounted on the platform at a pose (x, y, yaw) in the base frame. Noise is
-Gaussian with a fixed seed, so simulated runs repeat exactly.
+`world` is the simulation's truth, not the robot's map: every shape in it reflects, including
+people and obstacles the robot was never told about. The scanner is mounted on the platform at
+a pose (x, y, yaw) in the base frame. Noise is Gaussian with a fixed seed, so simulated runs
+repeat exactly.
 """
 
 from __future__ import annotations
@@ -34,14 +36,19 @@ class LaserScanner:
         self.noise = float(noise)
         self._rng = np.random.default_rng(seed)
 
-    def scan(self, x: float, y: float, theta: float) -> np.ndarray:
-        """Ranges (m) of every beam for the base pose (x, y, theta) in the world."""
-        mx, my, myaw = self.mount
+    def beams(self, x: float, y: float, theta: float
+              ) -> tuple[tuple[float, float], np.ndarray, np.ndarray]:
+        """The scanner's origin and its beams' unit directions (dx, dy) in the world for the
+        base pose (x, y, theta): where a scan's ranges start and point."""
+        mx, my, _ = self.mount
         c, s = math.cos(theta), math.sin(theta)
         origin = (x + c * mx - s * my, y + s * mx + c * my)
         # beams fixed on the platform: rotate their precomputed directions by the heading
-        dx = c * self._cos - s * self._sin
-        dy = s * self._cos + c * self._sin
+        return origin, c * self._cos - s * self._sin, s * self._cos + c * self._sin
+
+    def scan(self, x: float, y: float, theta: float) -> np.ndarray:
+        """Ranges (m) of every beam for the base pose (x, y, theta) in the world."""
+        origin, dx, dy = self.beams(x, y, theta)
         ranges = self.world.raycast_directions(origin, dx, dy, self.max_range)
         if self.noise > 0.0:
             ranges = ranges + self.noise * self._rng.standard_normal(ranges.size)

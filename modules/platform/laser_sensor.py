@@ -1,8 +1,9 @@
 """LaserSensor: a simulated laser scanner on the platform as a module.
 
 Sensor outputs: `range_00 ... range_<n-1>` (m, beams from right to left across the field of
-view), `min_range` (m, whole scan) and `cone_min` (m, nearest return within +-`cone` of the
-scanner's axis: what a base driving toward that side must watch).
+view), `min_range` (m, whole scan), `cone_min` (m, nearest return within +-`cone` of the
+scanner's axis: what a base driving toward that side must watch) and `scans` (count of scans
+taken: it steps when the ranges are a new measurement, which is when a map integrates them).
 
 A scanner sweeps at its own rate, slower than a 100 Hz control cycle: `scan_every` cycles per
 scan (outputs hold in between), with `phase` to spread two scanners over alternate cycles.
@@ -32,7 +33,8 @@ class LaserSensor(Module):
         super().__init__(
             name,
             sensor_inputs=("base_x", "base_y", "base_theta"),
-            sensor_outputs=[f"range_{k:02d}" for k in range(n)] + ["min_range", "cone_min"],
+            sensor_outputs=[f"range_{k:02d}" for k in range(n)]
+            + ["min_range", "cone_min", "scans"],
             **parameter_values,
         )
         self._n = n
@@ -66,3 +68,4 @@ class LaserSensor(Module):
         nearest = _min_reduce(ranges)  # ranges.min() without its Python-level wrapper
         so[n] = nearest
         so[n + 1] = _min_reduce(ranges[self._cone_mask]) if self._cone_any else nearest
+        so[n + 2] += 1.0

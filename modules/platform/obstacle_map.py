@@ -45,8 +45,11 @@ class ObstacleMap:
     def move_circle(self, index: int, x: float, y: float, radius: float | None = None) -> None:
         """Move circle obstacle `index` (e.g. a person the world simulation walks around)."""
         old = self.circles[index]
-        self.circles[index] = (float(x), float(y), float(old[2] if radius is None else radius))
-        self._changed()
+        circle = (float(x), float(y), float(old[2] if radius is None else radius))
+        self.circles[index] = circle
+        self.version += 1
+        if self._compiled:  # the polygons' compiled edges stay valid: update the circle only
+            self._c[index] = circle
 
     def _changed(self) -> None:
         self._compiled = False
@@ -83,6 +86,13 @@ class ObstacleMap:
         self.add_box(x1 - t / 2, 0.5 * (y0 + y1), t, y1 - y0)
         return self
 
+    def keep_first(self, circles: int, polygons: int) -> None:
+        """Drop every circle and polygon added after the first `circles` and `polygons` (a
+        simulated world going back to its start)."""
+        del self.circles[circles:]
+        del self.polygons[polygons:]
+        self._changed()
+
     def copy(self) -> ObstacleMap:
         other = ObstacleMap(self.bounds)
         other.circles = list(self.circles)
@@ -106,6 +116,16 @@ class ObstacleMap:
         self._compiled = True
 
     # queries -----------------------------------------------------------------------------
+    def free_cells(self, clearance: float, resolution: float) -> np.ndarray:
+        """Grid of cells `resolution` apart from the bounds' lower corner: True where every
+        obstacle and the map edge are farther than `clearance` from the cell centre."""
+        x0, y0, x1, y1 = self.bounds
+        nx = int(math.floor((x1 - x0) / resolution)) + 1
+        ny = int(math.floor((y1 - y0) / resolution)) + 1
+        ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+        centres = np.array([x0, y0]) + resolution * np.stack((ix.ravel(), iy.ravel()), axis=1)
+        return (self.distance(centres) > clearance).reshape(nx, ny)
+
     def distance(self, points: Iterable) -> np.ndarray:
         """Distance from each point to the nearest obstacle surface; 0 inside an obstacle.
 

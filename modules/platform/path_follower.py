@@ -59,6 +59,10 @@ class PathFollower:
         self.status = FollowStatus.IDLE
         self.v = self.omega = 0.0
 
+    def halt(self) -> None:
+        """Stop following, slowing down within the acceleration limits (not at once)."""
+        self.status = FollowStatus.IDLE
+
     def command(self, x: float, y: float, theta: float, dt: float) -> tuple[float, float]:
         """(v, omega) for this cycle from the current pose; updates status."""
         v_ref, w_ref = 0.0, 0.0

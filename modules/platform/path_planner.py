@@ -1,5 +1,6 @@
-"""Collision-free paths for a round footprint on a known obstacle map: A* on an inflated grid,
-then shortcut smoothing checked against the exact geometry.
+"""Collision-free paths for a round footprint on a map: A* on an inflated grid, then shortcut
+smoothing checked against the map's own geometry (the exact shapes of an `ObstacleMap`, the
+occupied cell centres of the robot's `OccupancyGrid`).
 
 Why a grid and A*: it is complete on the grid (finds a path if one exists at that resolution),
 simple to verify, and fast enough on a room-sized map. The grid is inflated by the footprint
@@ -48,7 +49,8 @@ class PlanResult:
 
 
 class GridPlanner:
-    """Immutable inflated occupancy grid of one map for one footprint (build once, plan often)."""
+    """The inflated grid of one map (an `ObstacleMap` or an `OccupancyGrid`) for one footprint:
+    build once, `refresh()` when the map changed, plan often."""
 
     def __init__(
         self,
@@ -61,14 +63,21 @@ class GridPlanner:
         self.clearance = float(footprint_radius + margin)
         self.footprint_radius = float(footprint_radius)
         self.resolution = float(resolution)
-        x0, y0, x1, y1 = obstacles.bounds
+        x0, y0, _, _ = obstacles.bounds
         self.origin = np.array([x0, y0])
-        self.nx = int(math.floor((x1 - x0) / resolution)) + 1
-        self.ny = int(math.floor((y1 - y0) / resolution)) + 1
-        ix, iy = np.meshgrid(np.arange(self.nx), np.arange(self.ny), indexing="ij")
-        centres = self.origin + resolution * np.stack((ix.ravel(), iy.ravel()), axis=1)
-        self.free = (obstacles.distance(centres) > self.clearance).reshape(self.nx, self.ny)
+        self._version: int | None = None
+        self.refresh()
+
+    def refresh(self) -> bool:
+        """Take over the map's current state (an occupancy grid changes as the robot sees);
+        True if it had changed. A search keeps the grid it started on."""
+        if self.obstacles.version == self._version:
+            return False
+        self._version = self.obstacles.version
+        self.free = self.obstacles.free_cells(self.clearance, self.resolution)
+        self.nx, self.ny = self.free.shape
         self._free_rows = self.free.tolist()  # nested lists: fast scalar lookups in A*
+        return True
 
     def cell(self, point) -> tuple[int, int]:
         c = np.round((np.asarray(point, dtype=float) - self.origin) / self.resolution)
@@ -116,6 +125,7 @@ class PathSearch:
         self.start = start
         self.goal = goal
         self.expansions = 0
+        self._free, self._rows = planner.free, planner._free_rows  # this search's grid
         self._done: PlanResult | None = None
         self._smoothing: np.ndarray | None = None
         if not planner.point_clear(goal):
@@ -139,7 +149,7 @@ class PathSearch:
 
     def _in_free(self, c) -> bool:
         p = self.planner
-        return 0 <= c[0] < p.nx and 0 <= c[1] < p.ny and bool(p.free[c])
+        return 0 <= c[0] < p.nx and 0 <= c[1] < p.ny and bool(self._free[c])
 
     def _nearest_free(self, c):
         # a robot that starts a little inside the inflation zone may still leave it
@@ -174,7 +184,7 @@ class PathSearch:
     def _expand(self, budget: int) -> int:
         open_, g, parent, closed = self._open, self._g, self._parent, self._closed
         p = self.planner
-        free, nx, ny = p._free_rows, p.nx, p.ny
+        free, nx, ny = self._rows, p.nx, p.ny
         while budget > 0:
             budget -= 1
             if not open_:

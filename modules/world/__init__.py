@@ -16,9 +16,10 @@ from .scene import Box, Circle, Scene, dumbbell_scene, fetch_scene, open_scene
 from .scene_map import scene_map
 from .stereo_camera import StereoCamera
 from .table import Table
+from .world_shapes import MovingShapes, WorldShapes
 
 __all__ = [
-    "Bottle", "Box", "Circle", "Dumbbell", "ObstacleField", "Person", "RobotBody", "Scene",
-    "Step", "StereoCamera", "StereoMicrophones", "Table", "WorldError", "dumbbell_scene",
-    "fetch_scene", "open_scene", "scene_map",
+    "Bottle", "Box", "Circle", "Dumbbell", "MovingShapes", "ObstacleField", "Person",
+    "RobotBody", "Scene", "Step", "StereoCamera", "StereoMicrophones", "Table", "WorldError",
+    "WorldShapes", "dumbbell_scene", "fetch_scene", "open_scene", "scene_map",
 ]

@@ -39,6 +39,11 @@ class Bottle(Module):
         self._grip = False
         self._slipped = 0
 
+    @property
+    def slipped(self) -> int:
+        """How many of the injected slips have happened so far."""
+        return self._slipped
+
     def reset(self) -> None:
         self.object.reset()
         self._grip = False
