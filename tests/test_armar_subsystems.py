@@ -211,6 +211,9 @@ def test_platform_laser_stops_for_an_unknown_obstacle(robot):
     known = ObstacleMap((-4.0, -3.0, 4.0, 3.0)).add_walls(0.1)
     world = known.copy().add_circle(1.5, 0.0, 0.3)  # not on the planner's map
     with SimulatedRun(build_platform(robot, known_map=known, world_map=world), PERIOD) as run:
+        # the lasers alone: with mapping on, the grid takes the obstacle in and the navigator
+        # drives round it (tests/test_platform_mapping.py)
+        run.plan.find("platform/map").set_parameter("mapping", False)
         run.step(3)
         run.set(dict(goal_x=3.0, goal_y=0.0, goal_theta=0.0, goal_mode=1))
         assert run.run_until(lambda: run.get("nav_status") == NavStatus.BLOCKED, 10.0)

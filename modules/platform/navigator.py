@@ -85,7 +85,7 @@ class Navigator(Module):
         self.route = np.zeros((0, 2))
         self._route_length = 0.0
         self._clearance_at: tuple[float, float, int] | None = None
-        self._clearance = 0.0
+        self._distance = 0.0  # from the base centre to the nearest obstacle on the map
         self._search_version = 0  # map version a search started on
         self._route_version = 0  # map version the current route is known to be clear on
         self._map_seen = 0.0  # the map_version input last looked at
@@ -109,11 +109,15 @@ class Navigator(Module):
             so[1] = 0.0
         so[2] = self._route_length
         key = (float(si[0]), float(si[1]), self.planner.obstacles.version)
-        if key != self._clearance_at:  # parked on an unchanged map: nothing to recompute
+        last = self._clearance_at
+        if key != last:  # parked on an unchanged map: nothing to recompute
+            # the nearest obstacle is at most the last distance plus the way moved away
+            # (unless the map lost it: the search then widens by itself)
+            reach = None if last is None else self._distance + math.hypot(
+                key[0] - last[0], key[1] - last[1]) + 1e-6
             self._clearance_at = key
-            self._clearance = self.planner.obstacles.point_distance(key[0], key[1]) \
-                - self.planner.footprint_radius
-        so[3] = self._clearance
+            self._distance = self.planner.obstacles.point_distance(key[0], key[1], reach)
+        so[3] = self._distance - self.planner.footprint_radius
         so[4] = self.replans
 
     def control(self) -> None:

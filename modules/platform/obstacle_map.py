@@ -156,8 +156,9 @@ class ObstacleMap:
                                                                           axis=1), 0.0).min(axis=1))
         return best
 
-    def point_distance(self, x: float, y: float) -> float:
-        """`distance` of one point, with fewer array operations (a per-cycle query)."""
+    def point_distance(self, x: float, y: float, reach: float | None = None) -> float:
+        """`distance` of one point, with fewer array operations (a per-cycle query). `reach`
+        (a hint of how far the nearest obstacle is, for maps that search) is not needed."""
         if not self._compiled:
             self._compile()
         x0, y0, x1, y1 = self.bounds

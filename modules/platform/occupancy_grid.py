@@ -22,6 +22,7 @@ up to date cell by cell (`Inflation`), so a change costs what changed.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -73,6 +74,7 @@ class OccupancyGrid:
         self.resolution = float(resolution)
         x0, y0, x1, y1 = self.bounds
         self.origin = np.array([x0, y0])
+        self._ox, self._oy = float(x0), float(y0)
         self.nx = int(math.floor((x1 - x0) / resolution + 1e-9)) + 1
         self.ny = int(math.floor((y1 - y0) / resolution + 1e-9)) + 1
         ix, iy = np.meshgrid(np.arange(self.nx), np.arange(self.ny), indexing="ij")
@@ -88,7 +90,8 @@ class OccupancyGrid:
         self._steps = np.arange(0, dtype=np.intp)  # 0, 1, 2, ...: grown to the largest scan
         self._none = np.zeros(0, dtype=np.intp)
         self._inflations: dict[float, Inflation] = {}
-        self._history: deque[tuple[int, np.ndarray]] = deque()
+        self._history: deque[np.ndarray] = deque()  # cells that became occupied ...
+        self._history_versions: deque[int] = deque()  # ... at these map versions
         self._history_size = int(history)
         self.version = 0
         self.reset()
@@ -104,6 +107,7 @@ class OccupancyGrid:
         self.occupied[:] = self.values > lo.threshold
         self.version += 1
         self._history.clear()
+        self._history_versions.clear()
         self._history_floor = self.version
         self._boundary_version = -1
         self.scans = 0
@@ -112,49 +116,71 @@ class OccupancyGrid:
 
     # -- sensor updates ---------------------------------------------------------------------
     def integrate(self, origin: tuple[float, float], dx: np.ndarray, dy: np.ndarray,
-                  ranges: np.ndarray, max_range: float) -> int:
+                  ranges: np.ndarray, max_range: float, clearing: slice | None = None) -> int:
         """One scan from `origin` along unit directions (dx, dy); returns the cells that
         changed between free and occupied. Ranges at `max_range` are no-return beams: free all
-        the way, no hit."""
+        the way, no hit. `clearing` selects the beams whose free space is entered (default
+        all; every return is)."""
         res = self.resolution
         ox, oy = float(origin[0]), float(origin[1])
         x0, y0, x1, y1 = self.bounds
         if not (x0 <= ox <= x1 and y0 <= oy <= y1):
             return 0  # a scanner outside the mapped area maps nothing
-        ranges = np.asarray(ranges, dtype=float)
-        hit = ranges < max_range - 1e-6
-        # beams end at the map edge; free space stops one cell short of a return, so the
-        # cell of the surface itself is not cleared by its own beam
-        with np.errstate(divide="ignore", invalid="ignore"):  # a beam along an axis: inf
-            exit_x = np.abs(np.where(dx > 0.0, x1 - ox, x0 - ox) / dx)
-            exit_y = np.abs(np.where(dy > 0.0, y1 - oy, y0 - oy) / dy)
-        inside = np.fmin(exit_x, exit_y) - 1e-9
-        # samples k = 0, 1, ... cell lengths along each beam, while k < free_to: all beams'
-        # samples in one flat array (beam b contributes counts[b] of them)
-        free_to = np.minimum(np.where(hit, ranges - res, ranges), inside) / res
-        counts = np.ceil(np.maximum(free_to, 0.0)).astype(np.intp)
+        # in cell units, as x + iy (one complex operation does both coordinates); +0.5 so
+        # that truncation rounds to the nearest cell centre
+        g = complex((ox - x0) / res + 0.5, (oy - y0) / res + 0.5)
+        d = dx + 1j * dy
+        cells = np.asarray(ranges, dtype=float) / res
+        ends = d * cells
+        ends += g
+        hit = cells < (max_range - 1e-6) / res
+        # free space stops one cell short of a return, so the cell of the surface itself is
+        # not cleared by its own beam
+        free_to = cells - hit
+        er, ei = ends.real, ends.imag
+        if er.min() <= 0.5 or er.max() >= self.nx - 0.5 or ei.min() <= 0.5 or \
+                ei.max() >= self.ny - 0.5:  # a beam leaves the map (no walls): cut it there
+            with np.errstate(divide="ignore", invalid="ignore"):  # along an axis: inf
+                exit_x = np.abs(np.where(dx > 0.0, x1 - ox, x0 - ox) / dx)
+                exit_y = np.abs(np.where(dy > 0.0, y1 - oy, y0 - oy) / dy)
+            inside = (np.fmin(exit_x, exit_y) - 1e-9) / res
+            np.minimum(free_to, inside, out=free_to)
+            hit &= cells <= inside
+        np.maximum(free_to, 0.0, out=free_to)
+        counts = np.ceil(free_to, out=free_to).astype(np.intp)
+        if clearing is not None:
+            counts, d = counts[clearing], d[clearing]
         ny = self.ny
         values, occupied, lo = self._values, self._occupied, self.log_odds
-        gx = (ox - x0) / res + 0.5  # cell units, +0.5: truncation then rounds to a centre
-        gy = (oy - y0) / res + 0.5
         total = int(counts.sum())
         cleared = newly = self._none
         if total:
+            # samples k = 0, 1, ... cells along each beam while k < free_to: all beams'
+            # samples in one flat array (beam b contributes counts[b] of them)
             if total > len(self._steps):
                 self._steps = np.arange(2 * total, dtype=np.intp)
-            first = np.cumsum(counts) - counts
-            k = self._steps[:total] - np.repeat(first, counts)
-            ix = (gx + np.repeat(dx, counts) * k).astype(np.intp)
-            iy = (gy + np.repeat(dy, counts) * k).astype(np.intp)
-            crossed = ix * ny + iy
-            values[crossed] = np.maximum(values[crossed] - lo.miss, lo.low)
+            first = np.cumsum(counts)
+            first -= counts
+            z = np.repeat(d, counts)
+            z *= self._steps[:total] - np.repeat(first, counts)
+            z += g
+            crossed = z.real.astype(np.intp)
+            crossed *= ny
+            crossed += z.imag.astype(np.intp)
+            v = values[crossed]
+            v -= lo.miss
+            np.maximum(v, lo.low, out=v)
+            values[crossed] = v
             cleared = crossed[occupied[crossed]]  # only these can have turned free
-        ends = hit & (ranges <= inside)
-        if ends.any():
-            r = ranges[ends] / res
-            returns = (gx + dx[ends] * r).astype(np.intp) * ny + (gy + dy[ends] * r).astype(
-                np.intp)
-            values[returns] = np.minimum(values[returns] + lo.hit, lo.high)
+        if hit.any():
+            at = ends[hit]
+            returns = at.real.astype(np.intp)
+            returns *= ny
+            returns += at.imag.astype(np.intp)
+            v = values[returns]
+            v += lo.hit
+            np.minimum(v, lo.high, out=v)
+            values[returns] = v
             newly = returns[~occupied[returns]]
         self.scans += 1
         if cleared.size:
@@ -163,7 +189,7 @@ class OccupancyGrid:
             newly = newly[values[newly] > lo.threshold]
         if not (cleared.size or newly.size):
             return 0
-        cleared, newly = np.unique(cleared), np.unique(newly)
+        cleared, newly = _distinct(cleared), _distinct(newly)
         occupied[cleared] = False
         occupied[newly] = True
         self._changed(newly, cleared)
@@ -173,8 +199,10 @@ class OccupancyGrid:
         self.version += 1
         if occupied.size:
             if len(self._history) == self._history_size:
-                self._history_floor = self._history.popleft()[0]
-            self._history.append((self.version, occupied))
+                self._history.popleft()
+                self._history_floor = self._history_versions.popleft()
+            self._history.append(occupied)
+            self._history_versions.append(self.version)
         for inflation in self._inflations.values():
             inflation.update(occupied, cleared)
 
@@ -193,10 +221,11 @@ class OccupancyGrid:
         history does not reach back that far (then treat the whole map as new)."""
         if version < self._history_floor:
             return None
-        cells = [c for v, c in self._history if v > version]
-        if not cells:
+        first = bisect_right(self._history_versions, version)
+        if first == len(self._history):
             return np.zeros((0, 2))
-        return self.centres(np.concatenate(cells))
+        cells = [self._history[k] for k in range(first, len(self._history))]
+        return self.centres(np.concatenate(cells) if len(cells) > 1 else cells[0])
 
     def counts(self) -> tuple[int, int, int]:
         """(occupied cells, occupied now but free in the prior, prior obstacles now free)."""
@@ -222,33 +251,31 @@ class OccupancyGrid:
         s = int(round(stride))
         return self.inflation(clearance).free[::s, ::s].copy()
 
-    def _boundary_cells(self) -> np.ndarray:
-        """Occupied cells with a free 4-neighbour (outside the grid counts as occupied): the
-        only ones that can be nearest to a point outside the obstacles (boolean nx x ny)."""
+    def _boundary(self) -> tuple[np.ndarray, np.ndarray]:
+        """x and y (sorted by x) of occupied cells with a free 4-neighbour (outside the grid
+        counts as occupied): the only ones that can be nearest to a point outside the
+        obstacles, a few hundred in a room."""
         if self._boundary_version != self.version:
-            padded = np.pad(self.occupied, 1, constant_values=True)
+            occ = self.occupied
+            padded = np.pad(occ, 1, constant_values=True)
             inner = (padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2]
                      & padded[1:-1, 2:])
-            self._boundary = self.occupied & ~inner
+            points = self.centres(np.flatnonzero(occ & ~inner))  # row-major: sorted by x
+            self._bx, self._by = points[:, 0].copy(), points[:, 1].copy()
             self._boundary_version = self.version
-        return self._boundary
+        return self._bx, self._by
 
-    def _near(self, xmin: float, ymin: float, xmax: float, ymax: float) -> np.ndarray:
-        """Centres (K x 2) of boundary cells whose centre lies in the box: the candidates of a
-        query, from a slice of the grid rather than every obstacle cell."""
-        res, (ox, oy) = self.resolution, self.origin
-        i0 = max(int(math.floor((xmin - ox) / res)), 0)
-        j0 = max(int(math.floor((ymin - oy) / res)), 0)
-        i1 = min(int(math.ceil((xmax - ox) / res)) + 1, self.nx)
-        j1 = min(int(math.ceil((ymax - oy) / res)) + 1, self.ny)
-        if i0 >= i1 or j0 >= j1:
-            return np.zeros((0, 2))
-        ii, jj = np.nonzero(self._boundary_cells()[i0:i1, j0:j1])
-        return np.stack((ox + res * (ii + i0), oy + res * (jj + j0)), axis=1)
+    def _band(self, xmin: float, xmax: float) -> tuple[np.ndarray, np.ndarray]:
+        """Boundary points with xmin <= x <= xmax: the candidates of a query near there."""
+        bx, by = self._boundary()
+        lo, hi = bx.searchsorted((xmin, xmax), "left")
+        return bx[lo:hi], by[lo:hi]
 
     def _in_occupied(self, x: float, y: float) -> bool:
-        i, j = self.cell((x, y))
-        return 0 <= i < self.nx and 0 <= j < self.ny and bool(self.occupied[i, j])
+        res = self.resolution
+        i = math.floor((x - self._ox) / res + 0.5)
+        j = math.floor((y - self._oy) / res + 0.5)
+        return 0 <= i < self.nx and 0 <= j < self.ny and bool(self._occupied[i * self.ny + j])
 
     # -- the ObstacleMap queries ------------------------------------------------------------
     def distance(self, points: Iterable) -> np.ndarray:
@@ -257,20 +284,22 @@ class OccupancyGrid:
         p = np.asarray(points, dtype=float).reshape(-1, 2)
         return np.array([self.point_distance(x, y) for x, y in p.tolist()])
 
-    def point_distance(self, x: float, y: float, reach: float = 1.0) -> float:
-        """`distance` of one point. Looks at the cells within `reach` first (a per-cycle
-        query near obstacles), and at the whole grid only if nothing is that close."""
+    def point_distance(self, x: float, y: float, reach: float | None = None) -> float:
+        """`distance` of one point. Looks at the cells within `reach` first (default 0.5 m;
+        a caller that knows roughly how far the nearest obstacle is says so) and widens the
+        search only if nothing is that close: exact either way."""
+        reach = 0.5 if reach is None else max(float(reach), self.resolution)
         x0, y0, x1, y1 = self.bounds
         best = min(x - x0, x1 - x, y - y0, y1 - y)
         if best <= 0.0 or self._in_occupied(x, y):
             return 0.0
         while True:
-            near = self._near(x - reach, y - reach, x + reach, y + reach)
-            if len(near):
-                best = min(best, float(_min_reduce(np.hypot(near[:, 0] - x, near[:, 1] - y))))
-            if best <= reach or reach >= max(x1 - x0, y1 - y0):
-                return best  # the box holds the disc of radius `reach`: nothing else is nearer
-            reach *= 4.0
+            bx, by = self._band(x - reach, x + reach)
+            if len(bx):
+                best = min(best, float(_min_reduce(np.hypot(bx - x, by - y))))
+            if best <= reach or reach >= x1 - x0:
+                return best  # the band holds the disc of radius `reach`: nothing else is nearer
+            reach *= 2.0
 
     def segment_clear(self, p, q, clearance: float) -> bool:
         """True if the segment keeps more than `clearance` from every occupied centre and the
@@ -290,18 +319,30 @@ class OccupancyGrid:
         best = min(px - x0, x1 - px, py - y0, y1 - py, qx - x0, x1 - qx, qy - y0, y1 - qy)
         if best <= 0.0 or self._in_occupied(px, py) or self._in_occupied(qx, qy):
             return 0.0
-        near = self._near(min(px, qx) - reach, min(py, qy) - reach,
-                          max(px, qx) + reach, max(py, qy) + reach)
-        if len(near):
-            best = min(best, float(_min_reduce(points_to_segment(near, px, py, qx, qy))))
+        bx, by = self._band(min(px, qx) - reach, max(px, qx) + reach)
+        if len(bx):
+            best = min(best, float(_min_reduce(xy_to_segment(bx, by, px, py, qx, qy))))
         return max(best, 0.0)
+
+
+def _distinct(cells: np.ndarray) -> np.ndarray:
+    """The cells without repeats (a beam crosses a cell more than once; so do beams)."""
+    if cells.size <= 64:  # a set beats np.unique's sort by far on the few cells that flip
+        return np.fromiter(sorted(set(cells.tolist())), dtype=np.intp)
+    return np.unique(cells)
 
 
 def points_to_segment(points: np.ndarray, px: float, py: float, qx: float,
                       qy: float) -> np.ndarray:
     """Distance of each point (N x 2) to the segment p-q."""
+    return xy_to_segment(points[:, 0], points[:, 1], px, py, qx, qy)
+
+
+def xy_to_segment(xs: np.ndarray, ys: np.ndarray, px: float, py: float, qx: float,
+                  qy: float) -> np.ndarray:
+    """Distance of each point (xs[k], ys[k]) to the segment p-q."""
     dx, dy = qx - px, qy - py
-    rx, ry = points[:, 0] - px, points[:, 1] - py
+    rx, ry = xs - px, ys - py
     length2 = dx * dx + dy * dy
     if length2 <= 0.0:
         return np.hypot(rx, ry)

@@ -2,8 +2,16 @@
 
 Each scanner's ranges arrive with its scan counter; a scan is integrated once, in the cycle it
 was taken, from the base pose it was taken at (the same odometry outputs the scanner read).
-The grid itself is shared with the planner, which plans on it; what the module outputs is
-what a log or a task needs to see that the map is alive:
+
+- From a moving base every return is entered, and free space along every `clear_stride`-th
+  beam, a different subset each scan (as mapping front ends skip beams): less work per scan,
+  and the beams in between are cleared by the next one.
+- From a base standing still, a beam that reads what it read before tells nothing new: only
+  the beams whose range changed are integrated (a person walking past a parked robot costs a
+  few beams, not the whole scan).
+
+The grid itself is shared with the planner, which plans on it; the outputs are what a log or
+a task needs to see that the map is alive.
 
 Elements: si `base_x, base_y, base_theta`, per scanner `<name>_scans`, `<name>_range_NN`;
 so `map_version` (steps whenever a cell changes between free and occupied), `occupied_cells`,
@@ -14,6 +22,8 @@ be gone), `scans_integrated`.
 from __future__ import annotations
 
 from collections.abc import Mapping
+
+import numpy as np
 
 from mcaframe import Module, Parameter
 
@@ -28,6 +38,14 @@ class OccupancyMapper(Module):
 
     mapping = Parameter(True, doc="integrate scans; off, the map stays the prior and the "
                                   "lasers only guard the drive")
+    still_distance = Parameter(0.002, range=(0.0, 1.0),
+                               doc="the base moved less than this (m, and 0.002 rad) since a "
+                                   "scanner's last full scan: integrate only changed beams")
+    changed_range = Parameter(0.01, range=(0.0, 1.0),
+                              doc="a beam whose range changed by more than this (m) is new")
+    clear_stride = Parameter(2, range=(1, 16),
+                             doc="free space is cleared along every n-th beam of a moving "
+                                 "scanner, a different n-th each scan (returns: every beam)")
 
     def __init__(self, name: str, grid: OccupancyGrid, scanners: Mapping[str, LaserScanner],
                  **parameter_values):
@@ -47,6 +65,9 @@ class OccupancyMapper(Module):
     def _init_run_state(self) -> None:
         self.grid.reset()
         self._seen = [0.0] * len(self.scanners)
+        self._full_at: list[tuple[float, float, float] | None] = [None] * len(self.scanners)
+        self._ranges = [np.zeros(len(sc.beam_angles)) for _, sc in self.scanners]
+        self._turn = [0] * len(self.scanners)  # which n-th beams clear in the next scan
         self._counted_at = -1
         self.integrated = 0
 
@@ -67,12 +88,31 @@ class OccupancyMapper(Module):
                 continue
             self._seen[k] = count
             if self.mapping:
-                origin, dx, dy = scanner.beams(x, y, theta)
-                grid.integrate(origin, dx, dy, si[ranges], scanner.max_range)
-                self.integrated += 1
+                self._integrate(k, scanner, x, y, theta, si[ranges])
         so = self.so
         if grid.version != self._counted_at:  # counting cells is only worth it on a change
             self._counted_at = grid.version
             so[1], so[2], so[3] = grid.counts()
         so[0] = grid.version
         so[4] = self.integrated
+
+    def _integrate(self, k: int, scanner: LaserScanner, x: float, y: float, theta: float,
+                   ranges: np.ndarray) -> None:
+        origin, dx, dy = scanner.beams(x, y, theta)
+        last = self._ranges[k]
+        full = self._full_at[k]
+        if full is not None and abs(x - full[0]) <= self.still_distance and \
+                abs(y - full[1]) <= self.still_distance and abs(theta - full[2]) <= 0.002:
+            new = np.abs(ranges - last) > self.changed_range
+            if not new.any():
+                return
+            self.grid.integrate(origin, dx[new], dy[new], ranges[new], scanner.max_range)
+            last[new] = ranges[new]
+        else:
+            stride = self.clear_stride
+            clearing = slice(self._turn[k], None, stride) if stride > 1 else None
+            self._turn[k] = (self._turn[k] + 1) % stride
+            self.grid.integrate(origin, dx, dy, ranges, scanner.max_range, clearing)
+            self._full_at[k] = (x, y, theta)
+            last[:] = ranges
+        self.integrated += 1
