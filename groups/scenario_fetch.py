@@ -354,7 +354,7 @@ def _judge(outcome, parts, *, fault, silencer, placer, slips) -> dict:
         metrics["right_arm_braked_joints"] = sum(1 for s in statuses if s == BOARD_DISABLED)
     failures = []
     if placer is not None:
-        failures += _judge_crate(placer, grid, metrics)
+        failures += _judge_crate(placer, grid, field.footprint_radius, metrics)
     if fault is not None:
         metrics["fault_injected_at_s"] = round(silencer.at, 3) if silencer.at is not None \
             else None
@@ -393,13 +393,19 @@ def _judge(outcome, parts, *, fault, silencer, placer, slips) -> dict:
     return verdict(SCENARIO, outcome, metrics, failures)
 
 
-def _judge_crate(placer, grid, metrics: dict) -> list[str]:
-    """The unmapped obstacle: where it was put, whether the grid took it in, and whether the
-    navigator replanned because of it."""
+def _judge_crate(placer, grid, footprint: float, metrics: dict) -> list[str]:
+    """The unmapped obstacle: where it was put, how close the path the platform was following
+    then would have brought it (negative: into it), whether the grid took it in, and whether
+    the navigator replanned because of it."""
     crate = placer.crate
     if crate is None:
         metrics["crate"] = None
         return ["the crate was never put down (the platform did not get under way)"]
+    along_path = [a + t * (b - a) for a, b in zip(placer.route[:-1], placer.route[1:],
+                                                  strict=True)
+                  for t in np.linspace(0.0, 1.0, max(2, int(np.hypot(*(b - a)) / 0.01)))]
+    path_clearance = min(crate.distance(float(p[0]), float(p[1])) for p in along_path) \
+        - footprint
     # grid cells whose centre lies on the crate's footprint (or within half a cell of it)
     reach = 0.5 * grid.resolution
     inside = [(x, y) for x in np.arange(crate.x - crate.half_x - reach,
@@ -409,7 +415,8 @@ def _judge_crate(placer, grid, metrics: dict) -> list[str]:
     cells = {grid.cell(p) for p in inside}
     mapped = sum(1 for i, j in cells if grid.occupied[i, j])
     metrics["crate"] = {"x": round(crate.x, 3), "y": round(crate.y, 3),
-                        "placed_at_s": round(placer.at, 3), "cells_mapped": mapped}
+                        "placed_at_s": round(placer.at, 3),
+                        "path_clearance_m": round(path_clearance, 3), "cells_mapped": mapped}
     failures = []
     if mapped == 0:
         failures.append("the crate on the path never entered the occupancy grid")

@@ -1,12 +1,22 @@
 """Scenario fetch-and-place on the simulated clock: the hand-over, the drive, the placing, a
-failed grasp retried and then reported, and a CAN board that stops answering mid-grasp."""
+slipped grasp retried, slips that end in the safe state, a crate put on the planned path that
+the lasers find and the navigator drives round, and a CAN board that stops answering
+mid-grasp. The variants run through the CLI as a user would ask for them."""
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
+from mcaframe.cli import main
 from mcaframe.errors import TargetError
 from mcaframe.groups import scenario_fetch
+
+
+def _cli(capsys, *options: str) -> tuple[int, dict]:
+    code = main(["run", "armar", "--scenario", "fetch-and-place", "--sim", "--json", *options])
+    return code, json.loads(capsys.readouterr().out)
 
 
 @pytest.fixture(scope="module")
@@ -25,6 +35,9 @@ def test_bottle_is_placed_on_target_without_touching_anything(nominal):
     assert metrics["grasp_attempts"] == 1 and metrics["failed_grasps"] == 0
     assert metrics["final_phase"] == "finished"
     assert metrics["missed_events"] == {}
+    # the lasers saw the person, who is in no prior map: the grid took them in
+    assert metrics["map_cells_added"] > 0
+    assert metrics["replans"] == 0  # nothing new on the planned path
 
 
 def test_firing_order_is_the_scenarios_intent(nominal):
@@ -32,15 +45,51 @@ def test_firing_order_is_the_scenarios_intent(nominal):
     assert 10.0 < nominal["duration_s"] < scenario_fetch.DEFAULT_DURATION_S
 
 
-def test_failed_grasp_is_retried_and_then_reported_by_the_net():
-    result = scenario_fetch.run(sim=True, seed=1, quiet=True, slips=2)
+def test_one_slip_is_retried_and_the_task_succeeds(capsys):
+    code, result = _cli(capsys, "--slips", "1")
+    assert code == 0 and result["success"], result["reason"]
+    assert result["firings"] == ["person_detected", "grasp_retry", "regrasp_ok", "arrived",
+                                 "placed"]
+    metrics = result["metrics"]
+    assert metrics["grasp_attempts"] == 2 and metrics["failed_grasps"] == 1
+    assert metrics["bottle_on_table"] is True and metrics["placement_error_m"] <= 0.03
+
+
+def test_three_slips_end_in_the_nets_safe_state_and_the_verdict_says_why():
+    result = scenario_fetch.run(sim=True, seed=1, quiet=True, slips=3)
     assert result["firings"] == ["person_detected", "grasp_retry", "grasp_give_up"]
     assert result["success"] is False
-    assert "grasp_give_up" in result["reason"]
+    assert result["reason"].startswith("net ended in its safe state 'aborted' after "
+                                       "'grasp_give_up'")
+    assert "the grasp failed 2 of 2 times" in result["reason"]
+    assert "slipped" in result["reason"] and "2 of 3 injected slips" in result["reason"]
     metrics = result["metrics"]
     assert metrics["grasp_attempts"] == 2 and metrics["failed_grasps"] == 2
     assert metrics["bottle_holder"] == "person"  # nothing was dropped
     assert metrics["final_phase"] == "aborted" and metrics["safe_state"] is True
+    assert metrics["right_arm_braked_joints"] == 7  # the net's abort braked the arm
+
+
+def test_crate_on_the_planned_path_is_mapped_and_driven_round(capsys):
+    code, result = _cli(capsys, "--unmapped-obstacle")
+    assert code == 0 and result["success"], result["reason"]
+    metrics = result["metrics"]
+    crate = metrics["crate"]
+    assert crate["path_clearance_m"] < 0.0  # the path being driven ran into the crate
+    assert crate["cells_mapped"] > 0  # the lasers found it and the grid took it in
+    assert metrics["replans"] >= 1
+    # measured against the true shapes, the crate among them: never touched
+    assert metrics["min_clearance_m"] > 0.0
+    assert result["firings"] == ["person_detected", "grasp_ok", "arrived", "placed"]
+    assert metrics["placement_error_m"] <= 0.03
+
+
+def test_scenario_options_are_checked(capsys):
+    assert main(["run", "armar", "--scenario", "fetch-and-place", "--sim",
+                 "--slips", "-1"]) == 1
+    assert "--slips" in capsys.readouterr().err
+    with pytest.raises(TargetError, match="slips must be a whole number"):
+        scenario_fetch.run(slips=1.5)
 
 
 def test_board_that_stops_answering_mid_grasp_ends_in_the_nets_safe_state():

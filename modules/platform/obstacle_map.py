@@ -126,19 +126,23 @@ class ObstacleMap:
         centres = np.array([x0, y0]) + resolution * np.stack((ix.ravel(), iy.ravel()), axis=1)
         return (self.distance(centres) > clearance).reshape(nx, ny)
 
-    def distance(self, points: Iterable) -> np.ndarray:
+    def distance(self, points: Iterable, *, bounds: bool = True) -> np.ndarray:
         """Distance from each point to the nearest obstacle surface; 0 inside an obstacle.
 
-        Leaving the map bounds counts as touching an obstacle, too.
+        Leaving the map bounds counts as touching an obstacle, too (unless `bounds` is False:
+        then only the shapes count, inf without any).
         """
         if not self._compiled:
             self._compile()
         p = np.asarray(points, dtype=float).reshape(-1, 2)
         x0, y0, x1, y1 = self.bounds
-        best = np.minimum.reduce(
-            [p[:, 0] - x0, x1 - p[:, 0], p[:, 1] - y0, y1 - p[:, 1]]
-        )
-        best = np.maximum(best, 0.0)
+        if bounds:
+            best = np.minimum.reduce(
+                [p[:, 0] - x0, x1 - p[:, 0], p[:, 1] - y0, y1 - p[:, 1]]
+            )
+            best = np.maximum(best, 0.0)
+        else:
+            best = np.full(len(p), np.inf)
         if len(self._c):
             d = np.hypot(p[:, None, 0] - self._c[None, :, 0], p[:, None, 1] - self._c[None, :, 1])
             best = np.minimum(best, np.maximum(d - self._c[None, :, 2], 0.0).min(axis=1))

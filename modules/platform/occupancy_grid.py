@@ -81,8 +81,9 @@ class OccupancyGrid:
         self._centres = self.origin + resolution * np.stack((ix.ravel(), iy.ravel()), axis=1)
         # a prior obstacle occupies every cell it reaches into (approximately: the centre is
         # within half a cell diagonal of it), so no surface point is missed
-        self.prior_occupied = (prior.distance(self._centres) <= 0.5 * math.sqrt(2.0)
-                               * resolution).reshape(self.nx, self.ny)
+        # (the map's edge is no obstacle cell: queries treat it as one by itself)
+        self.prior_occupied = (prior.distance(self._centres, bounds=False)
+                               <= 0.5 * math.sqrt(2.0) * resolution).reshape(self.nx, self.ny)
         self.values = np.empty((self.nx, self.ny))
         self.occupied = np.empty((self.nx, self.ny), dtype=bool)
         self._values = self.values.ravel()  # flat views: scans index cells by one number
