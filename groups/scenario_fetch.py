@@ -188,7 +188,7 @@ class _BoardSilencer:
             self.at = self.task.time.now
 
 
-class _CratePlacer:
+class CratePlacer:
     """Puts a crate down on the platform's planned path once it is under way (after
     `CRATE_AFTER_M`, `CRATE_AHEAD_M` further along the path): an obstacle no map has."""
 
@@ -246,9 +246,12 @@ def _point_along(route: np.ndarray, distance: float) -> tuple[float, float]:
 def run(sim: bool = True, record: str | None = None, duration: float | None = None,
         seed: int = 1, quiet: bool = False, *, fault: str | None = None,
         slips: int = 0, unmapped_obstacle: bool = False) -> dict:
-    """Run fetch-and-place and return its verdict. `fault="right_arm_board"` injects a board
-    that stops answering during the grasp; `slips=n` makes the first n grasps slip;
-    `unmapped_obstacle` puts a crate on the planned path once the platform is under way."""
+    """Fetch-and-place and its verdict (or, --slips N, with slipping grasps; with a crate on
+    the planned path, --unmapped-obstacle; with a silent CAN board, --fault).
+
+    `fault="right_arm_board"` injects a board that stops answering during the grasp;
+    `slips=n` makes the first n grasps slip; `unmapped_obstacle` puts a crate on the planned
+    path once the platform is under way."""
     if fault is not None and fault not in FAULTS:
         raise TargetError(f"unknown fault {fault!r} (known: {', '.join(FAULTS)})")
     if not isinstance(slips, int) or isinstance(slips, bool) or not 0 <= slips <= 100:
@@ -258,7 +261,7 @@ def run(sim: bool = True, record: str | None = None, duration: float | None = No
     plan = compile_group(root, quiet=quiet)
     coordination, task = parts["coordination"], parts["task"]
     silencer = _BoardSilencer(parts["robot"], task) if fault else None
-    placer = _CratePlacer(parts["world"], parts["robot"], task) if unmapped_obstacle else None
+    placer = CratePlacer(parts["world"], parts["robot"], task) if unmapped_obstacle else None
 
     aborted_at: list[float] = []
 

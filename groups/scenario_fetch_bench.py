@@ -1,0 +1,126 @@
+"""`mcaframe bench mapping`: what the platform's active map costs in the fetch-and-place run.
+
+The scenario runs on the simulated clock twice per round, interleaved over rounds in one
+process: with the occupancy grid updated from the lasers (mapping on, as always) and with it
+frozen at the prior (the map module's `mapping` parameter off: the lasers still scan, see the
+person and guard the drive, the planner still plans on the grid). Reported per variant, medians
+over rounds: the thread's CPU µs per whole cycle (mean, p99) and the CPU µs per cycle of the
+lasers, the map module and the navigator (their methods timed on the thread's clock); then the
+on/off ratios.
+With `--unmapped-obstacle` the crate is put on the path in both variants (mapping off, the
+lasers alone stop the base in front of it, so that run ends without placing).
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import time
+
+import numpy as np
+
+from mcaframe import Module
+
+PLATFORM_MODULES = ("front_laser", "rear_laser", "map", "task/navigator")
+PERIOD = 0.01
+
+
+def _one_run(mapping: bool, unmapped_obstacle: bool, limit_s: float) -> dict:
+    from mcaframe.groups import scenario_fetch
+    from mcaframe.groups.scenario_common import compile_group
+
+    root, parts = scenario_fetch.build()
+    spent = {name: 0 for name in PLATFORM_MODULES}
+    for name in PLATFORM_MODULES:
+        _time_methods(parts["robot"].find(f"platform/{name}"), name, spent)
+    plan = compile_group(root, quiet=True)
+    partition = next(iter(plan.partitions.values()))
+    partition.time.period = partition.time.dt = PERIOD
+    plan.start()
+    try:
+        robot, task = parts["robot"], parts["task"]
+        robot.find("platform/map").set_parameter("mapping", mapping)
+        placer = scenario_fetch.CratePlacer(parts["world"], robot, task) \
+            if unmapped_obstacle else None
+        cpu_us = []
+        finished = parts["coordination"].net_state
+        cycle = 0
+        while cycle * PERIOD < limit_s and not finished.is_marked("finished"):
+            t = partition.time
+            t.now, t.dt, t.cycle = cycle * PERIOD, PERIOD, partition.cycle_count
+            start = time.thread_time_ns()
+            partition.cycle()
+            cpu_us.append((time.thread_time_ns() - start) / 1e3)
+            cycle += 1
+            if placer is not None:
+                placer()
+        cycles = len(cpu_us)
+        return {
+            "cycles": cycles,
+            "cycle_cpu_mean_us": float(np.mean(cpu_us)),
+            "cycle_cpu_p99_us": float(np.percentile(cpu_us, 99)),
+            **{f"{name}_us": spent[name] / cycles / 1e3 for name in PLATFORM_MODULES},
+        }
+    finally:
+        plan.stop()
+
+
+def _time_methods(module, name: str, spent: dict) -> None:
+    """Wrap the module's cyclic methods (before compiling: the plan binds what it finds) to
+    add the thread's CPU time they take to spent[name]."""
+    clock = time.thread_time_ns
+
+    def timed(inner):
+        def call() -> None:
+            start = clock()
+            inner()
+            spent[name] += clock() - start
+
+        return call
+
+    for method in ("sense", "control"):
+        if getattr(type(module), method) is not getattr(Module, method):  # else: skipped
+            setattr(module, method, timed(getattr(module, method)))
+
+
+def measure(rounds: int = 3, unmapped_obstacle: bool = False, limit_s: float = 40.0) -> dict:
+    samples: dict[str, list[dict]] = {"on": [], "off": []}
+    for _ in range(rounds):
+        for variant in ("on", "off"):  # interleaved: both see the same machine
+            samples[variant].append(_one_run(variant == "on", unmapped_obstacle, limit_s))
+    result = {variant: {key: round(statistics.median(s[key] for s in runs), 1)
+                        for key in runs[0]} for variant, runs in samples.items()}
+    on, off = result["on"], result["off"]
+    result["ratio_on_off"] = {
+        key: round(on[key] / off[key], 3) for key in ("cycle_cpu_mean_us", "cycle_cpu_p99_us")}
+    result["map_share_of_cycle"] = round(on["map_us"] / on["cycle_cpu_mean_us"], 3)
+    result["rounds"] = rounds
+    return result
+
+
+def run(args) -> int:
+    result = measure(args.rounds, args.unmapped_obstacle)
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return 0
+    print(f"fetch-and-place, simulated clock, {args.rounds} rounds (medians); "
+          f"µs per 10 ms cycle")
+    print(f"  {'':22} {'mapping on':>11} {'mapping off':>12}")
+    for key in ("cycles", "cycle_cpu_mean_us", "cycle_cpu_p99_us",
+                *(f"{name}_us" for name in PLATFORM_MODULES)):
+        print(f"  {key:<22} {result['on'][key]:>11.1f} {result['off'][key]:>12.1f}")
+    ratio = result["ratio_on_off"]
+    print(f"  on / off: cycle CPU mean {ratio['cycle_cpu_mean_us']:.3f}, "
+          f"p99 {ratio['cycle_cpu_p99_us']:.3f}; the map module is "
+          f"{100 * result['map_share_of_cycle']:.1f} % of the cycle")
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "mapping", help="the platform's occupancy grid: fetch-and-place with mapping on vs off")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds per variant")
+    parser.add_argument("--unmapped-obstacle", action="store_true",
+                        help="put the crate on the path in both variants")
+    parser.set_defaults(func=run)
