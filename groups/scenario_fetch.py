@@ -375,11 +375,11 @@ def _judge(outcome, parts, *, fault, silencer, placer, slips) -> dict:
         return verdict(SCENARIO, outcome, metrics, failures)
     if marking.is_marked("aborted"):
         why = task.fault_reason or (
-            f"the grasp failed {obj.failed_attempts} of {obj.attempts} times: the bottle "
-            f"slipped from the closing gripper ({bottle.slipped} of {slips} injected "
-            f"slips happened)")
+            f"the grasp failed {obj.failed_attempts} of {obj.attempts} times, the bottle "
+            f"slipped from the closing gripper: {bottle.slipped} of {slips} injected slips "
+            f"happened")
         failures.append(f"net ended in its safe state 'aborted' after "
-                        f"'{names[-1] if names else '-'}' ({why})")
+                        f"'{names[-1] if names else '-'}': {why}")
         if not metrics["safe_state"]:
             failures.append("the net aborted, but a subsystem is still active")
         return verdict(SCENARIO, outcome, metrics, failures)
