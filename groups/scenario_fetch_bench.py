@@ -5,8 +5,8 @@ process: with the occupancy grid updated from the lasers (mapping on, as always)
 frozen at the prior (the map module's `mapping` parameter off: the lasers still scan, see the
 person and guard the drive, the planner still plans on the grid). Reported per variant, medians
 over rounds: the thread's CPU µs per whole cycle (mean, p99) and the CPU µs per cycle of the
-lasers, the map module and the navigator (their methods timed on the thread's clock); then the
-on/off ratios.
+lasers, the map module and the navigator (their methods timed on the thread's clock; p99 too
+for the map and the navigator); then the on/off ratios.
 With `--unmapped-obstacle` the crate is put on the path in both variants (mapping off, the
 lasers alone stop the base in front of it, so that run ends without placing).
 """
@@ -43,14 +43,19 @@ def _one_run(mapping: bool, unmapped_obstacle: bool, limit_s: float) -> dict:
         placer = scenario_fetch.CratePlacer(parts["world"], robot, task) \
             if unmapped_obstacle else None
         cpu_us = []
+        module_us = {name: [] for name in PLATFORM_MODULES}
         finished = parts["coordination"].net_state
         cycle = 0
         while cycle * PERIOD < limit_s and not finished.is_marked("finished"):
             t = partition.time
             t.now, t.dt, t.cycle = cycle * PERIOD, PERIOD, partition.cycle_count
+            for name in PLATFORM_MODULES:
+                spent[name] = 0
             start = time.thread_time_ns()
             partition.cycle()
             cpu_us.append((time.thread_time_ns() - start) / 1e3)
+            for name in PLATFORM_MODULES:
+                module_us[name].append(spent[name] / 1e3)
             cycle += 1
             if placer is not None:
                 placer()
@@ -59,7 +64,9 @@ def _one_run(mapping: bool, unmapped_obstacle: bool, limit_s: float) -> dict:
             "cycles": cycles,
             "cycle_cpu_mean_us": float(np.mean(cpu_us)),
             "cycle_cpu_p99_us": float(np.percentile(cpu_us, 99)),
-            **{f"{name}_us": spent[name] / cycles / 1e3 for name in PLATFORM_MODULES},
+            **{f"{name}_us": float(np.mean(module_us[name])) for name in PLATFORM_MODULES},
+            **{f"{name}_p99_us": float(np.percentile(module_us[name], 99))
+               for name in ("map", "task/navigator")},
         }
     finally:
         plan.stop()
@@ -107,7 +114,8 @@ def run(args) -> int:
           f"µs per 10 ms cycle")
     print(f"  {'':22} {'mapping on':>11} {'mapping off':>12}")
     for key in ("cycles", "cycle_cpu_mean_us", "cycle_cpu_p99_us",
-                *(f"{name}_us" for name in PLATFORM_MODULES)):
+                *(f"{name}_us" for name in PLATFORM_MODULES), "map_p99_us",
+                "task/navigator_p99_us"):
         print(f"  {key:<22} {result['on'][key]:>11.1f} {result['off'][key]:>12.1f}")
     ratio = result["ratio_on_off"]
     print(f"  on / off: cycle CPU mean {ratio['cycle_cpu_mean_us']:.3f}, "

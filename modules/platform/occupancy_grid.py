@@ -110,7 +110,7 @@ class OccupancyGrid:
         self._history.clear()
         self._history_versions.clear()
         self._history_floor = self.version
-        self._boundary_version = -1
+        self._flat_version = -1
         self.scans = 0
         for inflation in self._inflations.values():
             inflation.rebuild()
@@ -252,25 +252,19 @@ class OccupancyGrid:
         s = int(round(stride))
         return self.inflation(clearance).free[::s, ::s].copy()
 
-    def _boundary(self) -> tuple[np.ndarray, np.ndarray]:
-        """x and y (sorted by x) of occupied cells with a free 4-neighbour (outside the grid
-        counts as occupied): the only ones that can be nearest to a point outside the
-        obstacles, a few hundred in a room."""
-        if self._boundary_version != self.version:
-            occ = self.occupied
-            padded = np.pad(occ, 1, constant_values=True)
-            inner = (padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2]
-                     & padded[1:-1, 2:])
-            points = self.centres(np.flatnonzero(occ & ~inner))  # row-major: sorted by x
-            self._bx, self._by = points[:, 0].copy(), points[:, 1].copy()
-            self._boundary_version = self.version
-        return self._bx, self._by
-
     def _band(self, xmin: float, xmax: float) -> tuple[np.ndarray, np.ndarray]:
-        """Boundary points with xmin <= x <= xmax: the candidates of a query near there."""
-        bx, by = self._boundary()
-        lo, hi = bx.searchsorted((xmin, xmax), "left")
-        return bx[lo:hi], by[lo:hi]
+        """Centres (x, y) of the occupied cells with xmin <= x <= xmax: the candidates of a
+        query near there. The occupied cells' flat indices are row-major, so sorted by x:
+        a band is one slice of them, found by bisection (refreshed once per map version)."""
+        if self._flat_version != self.version:
+            self._flat = np.flatnonzero(self._occupied)
+            self._flat_version = self.version
+        res, ny = self.resolution, self.ny
+        i0 = max(math.ceil((xmin - self._ox) / res - 1e-9), 0)
+        i1 = math.floor((xmax - self._ox) / res + 1e-9) + 1
+        lo, hi = self._flat.searchsorted((i0 * ny, i1 * ny))
+        i, j = np.divmod(self._flat[lo:hi], ny)
+        return self._ox + res * i, self._oy + res * j
 
     def _in_occupied(self, x: float, y: float) -> bool:
         res = self.resolution
@@ -286,9 +280,9 @@ class OccupancyGrid:
         return np.array([self.point_distance(x, y) for x, y in p.tolist()])
 
     def point_distance(self, x: float, y: float, reach: float | None = None) -> float:
-        """`distance` of one point. Looks at the cells within `reach` first (default 0.5 m;
-        a caller that knows roughly how far the nearest obstacle is says so) and widens the
-        search only if nothing is that close: exact either way."""
+        """`distance` of one point. Looks at the cells within `reach` in x first (default
+        0.5 m; a caller that knows roughly how far the nearest obstacle is says so) and widens
+        the search only if nothing is that close: exact either way."""
         reach = 0.5 if reach is None else max(float(reach), self.resolution)
         x0, y0, x1, y1 = self.bounds
         best = min(x - x0, x1 - x, y - y0, y1 - y)

@@ -31,6 +31,11 @@ def first_conflict(polyline: np.ndarray, points: np.ndarray, limit: float) -> fl
     `points` (how far a base can still follow it), or None if it never does."""
     if len(points) == 0 or len(polyline) < 2:
         return None
+    near = np.all((points >= polyline.min(axis=0) - limit)
+                  & (points <= polyline.max(axis=0) + limit), axis=1)
+    if not near.any():  # the usual case: what changed is nowhere near the route
+        return None
+    points = points[near]
     along = 0.0
     for a, b in zip(polyline[:-1], polyline[1:], strict=True):
         d = points_to_segment(points, a[0], a[1], b[0], b[1])
