@@ -45,12 +45,11 @@ from mcaframe.groups.scenario_common import (
     run_scenario,
     verdict,
 )
+from mcaframe.groups.scenario_fetch_faults import BoardSilencer, CratePlacer
 from mcaframe.groups.scenario_fetch_task import EVENTS, PHASES, SENSED, FetchTask
 from mcaframe.groups.scenario_perception import PointTracker
-from mcaframe.modules.platform.navigator import NavStatus
 from mcaframe.modules.world import (
     Bottle,
-    Box,
     MovingShapes,
     ObstacleField,
     Person,
@@ -75,9 +74,6 @@ FAULTS = ("right_arm_board",)
 REPLAY_TARGET = "mcaframe.groups.scenario_fetch:build_group"
 SAFE_STATE_HOLD_S = 0.5  # after an abort the run goes on this long, so the brakes act
 SHOULDER_OFFSET = 0.22  # the right shoulder sits this far right of the platform centre
-CRATE_HALF = 0.2  # the unmapped obstacle: a 0.4 m x 0.4 m crate
-CRATE_AFTER_M = 0.3  # put down once the platform has driven this far ...
-CRATE_AHEAD_M = 1.2  # ... this far ahead of it along the planned path
 
 
 def person_script() -> list[Step]:
@@ -164,85 +160,6 @@ def build_group() -> Group:
     return build()[0]
 
 
-class _BoardSilencer:
-    """Fault injection: wraps the right arm driver's bus in the CAN FaultyBus at start and
-    silences one of its boards once the hand is on its way to the bottle."""
-
-    def __init__(self, robot: Group, task: FetchTask, board: int = 2):
-        self.driver = robot.find("right_arm/driver")
-        self.task = task
-        self.board = board
-        self.bus = None
-        self.at: float | None = None
-
-    def install(self) -> None:
-        from mcaframe.modules.can.faulty_bus import FaultyBus
-
-        self.bus = FaultyBus(self.driver.bus, self.driver.joints)
-        self.driver.bus = self.bus
-
-    def __call__(self) -> None:
-        if self.at is None and self.task.phase == "grasping" and self.task.step == 1 \
-                and self.task.t_step > 0.5:
-            self.bus.silence_board(self.board)
-            self.at = self.task.time.now
-
-
-class CratePlacer:
-    """Puts a crate down on the platform's planned path once it is under way (after
-    `CRATE_AFTER_M`, `CRATE_AHEAD_M` further along the path): an obstacle no map has."""
-
-    def __init__(self, world: WorldShapes, robot: Group, task: FetchTask):
-        self.world = world
-        self.navigator = robot.find("platform/task/navigator")
-        self.task = task
-        self.crate: Box | None = None
-        self.at: float | None = None
-        self.route: np.ndarray | None = None  # the path it was put on
-
-    def __call__(self) -> None:
-        nav = self.navigator
-        if self.crate is not None or self.task.phase != "driving" or \
-                nav.so[nav.SO.nav_status] != NavStatus.DRIVING or len(nav.route) < 2:
-            return
-        route = nav.route
-        here = np.array([nav.si[nav.SI.base_x], nav.si[nav.SI.base_y]])
-        travelled = _arc_length_at(route, here)
-        if travelled < CRATE_AFTER_M:
-            return
-        x, y = _point_along(route, travelled + CRATE_AHEAD_M)
-        self.crate = Box("crate", x=x, y=y, z=CRATE_HALF, half_x=CRATE_HALF,
-                         half_y=CRATE_HALF, half_z=CRATE_HALF)
-        self.at = self.task.time.now
-        self.route = route.copy()
-        self.world.place(self.crate, self.at)
-
-
-def _arc_length_at(route: np.ndarray, point: np.ndarray) -> float:
-    """Arc length along the polyline to its point nearest `point`."""
-    best, best_s, s = math.inf, 0.0, 0.0
-    for a, b in zip(route[:-1], route[1:], strict=True):
-        ab = b - a
-        length = float(np.hypot(*ab))
-        t = float(np.clip(np.dot(point - a, ab) / max(length * length, 1e-12), 0.0, 1.0))
-        d = float(np.hypot(*(a + t * ab - point)))
-        if d < best:
-            best, best_s = d, s + t * length
-        s += length
-    return best_s
-
-
-def _point_along(route: np.ndarray, distance: float) -> tuple[float, float]:
-    """The point `distance` along the polyline (its end if it is shorter)."""
-    for a, b in zip(route[:-1], route[1:], strict=True):
-        length = float(np.hypot(*(b - a)))
-        if distance <= length:
-            p = a + (b - a) * (distance / max(length, 1e-12))
-            return float(p[0]), float(p[1])
-        distance -= length
-    return float(route[-1][0]), float(route[-1][1])
-
-
 def run(sim: bool = True, record: str | None = None, duration: float | None = None,
         seed: int = 1, quiet: bool = False, *, fault: str | None = None,
         slips: int = 0, unmapped_obstacle: bool = False) -> dict:
@@ -260,7 +177,7 @@ def run(sim: bool = True, record: str | None = None, duration: float | None = No
     root, parts = build(seed, slips=slips, driver_options=options)
     plan = compile_group(root, quiet=quiet)
     coordination, task = parts["coordination"], parts["task"]
-    silencer = _BoardSilencer(parts["robot"], task) if fault else None
+    silencer = BoardSilencer(parts["robot"], task) if fault else None
     placer = CratePlacer(parts["world"], parts["robot"], task) if unmapped_obstacle else None
 
     aborted_at: list[float] = []

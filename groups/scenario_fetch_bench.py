@@ -26,7 +26,7 @@ PERIOD = 0.01
 
 
 def _one_run(mapping: bool, unmapped_obstacle: bool, limit_s: float) -> dict:
-    from mcaframe.groups import scenario_fetch
+    from mcaframe.groups import scenario_fetch, scenario_fetch_faults
     from mcaframe.groups.scenario_common import compile_group
 
     root, parts = scenario_fetch.build()
@@ -40,7 +40,7 @@ def _one_run(mapping: bool, unmapped_obstacle: bool, limit_s: float) -> dict:
     try:
         robot, task = parts["robot"], parts["task"]
         robot.find("platform/map").set_parameter("mapping", mapping)
-        placer = scenario_fetch.CratePlacer(parts["world"], robot, task) \
+        placer = scenario_fetch_faults.CratePlacer(parts["world"], robot, task) \
             if unmapped_obstacle else None
         cpu_us = []
         module_us = {name: [] for name in PLATFORM_MODULES}

@@ -4,10 +4,12 @@ On a new goal it plans with A* on the footprint-inflated grid (a bounded number 
 per cycle, so planning never stretches a cycle), then follows the smoothed path. The map may be
 the robot's occupancy grid, which the lasers keep updating: whenever it changes (`map_version`
 steps), the cells that became occupied since the path was planned are checked against what is
-left of the path, and if one comes closer than the planner's clearance the base slows to a
-stop and replans from where it is (`replans` counts them). The lasers also guard directly: if
-the nearest return ahead (behind, when backing) is closer than `stop_distance`, the base stops
-and reports BLOCKED until the way is clear.
+left of the path, and if one comes closer than the planner's clearance the navigator replans
+(`replans` counts them): it drives on along the old path while the search runs when the cut is
+far enough ahead (`replan_lookahead`), else it slows to a stop and searches from where the base
+will stand. The lasers also guard directly: if the nearest return ahead (behind, when
+backing) is closer than `stop_distance`, the base stops and reports BLOCKED until the way is
+clear.
 
 Elements: ci `goal_x, goal_y, goal_theta, goal_mode` (0 stop, 1 go); si `base_x, base_y,
 base_theta`, `front_cone_min`, `rear_cone_min`, `map_version`; co `cmd_v, cmd_omega`; so
