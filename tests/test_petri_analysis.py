@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from mcaframe.nets.table2 import generalised_table2, table2_net
-from mcaframe.petri import NetBuilder, StateSpaceTooLarge, analyse
+from mcaframe.petri import NetBuilder, analyse
 from mcaframe.petri.invariants import integer_nullspace
 
 
@@ -159,9 +158,12 @@ def test_generalisation_sizes():
     assert len(report.p_invariants) == 5
 
 
-def test_state_limit():
-    with pytest.raises(StateSpaceTooLarge, match="more than 10"):
-        analyse(generalised_table2(6), max_states=10)
+def test_state_limit_gives_a_partial_report_naming_the_budget():
+    report = analyse(generalised_table2(6), max_states=10)
+    assert report.states == 10 and not report.complete and report.stopped_by == "states"
+    assert report.result == "INCOMPLETE" and not report.ok
+    assert report.live is None and report.dead_transitions is None and report.safe is None
+    assert "state budget (10 markings)" in report.format_text()
 
 
 def test_integer_nullspace_is_exact():

@@ -7,7 +7,7 @@ from collections import deque
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mcaframe.petri import Net, Place, StateSpaceTooLarge, Transition, analyse
+from mcaframe.petri import Net, Place, Transition, analyse
 
 
 @st.composite
@@ -73,9 +73,8 @@ def test_ce_reachability_matches_engine_bfs(net):
 @settings(max_examples=100, deadline=None)
 @given(random_nets("pt"))
 def test_bounded_pt_reachability_matches_engine_bfs(net):
-    try:
-        report = analyse(net, max_states=3000)
-    except StateSpaceTooLarge:
+    report = analyse(net, max_states=3000)
+    if not report.complete:
         return  # too big to compare exhaustively; the BFS below would be cut short
     if report.bounded:
         assert explored(report) == bfs(net)

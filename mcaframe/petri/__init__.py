@@ -9,16 +9,18 @@
     state = net.new_state()          # mutable marking; the Net never changes
     state.post_event("person_detected")
     report = analyse(net)            # reachability, deadlocks, liveness, invariants, ...
+    report = analyse(net, max_memory=256 << 20, timeout=10)  # budgets; report.stopped_by
 """
 
 from mcaframe.petri.analysis import NetReport, analyse
+from mcaframe.petri.budget import Budget
 from mcaframe.petri.errors import (
+    BudgetError,
     GuardError,
     NetStructureError,
     NotEnabledError,
     PetriError,
     PNMLError,
-    StateSpaceTooLarge,
 )
 from mcaframe.petri.guards import Guard
 from mcaframe.petri.marking import OMEGA, Marking
@@ -27,7 +29,7 @@ from mcaframe.petri.policy import Policy, PriorityPolicy, RandomPolicy
 from mcaframe.petri.state import Firing, NetState
 
 __all__ = [
-    "Firing", "Guard", "GuardError", "Marking", "Net", "NetBuilder", "NetReport", "NetState",
-    "NetStructureError", "NotEnabledError", "OMEGA", "PNMLError", "PetriError", "Place", "Policy",
-    "PriorityPolicy", "RandomPolicy", "StateSpaceTooLarge", "Transition", "analyse",
+    "Budget", "BudgetError", "Firing", "Guard", "GuardError", "Marking", "Net", "NetBuilder",
+    "NetReport", "NetState", "NetStructureError", "NotEnabledError", "OMEGA", "PNMLError",
+    "PetriError", "Place", "Policy", "PriorityPolicy", "RandomPolicy", "Transition", "analyse",
 ]

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from mcaframe.petri.graph import OMEGA_COUNT, ReachabilityGraph
 from mcaframe.petri.net import Net
-from mcaframe.petri.reachability import _W, ReachabilityGraph
 
 
 def _roles(net: Net):
@@ -76,11 +76,9 @@ def behavioural_conflicts(graph: ReachabilityGraph) -> list[dict]:
         if not overlap:
             continue
         enabled = np.unique(label[bounds[s]:bounds[s + 1]])
-        marking = graph.states[s]
-        tokens = ([(marking >> i) & 1 for i in range(n_p)] if isinstance(marking, int)
-                  else list(marking))
+        tokens = graph.tokens(s)
         for i in range(n_p):
-            if tokens[i] >= _W:
+            if tokens[i] >= OMEGA_COUNT:
                 continue
             r = enabled[readers[enabled, i]]
             k = r[consumers[r, i]]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from mcaframe.errors import MCAFrameError, StructureError
+from mcaframe.errors import MCAFrameError, ParameterError, StructureError
 
 
 class PetriError(MCAFrameError):
@@ -21,8 +21,8 @@ class GuardError(PetriError):
     """A guard expression uses something a guard may not (calls, attributes, unknown names)."""
 
 
-class StateSpaceTooLarge(PetriError):
-    """Reachability analysis stopped at its state limit instead of eating all memory."""
+class BudgetError(PetriError, ParameterError):
+    """An analysis budget (states, memory, time) is not a positive number."""
 
 
 class PNMLError(PetriError):

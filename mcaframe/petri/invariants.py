@@ -3,11 +3,12 @@
 A P-invariant y (y^T C = 0) is a weighted token count no firing changes (A1 + A2 = 1 says
 "subsystem A is active or ready, never both"); a T-invariant x (C x = 0) is a firing count
 vector that reproduces a marking. The basis comes from fraction-free Gauss-Jordan elimination
-in exact integer arithmetic (numpy int64 with a growth check, Python ints beyond), each vector
-divided by its gcd. Because a mixed-sign vector ("lock1 - p_idle - q_idle ...") says little to
-a reader, the basis is built from the minimal semi-positive invariants (Farkas' algorithm,
-over an independent subset of C's columns) as far as they span the null space, and only
-completed with elimination vectors; Farkas is skipped when the net is too large for it.
+in exact integer arithmetic (numpy int64 with a growth check, Python ints beyond; sparse rows
+for large nets, see `sparse_elimination`), each vector divided by its gcd. Because a mixed-sign
+vector ("lock1 - p_idle - q_idle ...") says little to a reader, the basis is built from the
+minimal semi-positive invariants (Farkas' algorithm, over an independent subset of C's columns)
+as far as they span the null space, and only completed with elimination vectors; Farkas is
+skipped when the net is too large for it.
 """
 
 from __future__ import annotations
@@ -17,28 +18,44 @@ from math import gcd, lcm
 import numpy as np
 
 from mcaframe.petri.net import Net
+from mcaframe.petri.sparse_elimination import reduce_sparse
 
 _LIMIT = 1 << 60
+_DENSE_WORK = 1 << 25
+"""Dense elimination costs about rank x rows x columns cell operations; beyond this many the
+sparse elimination (same result) is used."""
 
 
 def integer_nullspace(matrix: np.ndarray) -> list[dict[int, int]]:
     """Basis of {x : matrix @ x = 0} as sparse integer vectors {column: value}."""
     m = np.array(matrix, dtype=np.int64)
-    try:
-        reduced, pivots = _reduce(m)
-    except OverflowError:
-        reduced, pivots = _reduce(np.array(matrix, dtype=object))
-    n_cols = m.shape[1]
-    pivot_of_col = {c: r for r, c in pivots}
-    basis = []
-    free_cols = [c for c in range(n_cols) if c not in pivot_of_col]
-    pivot_values = [int(reduced[r, c]) for r, c in pivots]
-    if pivots and free_cols:
-        columns = reduced[[r for r, _ in pivots]][:, free_cols].T.tolist()
+    n_rows, n_cols = m.shape
+    if min(n_rows, n_cols) * n_rows * n_cols > _DENSE_WORK:
+        rows, pivots = reduce_sparse(m)
+        pivot_of_col = {c: r for r, c in pivots}
+        free_cols = [c for c in range(n_cols) if c not in pivot_of_col]
+        pivot_values = [rows[r][c] for r, c in pivots]
+        wanted = {c: [] for c in free_cols}
+        for k, (r, _) in enumerate(pivots):
+            for c, v in rows[r].items():
+                if c in wanted:
+                    wanted[c].append((k, v))
+        entry_lists = [sorted(wanted[c]) for c in free_cols]
     else:
-        columns = [[] for _ in free_cols]
-    for f, column in zip(free_cols, columns, strict=True):
-        entries = [(k, int(v)) for k, v in enumerate(column) if v]
+        try:
+            reduced, pivots = _reduce(m)
+        except OverflowError:
+            reduced, pivots = _reduce(np.array(matrix, dtype=object))
+        pivot_of_col = {c: r for r, c in pivots}
+        free_cols = [c for c in range(n_cols) if c not in pivot_of_col]
+        pivot_values = [int(reduced[r, c]) for r, c in pivots]
+        if pivots and free_cols:
+            columns = reduced[[r for r, _ in pivots]][:, free_cols].T.tolist()
+        else:
+            columns = [[] for _ in free_cols]
+        entry_lists = [[(k, int(v)) for k, v in enumerate(column) if v] for column in columns]
+    basis = []
+    for f, entries in zip(free_cols, entry_lists, strict=True):
         scale = 1
         for k, _ in entries:
             scale = lcm(scale, abs(pivot_values[k]))

@@ -36,6 +36,9 @@ if TYPE_CHECKING:
     from mcaframe.petri.state import NetState
 
 MODES = ("ce", "pt")
+MAX_TOKENS = (1 << 31) - 1
+"""Largest initial marking, capacity or arc weight: counts stay exact in int64 matrices and far
+below the analysis's internal ω."""
 RULES = ("side-condition", "literal")
 
 Arcs = Mapping[str, int] | Iterable[str] | Iterable[tuple[str, int]]
@@ -59,6 +62,10 @@ def _normalise_arcs(arcs: Arcs | None, owner: str) -> tuple[tuple[str, int], ...
                 f"transition '{owner}': arc weight for place '{place}' must be a positive int, "
                 f"got {weight!r}")
         merged[place] = merged.get(place, 0) + weight
+    for place, weight in merged.items():
+        if weight > MAX_TOKENS:
+            raise NetStructureError(f"transition '{owner}': arc weight {weight} for place "
+                                    f"'{place}' exceeds the limit of {MAX_TOKENS}")
     return tuple(merged.items())
 
 
@@ -81,9 +88,15 @@ class Place:
         if not isinstance(self.initial, int) or self.initial < 0:
             raise NetStructureError(
                 f"place '{self.id}': initial marking must be an int >= 0, got {self.initial!r}")
+        if self.initial > MAX_TOKENS:
+            raise NetStructureError(f"place '{self.id}': initial marking {self.initial} exceeds "
+                                    f"the limit of {MAX_TOKENS} tokens")
         if self.capacity is not None and (not isinstance(self.capacity, int) or self.capacity < 1):
             raise NetStructureError(
                 f"place '{self.id}': capacity must be an int >= 1 or None, got {self.capacity!r}")
+        if self.capacity is not None and self.capacity > MAX_TOKENS:
+            raise NetStructureError(f"place '{self.id}': capacity {self.capacity} exceeds the "
+                                    f"limit of {MAX_TOKENS} tokens")
         if self.capacity is not None and self.initial > self.capacity:
             raise NetStructureError(
                 f"place '{self.id}': initial marking {self.initial} exceeds capacity "

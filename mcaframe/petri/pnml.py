@@ -20,12 +20,13 @@ from pathlib import Path
 from xml.parsers import expat
 
 from mcaframe.petri.errors import NetStructureError, PetriError, PNMLError
-from mcaframe.petri.net import Net, Place, Transition
+from mcaframe.petri.net import MAX_TOKENS, Net, Place, Transition
 
 PNML_NAMESPACE = "http://www.pnml.org/version-2009/grammar/pnml"
 PTNET_TYPE = "http://www.pnml.org/version-2009/grammar/ptnet"
 TOOL = "mcaframe"
 TOOL_VERSION = "1"
+_MAX_DIGITS = 40  # longer numbers are refused before conversion, and not echoed in full
 
 
 @dataclass
@@ -51,6 +52,17 @@ class _Refused(Exception):
         self.what, self.line = what, line
 
 
+class _TooDeep(Exception):
+    def __init__(self, node: _Node):
+        self.node = node
+
+
+MAX_DEPTH = 256
+"""Deepest element nesting read; real files nest a handful of levels (pages in pages a few more),
+and a hostile file of 200,000 nested pages is refused with its line instead of exhausting the
+stack."""
+
+
 def _parse_xml(data: bytes, source: str) -> _Node:
     parser = expat.ParserCreate(namespace_separator=" ")
     parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
@@ -65,6 +77,8 @@ def _parse_xml(data: bytes, source: str) -> _Node:
     def start(name, attrs):
         node = _Node(name.rsplit(" ", 1)[-1], {k.rsplit(" ", 1)[-1]: v for k, v in attrs.items()},
                      parser.CurrentLineNumber)
+        if len(stack) >= MAX_DEPTH:
+            raise _TooDeep(node)
         if stack:
             stack[-1].children.append(node)
         else:
@@ -87,6 +101,10 @@ def _parse_xml(data: bytes, source: str) -> _Node:
     parser.CharacterDataHandler = chars
     try:
         parser.Parse(data, True)
+    except _TooDeep as deep:
+        raise PNMLError(f"<{deep.node.tag}> nested more than {MAX_DEPTH} elements deep; PNML "
+                        "needs a handful of levels", source=source,
+                        element=deep.node.attrs.get("id"), line=deep.node.line) from None
     except _Refused as refused:
         raise PNMLError(f"refused: the file contains {refused.what}; PNML needs none and "
                         "entities are not expanded for safety", source=source,
@@ -129,6 +147,10 @@ def _tool_value(tool: _Node | None, tag: str) -> str | None:
 def _int(text: str | None, what: str, node: _Node, source: str, default: int) -> int:
     if text is None or text == "":
         return default
+    if len(text) > _MAX_DIGITS:
+        raise PNMLError(f"{what} has {len(text)} characters, more than any count allows "
+                        f"(at most {MAX_TOKENS})", source=source, element=node.attrs.get("id"),
+                        line=node.line)
     try:
         return int(text)
     except ValueError:
@@ -168,11 +190,16 @@ def read_pnml(path_or_text: str | Path | bytes, *, net_id: str | None = None,
 
 
 def _collect(container: _Node, found: dict[str, list[_Node]]) -> None:
-    for child in container.children:
-        if child.tag in found:
+    """Nodes of the wanted kinds in document order, through nested pages (no recursion)."""
+    pending = [iter(container.children)]
+    while pending:
+        child = next(pending[-1], None)
+        if child is None:
+            pending.pop()
+        elif child.tag in found:
             found[child.tag].append(child)
         elif child.tag == "page":
-            _collect(child, found)
+            pending.append(iter(child.children))
 
 
 def _build(net_node: _Node, source: str, mode_override: str | None) -> Net:
@@ -250,9 +277,9 @@ def _build(net_node: _Node, source: str, mode_override: str | None) -> Net:
                             line=node.line)
         src, dst = resolve(src), resolve(dst)
         weight = _int(_label(node, "inscription"), "inscription", node, source, 1)
-        if weight < 1:
-            raise PNMLError(f"inscription must be >= 1, got {weight}", source=source,
-                            element=aid, line=node.line)
+        if not 1 <= weight <= MAX_TOKENS:
+            raise PNMLError(f"inscription must be from 1 to {MAX_TOKENS}, got {weight}",
+                            source=source, element=aid, line=node.line)
         if src in places and dst in transitions:
             arcs, place = transitions[dst]["inputs"], src
         elif src in transitions and dst in places:

@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 from mcaframe.petri.errors import GuardError, NotEnabledError, PetriError
 from mcaframe.petri.marking import Marking
-from mcaframe.petri.net import Net
+from mcaframe.petri.net import MAX_TOKENS, Net
 from mcaframe.petri.policy import Policy, PriorityPolicy, RandomPolicy
 
 logger = logging.getLogger("mcaframe.petri")
@@ -79,9 +79,9 @@ class NetState:
             marking = self.net.marking(dict(marking))
         for place, count, capacity in zip(self.net.places, marking.tokens, self.net.capacities,
                                           strict=True):
-            if count < 0 or (capacity is not None and count > capacity):
+            if count < 0 or count > (MAX_TOKENS if capacity is None else capacity):
                 raise PetriError(f"net '{self.net.name}': marking puts {count} tokens on place "
-                                 f"'{place.name}' (capacity {capacity})")
+                                 f"'{place.name}' (capacity {capacity or MAX_TOKENS})")
         if self.net.bitmask:
             self._bits = marking.bits
         else:
