@@ -20,6 +20,7 @@ deadlocks, contacts and ω-places it lists are real, everything it cannot decide
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from functools import reduce
 from operator import or_
 
@@ -40,15 +41,17 @@ _BOUND_CELLS = 1 << 18  # token counts converted per numpy step when finding pla
 
 def analyse(net: Net, *, max_states: int | None = DEFAULT_MAX_STATES,
             max_memory: int | str | None = "auto", timeout: float | None = DEFAULT_TIMEOUT,
-            budget: Budget | None = None) -> NetReport:
+            budget: Budget | None = None,
+            clock: Callable[[], float] = time.perf_counter) -> NetReport:
     """Full analysis of ``net`` from its initial marking (see the module docstring).
 
     Budgets: ``max_states`` markings, ``max_memory`` bytes ("auto": 2 GiB, or half the
-    available memory if less), ``timeout`` seconds; None means unlimited. Or pass a `Budget`."""
+    available memory if less), ``timeout`` seconds of ``clock``; None means unlimited. Or
+    pass a `Budget`."""
     began = time.perf_counter()
     if budget is None:
         budget = Budget.make(max_states=max_states, max_memory=max_memory, timeout=timeout)
-    graph = reachability_graph(net, budget=budget)
+    graph = reachability_graph(net, budget=budget, clock=clock)
     names = [t.name for t in net.transitions]
     notes: list[str] = []
 

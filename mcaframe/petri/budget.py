@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from mcaframe.petri.errors import BudgetError
@@ -31,6 +32,10 @@ analysis (out-degree, strongly connected components)."""
 EDGE_BYTES = 48
 """Bytes per edge: source, label and destination as int64, and as much again for the sorted
 copies the analysis makes."""
+
+STRUCTURE_CELL_BYTES = 9
+"""Bytes per (place, transition) pair the analysis needs besides the graph: dense role masks
+of the conflict search and the integer copy of the incidence matrix for the invariants."""
 
 
 def available_memory() -> int | None:
@@ -117,23 +122,28 @@ class Meter:
     Explorers keep ``states``/``edges`` counts themselves and call `check` at each new state
     and after each expanded state; `check` is a few comparisons."""
 
-    __slots__ = ("budget", "max_states", "max_memory", "deadline", "bytes", "edge_bytes")
+    __slots__ = ("budget", "max_states", "max_memory", "clock", "deadline", "bytes",
+                 "edge_bytes")
 
-    def __init__(self, budget: Budget, began: float | None = None):
+    def __init__(self, budget: Budget, began: float | None = None, *, structure_cells: int = 0,
+                 clock: Callable[[], float] = time.perf_counter):
         self.budget = budget
         self.max_states = budget.max_states or math.inf
         self.max_memory = budget.max_memory or math.inf
-        start = time.perf_counter() if began is None else began
+        self.clock = clock
+        start = clock() if began is None else began
         self.deadline = start + budget.timeout if budget.timeout else math.inf
-        self.bytes = 0
+        self.bytes = structure_cells * STRUCTURE_CELL_BYTES
         self.edge_bytes = EDGE_BYTES
 
-    def check(self, n_states: int, n_edges: int) -> None:
+    def check(self, n_states: int, n_edges: int, transient: int = 0) -> None:
+        """Raise BudgetStop when ``n_states`` markings, ``n_edges`` edges and ``transient``
+        bytes of working arrays about to be made would exceed a budget, or time is up."""
         if n_states > self.max_states:
             raise BudgetStop(STATES)
-        if self.bytes + n_edges * self.edge_bytes > self.max_memory:
+        if self.bytes + n_edges * self.edge_bytes + transient > self.max_memory:
             raise BudgetStop(MEMORY)
-        if time.perf_counter() > self.deadline:
+        if self.clock() > self.deadline:
             raise BudgetStop(TIME)
 
     def used(self, n_edges: int) -> int:

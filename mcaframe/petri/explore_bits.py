@@ -19,8 +19,9 @@ from mcaframe.petri.graph import Contact, ReachabilityGraph
 from mcaframe.petri.net import Net
 
 MAX_PLACES = 64
-_CHUNK_CELLS = 1 << 21  # frontier x transitions cells per numpy step (bounds memory)
-_CELL_BYTES = 64  # bytes a numpy step holds per cell, at most (masks, indices, successors)
+_CHUNK_CELLS = 1 << 21  # frontier x pre-set cells per numpy step (bounds memory)
+_TEST_CELL_BYTES = 9  # the enabling test: a uint64 and a bool per cell
+_FIRING_BYTES = 160  # working arrays per candidate firing (rows, columns, successors, order)
 _BIT_STATE_BYTES = sys.getsizeof(1 << 63) + STATE_OVERHEAD
 
 
@@ -53,7 +54,7 @@ def explore_bits(net: Net, meter: Meter) -> ReachabilityGraph:
     members = np.argsort(group_of, kind="stable")
     group_size = np.bincount(group_of, minlength=unique_pre.size)
     group_start = np.concatenate(([0], np.cumsum(group_size)[:-1]))
-    cells = min(_CHUNK_CELLS, max(1 << 10, int(min(max_memory, 1 << 40)) // (4 * _CELL_BYTES)))
+    cells = min(_CHUNK_CELLS, max(1 << 10, int(min(max_memory, 1 << 40)) // (4 * _FIRING_BYTES)))
     chunk = max(1, cells // max(1, unique_pre.size))
     zero = np.uint64(0)
     expanded = 0
@@ -63,13 +64,14 @@ def explore_bits(net: Net, meter: Meter) -> ReachabilityGraph:
             next_states, next_ids = [], []
             for start in range(0, frontier.size, chunk):
                 expanded = int(frontier_ids[start])
-                meter.check(len(states), n_edges)
                 f = frontier[start:start + chunk]
                 ids = frontier_ids[start:start + chunk]
+                meter.check(len(states), n_edges, f.size * unique_pre.size * _TEST_CELL_BYTES)
                 ok_rows, ok_groups = np.nonzero((~f[:, None] & unique_pre) == zero)
                 if not ok_rows.size:
                     continue
                 counts = group_size[ok_groups]
+                meter.check(len(states), n_edges, int(counts.sum()) * _FIRING_BYTES)
                 rows = np.repeat(ok_rows, counts)
                 offsets = np.arange(rows.size) - np.repeat(np.cumsum(counts) - counts, counts)
                 cols = members[np.repeat(group_start[ok_groups], counts) + offsets]

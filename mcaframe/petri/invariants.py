@@ -26,11 +26,17 @@ _DENSE_WORK = 1 << 25
 sparse elimination (same result) is used."""
 
 
-def integer_nullspace(matrix: np.ndarray) -> list[dict[int, int]]:
-    """Basis of {x : matrix @ x = 0} as sparse integer vectors {column: value}."""
+def integer_nullspace(matrix: np.ndarray, *, method: str = "auto") -> list[dict[int, int]]:
+    """Basis of {x : matrix @ x = 0} as sparse integer vectors {column: value}.
+
+    ``method`` "dense" or "sparse" picks the elimination (both give the same basis); "auto"
+    takes the sparse one for large matrices."""
+    if method not in ("auto", "dense", "sparse"):
+        raise ValueError(f"method must be 'auto', 'dense' or 'sparse', got {method!r}")
     m = np.array(matrix, dtype=np.int64)
     n_rows, n_cols = m.shape
-    if min(n_rows, n_cols) * n_rows * n_cols > _DENSE_WORK:
+    if method == "sparse" or (method == "auto"
+                              and min(n_rows, n_cols) * n_rows * n_cols > _DENSE_WORK):
         rows, pivots = reduce_sparse(m)
         pivot_of_col = {c: r for r, c in pivots}
         free_cols = [c for c in range(n_cols) if c not in pivot_of_col]

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 from array import array
+from collections.abc import Callable
 
 import numpy as np
 
@@ -20,10 +21,8 @@ from mcaframe.petri.explore_bits import MAX_PLACES, explore_bits
 from mcaframe.petri.explore_common import NotOneSafe, one_safe_candidate
 from mcaframe.petri.explore_packed import explore_packed
 from mcaframe.petri.explore_tokens import explore_tokens
-from mcaframe.petri.graph import OMEGA_COUNT, Contact, ReachabilityGraph
+from mcaframe.petri.graph import Contact, ReachabilityGraph
 from mcaframe.petri.net import Net
-
-_W = OMEGA_COUNT
 
 __all__ = ["Contact", "ReachabilityGraph", "reachability_graph", "strongly_connected_components"]
 
@@ -31,24 +30,26 @@ __all__ = ["Contact", "ReachabilityGraph", "reachability_graph", "strongly_conne
 def reachability_graph(net: Net, *, max_states: int | None = DEFAULT_MAX_STATES,
                        max_memory: int | str | None = "auto",
                        timeout: float | None = DEFAULT_TIMEOUT,
-                       budget: Budget | None = None) -> ReachabilityGraph:
+                       budget: Budget | None = None,
+                       clock: Callable[[], float] = time.perf_counter) -> ReachabilityGraph:
     """The reachability graph of a safe net, or the Karp-Miller coverability graph otherwise.
 
     Exploration stops at the first budget met (``budget``, or one made from ``max_states``,
     ``max_memory`` in bytes, "auto" = 2 GiB or half the available memory, and ``timeout`` in
-    seconds; None = unlimited); the graph then says which (``stopped_by``)."""
+    seconds of ``clock``; None = unlimited); the graph then says which (``stopped_by``)."""
     if budget is None:
         budget = Budget.make(max_states=max_states, max_memory=max_memory, timeout=timeout)
-    began = time.perf_counter()
+    began = clock()
+    cells = len(net.places) * len(net.transitions)
     explore = explore_bits if len(net.places) <= MAX_PLACES else explore_packed
     if net.bitmask:
-        return explore(net, Meter(budget, began))
+        return explore(net, Meter(budget, began, structure_cells=cells, clock=clock))
     if one_safe_candidate(net):
         try:
-            return explore(net, Meter(budget, began))
+            return explore(net, Meter(budget, began, structure_cells=cells, clock=clock))
         except NotOneSafe:
             pass
-    return explore_tokens(net, Meter(budget, began))
+    return explore_tokens(net, Meter(budget, began, structure_cells=cells, clock=clock))
 
 
 def strongly_connected_components(n: int, src: np.ndarray, dst: np.ndarray) -> array:
