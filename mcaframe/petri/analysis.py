@@ -111,8 +111,8 @@ def _liveness(graph: ReachabilityGraph, names: list[str]):
     """(live transitions, live, reversible) from the bottom strongly connected components: a
     transition is live iff it fires inside every bottom component."""
     n_t = len(names)
-    comp = np.frombuffer(strongly_connected_components(graph.n_states, graph.src, graph.dst),
-                         dtype=np.int64)
+    comp = np.asarray(strongly_connected_components(graph.n_states, graph.src, graph.dst),
+                      dtype=np.int64)
     n_comp = int(comp.max()) + 1 if comp.size else 0
     leaving = comp[graph.src] != comp[graph.dst]
     bottom = np.ones(n_comp, dtype=bool)

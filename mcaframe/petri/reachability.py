@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 from array import array
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 
@@ -23,6 +24,8 @@ from mcaframe.petri.explore_packed import explore_packed
 from mcaframe.petri.explore_tokens import explore_tokens
 from mcaframe.petri.graph import Contact, ReachabilityGraph
 from mcaframe.petri.net import Net
+
+_LIST_EDGES = 1 << 18
 
 __all__ = ["Contact", "ReachabilityGraph", "reachability_graph", "strongly_connected_components"]
 
@@ -52,20 +55,25 @@ def reachability_graph(net: Net, *, max_states: int | None = DEFAULT_MAX_STATES,
     return explore_tokens(net, Meter(budget, began, structure_cells=cells, clock=clock))
 
 
-def strongly_connected_components(n: int, src: np.ndarray, dst: np.ndarray) -> array:
+def strongly_connected_components(n: int, src: np.ndarray, dst: np.ndarray) -> list | array:
     """Component number of every node (iterative Tarjan; components in reverse topological
-    order, so component 0 is a bottom component). Typed arrays instead of lists keep it at
-    about 80 bytes a node and 24 an edge."""
+    order, so component 0 is a bottom component). Big graphs use typed arrays instead of lists,
+    about 80 bytes a node and 24 an edge instead of three times that; small ones keep lists,
+    which index faster."""
     order = np.argsort(src, kind="stable")
-    targets = memoryview(np.ascontiguousarray(dst[order], dtype=np.int64))
-    indptr = memoryview(np.searchsorted(src[order], np.arange(n + 1)).astype(np.int64))
-    index = array("q", [-1]) * n
-    low = array("q", [0]) * n
-    on_stack = bytearray(n)
-    comp = array("q", [-1]) * n
-    stack = array("q")
-    work_v = array("q")
-    work_p = array("q")
+    indptr_np = np.searchsorted(src[order], np.arange(n + 1)).astype(np.int64)
+    if src.size <= _LIST_EDGES:
+        targets, indptr = dst[order].tolist(), indptr_np.tolist()
+        index, low, comp = [-1] * n, [0] * n, [-1] * n
+        on_stack = [False] * n
+        new_stack = list
+    else:
+        targets = memoryview(np.ascontiguousarray(dst[order], dtype=np.int64))
+        indptr = memoryview(indptr_np)
+        index, low, comp = array("q", [-1]) * n, array("q", [0]) * n, array("q", [-1]) * n
+        on_stack = bytearray(n)
+        new_stack = partial(array, "q")
+    stack, work_v, work_p = new_stack(), new_stack(), new_stack()
     counter = 0
     n_comp = 0
     for root in range(n):

@@ -119,7 +119,7 @@ class NetReport:
                          + (" (coverability graph)" if graph.has_omega else ""))
         else:
             lines.append(f"  reachable markings: at least {self.states} ({graph.expanded} "
-                         f"expanded), edges: {graph.n_edges}; {self.stop_text()}")
+                         f"expanded), edges: {graph.n_edges} (exploration incomplete)")
         if self.deadlocks:
             lines.append(f"  DEADLOCKS: {len(self.deadlocks)}")
             for d in self.deadlocks[:10]:
