@@ -55,6 +55,9 @@ class Partition:
             (start, start + _width(m)) for start, m in zip(starts, self.modules, strict=True))
         self._ancestors = {i: [id(g) for g in _ancestors(plan.nodes[i])] for i in leaf_indices}
         self._unit = {i: id(plan.unit_of(plan.nodes[i])) for i in leaf_indices}
+        # leaves whose controller inputs the finite-value guard checks (mcaframe.finite_guard)
+        self._guard_steps = {i: step for i in leaf_indices
+                             if (step := plan.finite_guard.step_for(i)) is not None}
         self._built_version = -1
         self._inactive: set[int] = set()
         self._steps: tuple = ()
@@ -155,8 +158,10 @@ class Partition:
                         block.phase == "control" and any(b[1] in inactive for b in members)):
                     run = block.step(plan.check_passes)
                 if run is not None:
-                    for _, index, copies, _ in members:
+                    for phase, index, copies, _ in members:
                         steps.extend((self._position[index], op) for op in copies)
+                        if phase == "control" and index in self._guard_steps:
+                            steps.append((self._position[index], self._guard_steps[index]))
                     batch_timing.append((len(steps), [self._position[i] for i in block.indices]))
                     steps.append((-1, run))
                     continue
@@ -167,6 +172,8 @@ class Partition:
                     continue
                 position = self._position.get(index, -1)
                 steps.extend((position, op) for op in copies)
+                if phase == "control" and index in self._guard_steps:
+                    steps.append((position, self._guard_steps[index]))
                 if method is not None and not (phase == "control" and index in inactive):
                     steps.append((position, method))
         self._batch_timing = batch_timing

@@ -33,6 +33,7 @@ import numpy as np
 
 from mcaframe.copies import Link
 from mcaframe.errors import AlgebraicLoopError, ModuleError, StructureError
+from mcaframe.finite_guard import FiniteGuard
 from mcaframe.handover import Handover
 from mcaframe.module import Module
 from mcaframe.partition import Partition, _stop_quietly
@@ -81,6 +82,7 @@ class Plan:
         self._version = 0
         self._requested_active: dict[int, bool] = {}
         self._failed_units: set[int] = set()
+        self.finite_guard = FiniteGuard(self)  # see mcaframe.finite_guard
         self.partitions: dict[str, Partition] = {}
         for name in self.container_names:
             self.partitions[name] = Partition(self, name)
@@ -356,6 +358,7 @@ class Plan:
         self.errors.clear()
         self._failed_units.clear()
         self._requested_active.clear()
+        self.finite_guard.reset()
         self._version += 1
         for leaf in self.leaves:
             leaf.error = None

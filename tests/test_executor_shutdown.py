@@ -1,10 +1,13 @@
-"""SIGINT/SIGTERM in a subprocess: stop at a cycle boundary, stop hooks, observers closed, exit
-code 128+signal, nothing hangs (every wait below is bounded by 5 s)."""
+"""SIGINT, SIGTERM and SIGHUP sent to a real subprocess: stop at a cycle boundary, stop hooks,
+observers closed, exit code 128+signal; a second signal bounds the wait for the stop hooks, a
+third exits at once. Every wait below is bounded; none is a fixed sleep standing in for an
+event (the tests wait for a line on stdout or for a file a hook writes)."""
 
 import signal
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from pathlib import Path
 
@@ -18,16 +21,19 @@ SCRIPT = textwrap.dedent('''
 
     out = Path(sys.argv[1])
     clock = sys.argv[2]
-    block_in_stop = sys.argv[3] == "block"
+    mode = sys.argv[3]                  # stop hooks: "quick", "slow" (0.5 s) or "block" (60 s)
+    grace = float(sys.argv[4])
+    duration = None if sys.argv[5] == "none" else float(sys.argv[5])
 
     class Worker(Module):
         sensor_outputs = ("n",)
         def sense(self):
             self.so[0] += 1
         def stop(self):
-            (out / f"stopped-{self.path.replace('/', '.')}").write_text(str(int(self.so[0])))
-            if block_in_stop:
-                time.sleep(60)
+            name = self.path.replace("/", ".")
+            (out / f"stopping-{name}").write_text("")
+            time.sleep({"quick": 0.0, "slow": 0.5, "block": 60.0}[mode])
+            (out / f"stopped-{name}").write_text(str(int(self.so[0])))
 
     class Observer:
         def __init__(self):
@@ -44,59 +50,141 @@ SCRIPT = textwrap.dedent('''
     root.add(Group("slow", container="slow")).add(Worker("w"))
     executor = Executor(root.compile(), {"fast": 500.0, "slow": 20.0}, clock=clock,
                         realtime=RealtimeConfig.off(), observers=[Observer()],
-                        log=lambda line: print(line, file=sys.stderr, flush=True))
-    result = executor.run()
+                        log=lambda line: print(line, file=sys.stderr, flush=True),
+                        shutdown_grace_s=grace)
+    result = executor.run(duration=duration)
     (out / "reason").write_text(result.reason)
     sys.exit(result.exit_code)
 ''')
+WORKERS = ("robot.fast.w", "robot.slow.w")
 
 
-def start(tmp_path: Path, clock: str, block: str = "no") -> subprocess.Popen:
+class Run:
+    """The subprocess, with its stderr read line by line on a thread (so a test can wait for
+    one line while the process goes on)."""
+
+    def __init__(self, process: subprocess.Popen):
+        self.process = process
+        self.lines: list[str] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        for line in self.process.stderr:
+            self.lines.append(line)
+
+    def send(self, signum: int) -> None:
+        self.process.send_signal(signum)
+
+    def wait_for_line(self, text: str, limit_s: float = 5.0) -> None:
+        deadline = time.monotonic() + limit_s
+        while not any(text in line for line in self.lines):
+            assert self.process.poll() is None, "".join(self.lines)
+            assert time.monotonic() < deadline, f"no {text!r} on stderr within {limit_s} s"
+            time.sleep(0.01)
+
+    def wait_for(self, path: Path, limit_s: float = 5.0) -> None:
+        """Until a hook has written `path` (bounded; fails if the process ends first)."""
+        deadline = time.monotonic() + limit_s
+        while not path.exists():
+            assert self.process.poll() is None, "".join(self.lines)
+            assert time.monotonic() < deadline, f"{path.name} did not appear within {limit_s} s"
+            time.sleep(0.01)
+
+    def wait(self, limit_s: float = 5.0) -> tuple[int, str]:
+        try:
+            self.process.wait(timeout=limit_s)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait()
+            pytest.fail(f"the executor did not exit within {limit_s} s")
+        self._reader.join(5.0)
+        return self.process.returncode, "".join(self.lines)
+
+
+def start(tmp_path: Path, clock: str = "real", mode: str = "quick", grace: float = 5.0,
+          duration: float | None = None, **popen) -> Run:
     script = tmp_path / "run.py"
     script.write_text(SCRIPT)
     process = subprocess.Popen(
-        [sys.executable, str(script), str(tmp_path), clock, block],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )
+        [sys.executable, str(script), str(tmp_path), clock, mode, str(grace),
+         "none" if duration is None else str(duration)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
+    run = Run(process)
     line = process.stdout.readline()  # the first cycle has run
-    assert line.strip() == "ready", process.stderr.read()
-    return process
-
-
-def wait(process: subprocess.Popen) -> tuple[int, str]:
-    try:
-        _, err = process.communicate(timeout=5)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.communicate()
-        pytest.fail("the executor did not exit within 5 s of the signal")
-    return process.returncode, err
+    assert line.strip() == "ready", run.wait()[1]
+    return run
 
 
 @pytest.mark.parametrize("clock, signum", [("sim", signal.SIGINT), ("real", signal.SIGINT),
-                                           ("real", signal.SIGTERM)])
-def test_signal_stops_cleanly(tmp_path, clock, signum):
-    process = start(tmp_path, clock)
-    process.send_signal(signum)
-    code, err = wait(process)
+                                           ("real", signal.SIGTERM), ("real", signal.SIGHUP)])
+def test_every_signal_stops_cleanly(tmp_path, clock, signum):
+    run = start(tmp_path, clock)
+    run.send(signum)
+    code, err = run.wait()
     assert code == 128 + signum, err
-    assert (tmp_path / "stopped-robot.fast.w").exists(), err
-    assert (tmp_path / "stopped-robot.slow.w").exists(), err
+    for worker in WORKERS:
+        assert (tmp_path / f"stopped-{worker}").exists(), err
     assert (tmp_path / "closed").read_text() == "ok"
-    assert (tmp_path / "reason").read_text() == f"signal {int(signum)}"
-    assert "stopping at the next cycle boundary" in err
+    assert (tmp_path / "reason").read_text() == f"interrupted by {signal.Signals(signum).name}"
+    assert f"{signal.Signals(signum).name}: stopping at the next cycle boundary" in err
     assert "container" in err  # the statistics table was printed at the end
 
 
-def test_second_sigint_exits_at_once(tmp_path):
-    process = start(tmp_path, "real", block="block")
-    process.send_signal(signal.SIGINT)
-    for _ in range(500):  # until the stop hooks started (the first one now blocks for 60 s)
-        if any(tmp_path.glob("stopped-*")) or process.poll() is not None:
-            break
-        time.sleep(0.01)
-    process.send_signal(signal.SIGINT)
-    code, err = wait(process)
+def test_second_signal_waits_for_the_stop_hooks(tmp_path):
+    run = start(tmp_path, mode="slow")
+    run.send(signal.SIGINT)
+    run.wait_for(tmp_path / f"stopping-{WORKERS[1]}")  # a 0.5 s stop hook has begun
+    run.send(signal.SIGINT)
+    code, err = run.wait()
     assert code == 130, err
-    assert "second SIGINT: exiting now" in err
+    assert "SIGINT again: waiting at most 5 s for the stop hooks" in err
+    for worker in WORKERS:  # both hooks completed, and the observers closed after them
+        assert (tmp_path / f"stopped-{worker}").exists(), err
+    assert (tmp_path / "closed").read_text() == "ok"
+    assert "exiting now" not in err
+
+
+def test_second_signal_bounds_a_hanging_stop_hook(tmp_path):
+    run = start(tmp_path, mode="block", grace=0.5)
+    run.send(signal.SIGTERM)
+    run.wait_for(tmp_path / f"stopping-{WORKERS[1]}")  # this hook sleeps for 60 s
+    run.send(signal.SIGINT)
+    code, err = run.wait()
+    assert code == 128 + signal.SIGTERM, err  # the first signal's code
+    assert "the stop hooks did not finish within 0.5 s of the second signal: exiting now" in err
+    assert "in stop" in err and "time.sleep" in err  # where the main thread hung
     assert not (tmp_path / "closed").exists()
+
+
+def test_third_signal_exits_at_once(tmp_path):
+    run = start(tmp_path, mode="block", grace=30.0)
+    run.send(signal.SIGINT)
+    run.wait_for(tmp_path / f"stopping-{WORKERS[1]}")
+    run.send(signal.SIGINT)
+    run.wait_for_line("waiting at most 30 s")  # taken: signals sent too close would merge
+    run.send(signal.SIGINT)
+    code, err = run.wait()
+    assert code == 130, err
+    assert "SIGINT a third time: exiting now" in err
+    assert not (tmp_path / "closed").exists()
+
+
+def test_signal_after_the_run_ended_does_not_interrupt_it(tmp_path):
+    run = start(tmp_path, mode="slow", duration=0.2)
+    run.wait_for(tmp_path / f"stopping-{WORKERS[1]}")  # the run reached its end
+    run.send(signal.SIGINT)
+    code, err = run.wait()
+    assert code == 0, err
+    assert (tmp_path / "reason").read_text() == "end"
+    assert "SIGINT while the run was already ending (end): finishing the stop hooks" in err
+    assert (tmp_path / "closed").read_text() == "ok"
+
+
+def test_sighup_stays_ignored_under_nohup(tmp_path):
+    run = start(tmp_path, preexec_fn=lambda: signal.signal(signal.SIGHUP, signal.SIG_IGN))
+    run.send(signal.SIGHUP)
+    run.send(signal.SIGTERM)
+    code, err = run.wait()
+    assert code == 128 + signal.SIGTERM, err
+    assert "SIGHUP" not in err

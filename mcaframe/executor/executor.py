@@ -39,13 +39,14 @@ from mcaframe.executor.realtime import (
     summary_line,
     warnings_for,
 )
-from mcaframe.executor.shutdown import ShutdownSignals
+from mcaframe.executor.shutdown import DEFAULT_GRACE_S, ShutdownSignals, signal_name
 from mcaframe.executor.stats import VECTOR_FIELDS, ContainerStats, format_table
 
 SLEEP_CHUNK_NS = 50_000_000  # a sleeping container looks at stop requests at least this often
 START_DELAY_NS = 5_000_000  # t0 lies this far after set-up, so every first wake-up is on time
 JOIN_TIMEOUT_S = 5.0
 SAMPLES_PER_S = 10  # per-module timing samples per second and container (default sampling)
+OVERLOAD_FRACTION = 0.1  # a container whose cycles overran more often than this is reported
 
 
 def _stderr_line(line: str) -> None:
@@ -54,20 +55,39 @@ def _stderr_line(line: str) -> None:
 
 @dataclass
 class RunResult:
-    """How a run ended. `exit_code`: 0 normal end, 128+signal after a signal, 1 when the run
-    failed: any module failed (`errors`; with keep_going too, where the run went on without
-    the failed group), or an escalation to stop or an internal error ended it."""
+    """How a run ended.
+
+    `exit_code`: 128 + signal when a signal interrupted the run (130 SIGINT, 143 SIGTERM, 129
+    SIGHUP: the shell's convention); else 1 when it failed: any module failed (`errors`; with
+    keep_going too, where the run went on without the failed group), an internal error ended
+    it, an overrun escalation brought the robot to its safe state (`escalations`), or the
+    finite guard held non-finite values from reaching a driver (`held`); else 0.
+    `overloaded` lists the containers whose cycles overran more often than the executor's
+    `overload_fraction`: reported, and failing only under an escalating policy.
+    """
 
     reason: str
     signal: int | None = None
     failed: bool = False
     errors: list[ModuleError] = field(default_factory=list)
+    escalations: list[str] = field(default_factory=list)
+    overloaded: list[dict] = field(default_factory=list)
+    held: list[dict] = field(default_factory=list)
+
+    @property
+    def interrupted(self) -> bool:
+        """A signal ended the run before its own end."""
+        return self.signal is not None
+
+    @property
+    def signal_name(self) -> str | None:
+        return signal_name(self.signal) if self.signal is not None else None
 
     @property
     def exit_code(self) -> int:
         if self.signal is not None:
             return 128 + self.signal
-        return 1 if self.failed else 0
+        return 1 if self.failed or self.held else 0
 
 
 class Executor:
@@ -95,6 +115,10 @@ class Executor:
       without the failed module's top-level group, then the run stops (every stop hook runs).
       True: only that group stops (its stop hooks run at once), the others run on to the end.
       Either way the failure is reported and the run fails (exit code 1).
+    shutdown_grace_s: after a second SIGINT/SIGTERM/SIGHUP the stop hooks get at most this
+      long before the process exits hard (a third signal exits at once; see shutdown.py).
+    overload_fraction: a container whose overrun cycles exceed this fraction of its cycles is
+      reported at the end (`RunResult.overloaded`, a warning line).
     """
 
     def __init__(self, plan, rates: dict[str, float] | float, clock: str | Clock = "sim", *,
@@ -103,7 +127,9 @@ class Executor:
                  log: Callable[[str], None] | None = None, handle_signals: bool = True,
                  print_table: bool = True, stats_capacity: int = 1 << 18,
                  module_sample_every: int | None = None,
-                 phases: dict[str, float] | str | None = None, keep_going: bool = False):
+                 phases: dict[str, float] | str | None = None, keep_going: bool = False,
+                 shutdown_grace_s: float = DEFAULT_GRACE_S,
+                 overload_fraction: float = OVERLOAD_FRACTION):
         partitions = getattr(plan, "partitions", None)
         if not partitions:
             raise ExecutorError(f"{plan!r} has no partitions: pass a compiled Plan")
@@ -114,6 +140,12 @@ class Executor:
         self.observers = list(observers)
         self.log = log or _stderr_line
         self.handle_signals = handle_signals
+        if not shutdown_grace_s > 0.0:
+            raise ExecutorError(f"shutdown_grace_s must be > 0 s, got {shutdown_grace_s!r}")
+        if not 0.0 <= overload_fraction <= 1.0:
+            raise ExecutorError(f"overload_fraction must be in [0, 1], got {overload_fraction!r}")
+        self.shutdown_grace_s = float(shutdown_grace_s)
+        self.overload_fraction = float(overload_fraction)
         self.print_table = print_table
         self.keep_going = bool(keep_going)
         self._pending: deque[str] = deque()
@@ -126,6 +158,12 @@ class Executor:
         self._stop_reason: str | None = None
         self._failed = False
         self._signal: int | None = None
+        self._escalations: list[str] = []
+        self._escalation_stop = False
+        self._safe_stated: set[str] = set()  # containers whose safe_state() hooks were called
+        self._overloaded: list[dict] = []
+        self._held: dict[tuple[str, str], dict] = {}
+        self._held_lock = threading.Lock()
         self._ran = False
         self._running = False
         self._thread_failure: BaseException | None = None
@@ -242,8 +280,12 @@ class Executor:
         self._ran = True
         process = ProcessSetup(self.realtime)
         self._running = True
-        # the handlers stay installed through the stop hooks: a second signal still exits
-        with ShutdownSignals(self._on_signal, enabled=self.handle_signals):
+        # the handlers stay installed through the stop hooks: a second signal bounds the wait
+        guard = getattr(self.plan, "finite_guard", None)
+        if guard is not None:
+            guard.add_listener(self._on_held)
+        with ShutdownSignals(self._on_signal, enabled=self.handle_signals,
+                             grace_s=self.shutdown_grace_s):
             try:
                 if not any(leaf.lifecycle == "running" for leaf in self.plan.leaves):
                     self.plan.start()
@@ -257,11 +299,15 @@ class Executor:
             finally:
                 self._running = False
                 process.undo()
+                if guard is not None:
+                    guard.remove_listener(self._on_held)
                 self._finish()
         if self._thread_failure is not None:
             raise self._thread_failure
         errors = [e for c in self.containers.values() for e in c.errors]
-        return RunResult(self._stop_reason or "end", self._signal, self._failed, errors)
+        return RunResult(self._stop_reason or "end", self._signal, self._failed, errors,
+                         list(self._escalations), list(self._overloaded),
+                         [dict(row) for row in self._held.values()])
 
     # -- shared ----------------------------------------------------------------------------
     def _container(self, name: str) -> Container:
@@ -280,8 +326,29 @@ class Executor:
             self.log(self._pending.popleft())
 
     def _on_signal(self, signum: int) -> None:
-        self._signal = signum
-        self.stop(f"signal {signum}")
+        """The first signal: interrupts the run, unless it already ended or is stopping for
+        another reason (then the stop hooks and the log just finish, and that reason stands)."""
+        name = signal_name(signum)
+        if self._running and self._stop_reason is None:
+            self._signal = signum
+            self.stop(f"interrupted by {name}")
+        else:
+            self._emit(f"{name} while the run was already ending "
+                       f"({self._stop_reason or 'end'}): finishing the stop hooks and the log")
+
+    def _on_held(self, event) -> None:
+        """Finite guard listener (container threads): one row per guarded element."""
+        key = (event.module, event.element)
+        with self._held_lock:
+            row = self._held.get(key)
+            if row is not None:
+                row["count"] += 1
+                return
+            self._held[key] = {
+                "module": event.module, "element": event.element, "count": 1,
+                "first_cycle": event.cycle, "first_time": event.time,
+                "value": repr(event.value), "held": event.held, "producer": event.producer,
+                "producer_module": event.producer_module}
 
     def _end_ns(self, t0_ns: int, duration: float | None, cycles: int | None) -> int | None:
         ends = []
@@ -299,23 +366,30 @@ class Executor:
             container.stats.t0_ns = t0_ns
 
     def _after_step(self, container: Container, decision: Decision, errors_before: int) -> None:
-        """Module failures and escalations: reported, and acted on."""
+        """Module failures and escalations: reported, and acted on. An escalation calls the
+        container's safe_state() hooks at once, in its own thread, and fails the run; "stop"
+        then ends the run (the other containers' hooks are called once they have stopped)."""
         for error in container.errors[errors_before:]:
             self._report_module_error(container, error)
+        if not decision.escalate:
+            return
+        container.stats.escalations += 1
+        self._failed = True
+        called = self._safe_state(container)
+        self._safe_stated.add(container.name)
+        line = (f"container '{container.name}': {container.policy.describe()} triggered at "
+                f"cycle {container.partition.time.cycle}: safe_state() called on "
+                f"{', '.join(called) or 'nothing'}")
         if decision.escalate == "stop":
-            container.stats.escalations += 1
-            self._emit(f"error: container '{container.name}': {container.policy.describe()} "
-                       f"triggered at cycle {container.partition.time.cycle}: stopping the run")
-            self._failed = True
+            line += "; stopping the run"
+            self._escalation_stop = True
             self.stop(str(OverrunEscalation(
                 f"container '{container.name}': too many overruns ({container.policy.describe()})"
             )))
-        elif decision.escalate == "safe_state":
-            container.stats.escalations += 1
-            called = self._safe_state(container)
-            self._emit(f"warning: container '{container.name}': {container.policy.describe()} "
-                       f"triggered at cycle {container.partition.time.cycle}: safe_state() "
-                       f"called on {', '.join(called) or 'nothing'}")
+        else:
+            line += "; the run goes on and ends as failed"
+        self._escalations.append(line)
+        self._emit(f"error: {line}")
 
     def _report_module_error(self, container: Container, error: ModuleError) -> None:
         """Any module failure fails the run; keep_going only decides whether it goes on."""
@@ -360,7 +434,16 @@ class Executor:
         return called
 
     def _finish(self) -> None:
-        """Stop hooks, then observers (the recorder closes its file), then the table."""
+        """After an escalation to stop, the other containers' safe_state() hooks; then the stop
+        hooks, the observers (the recorder closes its file), the table and the reports."""
+        if self._escalation_stop:
+            for container in self.containers.values():
+                if container.name not in self._safe_stated:
+                    called = self._safe_state(container)
+                    self._safe_stated.add(container.name)
+                    self._emit(f"error: after the escalation: safe_state() called on "
+                               f"{', '.join(called) or 'nothing'} (container "
+                               f"'{container.name}')")
         try:
             self.plan.stop()
         except Exception as error:  # noqa: BLE001 - observers must still close
@@ -377,7 +460,34 @@ class Executor:
         if self.print_table and any(c.stats.cycles for c in self.containers.values()):
             for line in self.table().splitlines():
                 self._emit(line)
+        self._report_overload()
+        for row in self._held.values():
+            self._emit(f"error: finite guard: '{row['module']}.ci.{row['element']}' held "
+                       f"{row['count']} non-finite value(s), the first ({row['value']}) at cycle "
+                       f"{row['first_cycle']} from {row['producer']}")
         self._flush()
+
+    def _report_overload(self) -> None:
+        """Containers that overran in more than `overload_fraction` of their cycles."""
+        for container in self.containers.values():
+            stats = container.stats
+            if not stats.cycles or stats.overruns <= self.overload_fraction * stats.cycles:
+                continue
+            entry = {"container": container.name, "rate_hz": stats.rate_hz,
+                     "achieved_rate_hz": stats.achieved_rate_hz(), "cycles": stats.cycles,
+                     "overruns": stats.overruns, "missed": stats.missed,
+                     "overrun_fraction": stats.overruns / stats.cycles,
+                     "policy": container.policy.describe()}
+            self._overloaded.append(entry)
+            achieved = entry["achieved_rate_hz"]
+            self._emit(
+                f"warning: container '{container.name}' overloaded: {stats.overruns} of "
+                f"{stats.cycles} cycles ended after their deadline "
+                f"({100 * entry['overrun_fraction']:.0f} %), "
+                f"{stats.missed} slots missed, "
+                + (f"{achieved:.1f} Hz achieved of " if achieved == achieved else "")
+                + f"{stats.rate_hz:g} Hz ({entry['policy']}; an escalating policy fails such "
+                "a run)")
 
     # -- simulated ---------------------------------------------------------------------------
     def _run_simulated(self, duration: float | None, cycles: int | None) -> None:

@@ -8,9 +8,11 @@ every policy reports them (the executor prints a throttled warning and counts th
   on the next future one; the modules see missed > 0 and the true dt.
 - CatchUp(max_late): run past slots immediately, back to back, but at most `max_late` of them;
   older ones are dropped (and counted as missed). For integrators that want every step.
-- Escalate(overruns, window, action): skip-to-next scheduling, and when `overruns` cycles
-  within the last `window` slots overran, either stop the whole run or call the safe_state()
-  hooks of the container's groups (once per escalation; the count then starts over).
+- Escalate(overruns, window, action): skip-to-next scheduling, and when `overruns` of the
+  container's last `window` cycles overran, call the safe_state() hooks of the container's
+  modules and groups (a CAN driver sends DISABLE) and either stop the whole run ("stop": the
+  other containers' hooks follow once they have stopped) or go on ("safe_state": once per
+  escalation; the count then starts over). Either way the run ends as failed (exit code 1).
 """
 
 from __future__ import annotations
@@ -74,14 +76,20 @@ class _EscalateScheduler(_SkipScheduler):
         self.limit = overruns
         self.window = window
         self.action = action
-        self._recent: deque[int] = deque()
+        self._cycles = 0
+        self._recent: deque[int] = deque()  # cycle numbers of the recent overruns
 
     def after_cycle(self, slot: int, end_ns: int) -> Decision:
         decision = super().after_cycle(slot, end_ns)
+        cycle = self._cycles
+        self._cycles += 1
         if not decision.overrun:
             return decision
-        self._recent.append(slot)
-        while self._recent and self._recent[0] <= slot - self.window:
+        # the window counts executed cycles, not grid slots: a loop so slow that each cycle
+        # spans many slots must escalate too (in slots, 5 overruns of 50 ms at 1 kHz never
+        # fall within 100 of them)
+        self._recent.append(cycle)
+        while self._recent and self._recent[0] <= cycle - self.window:
             self._recent.popleft()
         if len(self._recent) < self.limit:
             return decision
@@ -123,7 +131,8 @@ class CatchUp:
 
 @dataclass(frozen=True)
 class Escalate:
-    """After `overruns` overruns within `window` slots: action 'stop' or 'safe_state'."""
+    """After `overruns` overruns within the last `window` cycles: safe_state(), then action
+    'stop' (end the run) or 'safe_state' (go on); the run fails either way."""
 
     overruns: int = 5
     window: int = 100
@@ -143,7 +152,64 @@ class Escalate:
         return _EscalateScheduler(grid, self.overruns, self.window, self.action)
 
     def describe(self) -> str:
-        return f"escalate ({self.action} after {self.overruns} overruns in {self.window} slots)"
+        return (f"escalate ({self.action} after {self.overruns} overruns in {self.window} "
+                "cycles)")
 
 
 OverrunPolicy = SkipToNextSlot | CatchUp | Escalate
+
+
+POLICY_SYNTAX = ("skip | catch-up[:MAX_LATE] | escalate[:OVERRUNS/WINDOW][:stop|:safe-state], "
+                 "for every container or NAME=POLICY,NAME=POLICY per container")
+
+
+def parse_policy(text: str) -> OverrunPolicy:
+    """One policy from its command-line form: `skip`, `catch-up` (3 late cycles) or
+    `catch-up:N`, `escalate` (stop after 5 overruns in 100 slots), `escalate:5/100`,
+    `escalate:5/100:safe-state` (safe_state() and go on, the run still fails)."""
+    kind, _, rest = text.strip().partition(":")
+    where = f"overrun policy {text!r}"
+    if kind == "skip" and not rest:
+        return SkipToNextSlot()
+    if kind == "catch-up":
+        if not rest:
+            return CatchUp()
+        return CatchUp(max_late=_count(rest, "MAX_LATE", where, minimum=0))
+    if kind == "escalate":
+        counts, _, action = rest.partition(":")
+        overruns, window = Escalate.overruns, Escalate.window
+        if counts:
+            first, slash, second = counts.partition("/")
+            if not slash:
+                raise ExecutorError(f"{where}: give OVERRUNS/WINDOW, e.g. escalate:5/100")
+            overruns = _count(first, "OVERRUNS", where, minimum=1)
+            window = _count(second, "WINDOW", where, minimum=1)
+        actions = {"": "stop", "stop": "stop", "safe-state": "safe_state"}
+        if action not in actions:
+            raise ExecutorError(f"{where}: the action after the counts is 'stop' or "
+                                f"'safe-state', not {action!r}")
+        return Escalate(overruns=overruns, window=window, action=actions[action])
+    raise ExecutorError(f"{where} is not one of: {POLICY_SYNTAX}")
+
+
+def parse_policies(text: str) -> OverrunPolicy | dict[str, OverrunPolicy]:
+    """`POLICY` for every container, or `NAME=POLICY,NAME=POLICY` (the others skip)."""
+    if "=" not in text:
+        return parse_policy(text)
+    policies = {}
+    for item in text.split(","):
+        name, equals, policy = item.partition("=")
+        if not equals or not name.strip():
+            raise ExecutorError(f"overrun policy {item!r}: give NAME=POLICY per container")
+        policies[name.strip()] = parse_policy(policy)
+    return policies
+
+
+def _count(text: str, what: str, where: str, minimum: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise ExecutorError(f"{where}: {what} {text!r} is not a whole number") from None
+    if value < minimum:
+        raise ExecutorError(f"{where}: {what} must be >= {minimum}, got {value}")
+    return value
