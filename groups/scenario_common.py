@@ -5,10 +5,10 @@ and robot as one group, compiles it, and hands the plan to `run_scenario`, which
 simulated (lockstep, deterministic) or the real-time clock until the scenario's own `done`
 predicate says the task is over (or the duration runs out), optionally recording everything to
 MCAP, and collects the coordination nets' firings in order. The scenario then turns what its
-monitors measured into the verdict: `scenario`, `success`, `metrics`, `firings`, `duration_s`,
-`reason` (empty on success), `failures` (each module failure's path, phase, cycle, time, file and
-line; any failure makes the verdict a FAILURE) — the keys `mcaframe run --scenario --json`
-prints.
+monitors measured into the verdict: `scenario`, `success`, `interrupted` (the signal that
+stopped the run early, else None), `metrics`, `firings`, `duration_s`, `reason` (empty on
+success), `failures` (each module failure's path, phase, cycle, time, file and line; any
+failure makes the verdict a FAILURE) — the keys `mcaframe run --scenario --json` prints.
 """
 
 from __future__ import annotations
@@ -164,8 +164,15 @@ def timing(outcome: Outcome) -> dict:
 
 
 def verdict(scenario: str, outcome: Outcome, metrics: dict, failures: Sequence[str]) -> dict:
-    """The scenario's result dict; `failures` are the unmet criteria, in words."""
-    reasons = list(failures)
+    """The scenario's result dict; `failures` are the unmet criteria, in words. A run a signal
+    stopped before the task finished is neither a success nor a failure: `interrupted` names
+    the signal (None otherwise) and the reason says so."""
+    interrupted = outcome.result.signal_name if not outcome.finished else None
+    if interrupted:
+        reasons = [f"interrupted by {interrupted} after {outcome.duration_s:.2f} s, before the "
+                   "task finished"]
+    else:
+        reasons = list(failures)
     if outcome.result.errors:
         reasons.append("module errors: " + "; ".join(str(e) for e in outcome.result.errors))
     if not outcome.finished and not reasons:
@@ -173,6 +180,7 @@ def verdict(scenario: str, outcome: Outcome, metrics: dict, failures: Sequence[s
     return {
         "scenario": scenario,
         "success": not reasons,
+        "interrupted": interrupted,
         "metrics": {**metrics, "timing": timing(outcome)},
         "firings": outcome.names,
         "duration_s": round(outcome.duration_s, 4),

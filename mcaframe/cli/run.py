@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from importlib.metadata import entry_points
 
@@ -39,10 +40,12 @@ def _parse_rates(text: str) -> float | dict[str, float]:
 
 def run_target(args) -> int:
     from mcaframe.executor import Executor
+    from mcaframe.executor.overrun import parse_policies
     from mcaframe.targets import resolve_target
 
     if args.scenario:
         return _run_scenario(args)
+    overrun = parse_policies(args.overrun or "skip")
     group = resolve_target(args.target)
     plan = group.compile(strict=args.strict)
     observers = []
@@ -55,15 +58,19 @@ def run_target(args) -> int:
         observers.append(recorder)
     executor = Executor(plan, _parse_rates(args.rate), "sim" if args.sim else "real",
                         observers=observers, print_table=not args.json,
-                        keep_going=args.keep_going)
+                        keep_going=args.keep_going, overrun=overrun)
     result = executor.run(duration=args.duration, cycles=args.cycles)
     if args.json:
         print(json.dumps({
             "target": args.target,
             "reason": result.reason,
             "exit_code": result.exit_code,
+            "interrupted": result.signal_name,
             "errors": [str(error) for error in result.errors],
             "failures": [error.to_dict() for error in result.errors],
+            "escalations": result.escalations,
+            "overloaded": result.overloaded,
+            "held": result.held,
             "stats": executor.stats(),
             "outputs": {vector: group.named(vector) for vector in ("so", "co")},
         }, indent=2, default=float))
@@ -73,6 +80,15 @@ def run_target(args) -> int:
             where = f" at {error.location}" if error.location is not None else ""
             print(f"  FAILED: '{error.path}' in {error.phase}() at cycle {error.cycle}{where}: "
                   f"{type(error.cause).__name__}: {error.cause}")
+        for line in result.escalations:
+            print(f"  escalation: {line}")
+        for entry in result.overloaded:
+            print(f"  overloaded: container '{entry['container']}' overran in "
+                  f"{100 * entry['overrun_fraction']:.0f} % of {entry['cycles']} cycles "
+                  f"({entry['achieved_rate_hz']:.4g} of {entry['rate_hz']:g} Hz)")
+        for row in result.held:
+            print(f"  held: {row['module']}.ci.{row['element']}: {row['count']} non-finite "
+                  f"value(s) from {row['producer']}, first at cycle {row['first_cycle']}")
         for vector in ("so", "co"):
             values = list(group.named(vector).items())
             if values:
@@ -99,16 +115,20 @@ def _run_scenario(args) -> int:
     options = _scenario_options(scenario, key, args.extra_arguments)
     verdict = scenario(sim=args.sim, record=args.record, duration=args.duration,
                        seed=args.seed, quiet=args.json, **options)
+    interrupted = verdict.get("interrupted")
     if args.json:
         print(json.dumps(verdict, indent=2, default=float))
     else:
-        print(f"scenario {verdict['scenario']}: {'SUCCESS' if verdict['success'] else 'FAILURE'}"
-              f" in {verdict['duration_s']:.2f} s simulated")
+        word = "INTERRUPTED" if interrupted else "SUCCESS" if verdict["success"] else "FAILURE"
+        print(f"scenario {verdict['scenario']}: {word} in {verdict['duration_s']:.2f} s "
+              "simulated")
         for name, value in verdict["metrics"].items():
             print(f"  {name}: {value}")
         if verdict.get("reason"):
             print(f"  reason: {verdict['reason']}")
         print(f"  firings: {' '.join(verdict['firings'])}")
+    if interrupted:
+        return 128 + signal.Signals[interrupted]
     return 0 if verdict["success"] else 1
 
 
@@ -148,6 +168,11 @@ def register(subparsers) -> None:
     parser.add_argument("--scenario", help="run a registered scenario of TARGET")
     parser.add_argument("--seed", type=int, default=1, help="random seed of a scenario")
     parser.add_argument("--strict", action="store_true", help="unconnected inputs are errors")
+    parser.add_argument("--overrun", metavar="POLICY",
+                        help="what a cycle ending after its deadline does: skip (default), "
+                             "catch-up[:MAX_LATE], escalate[:OVERRUNS/WINDOW][:stop|:safe-state]"
+                             " (safe_state() hooks, then stop or go on; the run fails), or "
+                             "NAME=POLICY,... per container")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.add_argument("--keep-going", action="store_true",
                         help="after a module failure, stop only its top-level group and run "
@@ -170,6 +195,10 @@ def _checked(args) -> int:
     if args.keep_going and args.scenario:
         print("mcaframe run: --keep-going applies to a plain run of TARGET; a scenario stops at "
               "its first module failure and reports a FAILURE", file=sys.stderr)
+        return 2
+    if args.overrun is not None and args.scenario:
+        print("mcaframe run: --overrun applies to a TARGET run; a scenario sets its own "
+              "executor", file=sys.stderr)
         return 2
     if args.cycles is not None and args.cycles <= 0:
         print(f"mcaframe run: --cycles must be > 0 (got {args.cycles})", file=sys.stderr)

@@ -120,6 +120,7 @@ class JointDriver(Module):
     reply_wait = Parameter(0.0, range=(0.0, 0.01),
                            doc="seconds sense() may wait for replies still missing "
                                "(0: take what has arrived; a cycle never blocks longer)")
+    finite_controller_inputs = True  # the kernel holds NaN/inf setpoints (mcaframe.finite_guard)
     disable_on_fault = Parameter(False,
                                  doc="on entering the error state send DISABLE to every board "
                                      "(default off: healthy joints keep running, the "
