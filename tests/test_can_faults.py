@@ -234,9 +234,30 @@ def test_lost_heartbeat_brakes_boards_and_is_reported(rig):
 def test_non_finite_setpoint_holds_the_joint(rig):
     rig.step(30, q_a=0.2)
     rig.step(20, q_a=float("nan"))
-    assert rig.driver.events[-1].kind == FaultKind.BAD_SETPOINT
+    # the kernel's finite guard holds the last finite setpoint: the driver never sees NaN
+    assert {(e.module, e.element) for e in rig.plan.finite_guard.events} == {("robot/drv", "q_a")}
+    assert not [e for e in rig.driver.events if e.kind == FaultKind.BAD_SETPOINT]
     assert rig.out("q_a") == pytest.approx(0.2, abs=2e-3)
     assert rig.out("fault") == 0.0
+
+
+def test_without_the_kernel_guard_the_driver_holds_the_measured_position():
+    r = Rig(stale_limit=LIMIT)
+    try:
+        r.plan.stop()
+        r.driver.finite_controller_inputs = False
+        r.plan = r.driver.parent.compile()
+        r.time = r.plan.partitions["main"].time
+        r.time.period = r.period
+        r.plan.start()
+        r.step(3, enable=1.0)
+        r.step(30, q_a=0.2)
+        r.step(20, q_a=float("nan"))
+        assert r.driver.events[-1].kind == FaultKind.BAD_SETPOINT
+        assert r.out("q_a") == pytest.approx(0.2, abs=2e-3)
+        assert r.out("fault") == 0.0
+    finally:
+        r.close()
 
 
 def test_disable_on_fault_brakes_every_board():

@@ -34,13 +34,18 @@ class Command:
         self.process = subprocess.Popen([sys.executable, "-m", "mcaframe", *args], env=env,
                                         cwd=out, stdout=subprocess.PIPE,
                                         stderr=subprocess.PIPE, text=True)
-        self.lines: list[str] = []
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
+        self.lines: list[str] = []  # stderr so far
+        self._out: list[str] = []
+        self._readers = [threading.Thread(target=self._read, args=(stream, into), daemon=True)
+                         for stream, into in ((self.process.stderr, self.lines),
+                                              (self.process.stdout, self._out))]
+        for reader in self._readers:
+            reader.start()
 
-    def _read(self) -> None:
-        for line in self.process.stderr:
-            self.lines.append(line)
+    @staticmethod
+    def _read(stream, into: list[str]) -> None:
+        for line in stream:
+            into.append(line)
 
     def wait_for_line(self, text: str, limit_s: float = 30.0) -> None:
         deadline = time.monotonic() + limit_s
@@ -58,13 +63,14 @@ class Command:
 
     def finish(self, limit_s: float = 15.0) -> tuple[int, str, str]:
         try:
-            out, _ = self.process.communicate(timeout=limit_s)
+            self.process.wait(timeout=limit_s)
         except subprocess.TimeoutExpired:
             self.process.kill()
-            self.process.communicate()
+            self.process.wait()
             pytest.fail(f"mcaframe did not exit within {limit_s} s")
-        self._reader.join(5.0)
-        return self.process.returncode, out, "".join(self.lines)
+        for reader in self._readers:
+            reader.join(5.0)
+        return self.process.returncode, "".join(self._out), "".join(self.lines)
 
 
 def assert_complete_log(path: Path) -> None:
