@@ -88,6 +88,15 @@ def disable_frames(path: Path) -> list[can.Message]:
             and protocol.decode_command(bytes(m.data)) == (protocol.Command.DISABLE, 0)]
 
 
+def last_logged_frame(path: Path, topic: str = "/can/robot/arm/driver") -> tuple[int, tuple]:
+    """The last CAN frame the run's own log holds: (id, decoded command)."""
+    with mlog.open(str(path)) as log:
+        _, message = log.read_json(topic)[-1]
+    frame = message["frames"][-1]
+    assert not frame["rx"]
+    return frame["id"], protocol.decode_command(bytes.fromhex(frame["data"]))
+
+
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_signal_stops_a_recorded_run_with_its_stop_hooks_and_summary(tmp_path, signum):
     log = tmp_path / "run.mcap"
@@ -118,6 +127,8 @@ def test_boards_get_disable_when_a_run_is_interrupted(tmp_path):
     assert len(disable_frames(tmp_path / "frames.asc")) == 1  # the driver's stop hook
     assert frames[-1].arbitration_id == protocol.COMMAND_ID  # and nothing was sent after it
     assert_complete_log(log)
+    # the run's own log ends its CAN topic with that DISABLE
+    assert last_logged_frame(log) == (protocol.COMMAND_ID, (protocol.Command.DISABLE, 0))
 
 
 def test_second_sigint_during_slow_stop_hooks_waits_for_them(tmp_path):
@@ -135,6 +146,7 @@ def test_second_sigint_during_slow_stop_hooks_waits_for_them(tmp_path):
     assert (tmp_path / "stopped").exists()
     assert len(disable_frames(tmp_path / "frames.asc")) == 1  # the driver stopped after it
     assert_complete_log(log)
+    assert last_logged_frame(log) == (protocol.COMMAND_ID, (protocol.Command.DISABLE, 0))
 
 
 def test_interrupted_scenario_is_reported_as_interrupted_not_failed(tmp_path):
