@@ -20,8 +20,8 @@ Cost: one step per guarded module per cycle, ~0.35 µs for 8 elements on an idle
 quarter of `np.isfinite(ci).all()` (a builtin `sum` over a memoryview is finite exactly when
 every element is, save an overflow, which the slow path then clears; plus one memoryview copy
 of the last good values). Plans without guarded modules get no step at all: their cycle is the
-same tuple of calls as without the guard. To switch the guard off for one module, set `module.finite_controller_inputs =
-False` on the instance before compiling.
+same tuple of calls as without the guard. To switch the guard off for one module, set
+`module.finite_controller_inputs = False` on the instance before compiling.
 """
 
 from __future__ import annotations
