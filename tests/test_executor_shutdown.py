@@ -57,6 +57,19 @@ SCRIPT = textwrap.dedent('''
     sys.exit(result.exit_code)
 ''')
 WORKERS = ("robot.fast.w", "robot.slow.w")
+_STARTED: list[subprocess.Popen] = []
+
+
+@pytest.fixture(autouse=True)
+def _no_process_left_behind():
+    """A failing test must not leave its subprocess running (a simulated run without a
+    duration never ends by itself)."""
+    yield
+    while _STARTED:
+        process = _STARTED.pop()
+        if process.poll() is None:
+            process.kill()
+            process.wait()
 
 
 class Run:
@@ -110,6 +123,7 @@ def start(tmp_path: Path, clock: str = "real", mode: str = "quick", grace: float
         [sys.executable, str(script), str(tmp_path), clock, mode, str(grace),
          "none" if duration is None else str(duration)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
+    _STARTED.append(process)
     run = Run(process)
     line = process.stdout.readline()  # the first cycle has run
     assert line.strip() == "ready", run.wait()[1]

@@ -23,6 +23,18 @@ import mcaframe.log as mlog
 from mcaframe.modules.can import protocol
 
 TESTS = Path(__file__).resolve().parent
+_STARTED: list[subprocess.Popen] = []
+
+
+@pytest.fixture(autouse=True)
+def _no_process_left_behind():
+    """A failing test must not leave its subprocess running."""
+    yield
+    while _STARTED:
+        process = _STARTED.pop()
+        if process.poll() is None:
+            process.kill()
+            process.wait()
 
 
 class Command:
@@ -34,6 +46,7 @@ class Command:
         self.process = subprocess.Popen([sys.executable, "-m", "mcaframe", *args], env=env,
                                         cwd=out, stdout=subprocess.PIPE,
                                         stderr=subprocess.PIPE, text=True)
+        _STARTED.append(self.process)
         self.lines: list[str] = []  # stderr so far
         self._out: list[str] = []
         self._readers = [threading.Thread(target=self._read, args=(stream, into), daemon=True)
