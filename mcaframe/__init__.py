@@ -8,14 +8,17 @@ from importlib.metadata import PackageNotFoundError, version
 
 from mcaframe.errors import (
     AlgebraicLoopError,
+    LifecycleError,
     MCAFrameError,
     ModuleError,
     ParameterError,
     PassError,
     StructureError,
+    TransitionError,
     VectorRebindError,
 )
 from mcaframe.group import Group
+from mcaframe.lifecycle import Lifecycle
 from mcaframe.module import CycleTime, Module
 from mcaframe.parameter import Parameter
 from mcaframe.plan import Partition, Plan
@@ -29,6 +32,8 @@ __all__ = [
     "AlgebraicLoopError",
     "CycleTime",
     "Group",
+    "Lifecycle",
+    "LifecycleError",
     "MCAFrameError",
     "Module",
     "ModuleError",
@@ -38,5 +43,6 @@ __all__ = [
     "PassError",
     "Plan",
     "StructureError",
+    "TransitionError",
     "VectorRebindError",
 ]

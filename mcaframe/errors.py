@@ -98,5 +98,36 @@ class ModuleError(MCAFrameError):
         }
 
 
+class LifecycleError(ModuleError):
+    """A module's lifecycle hook (configure, start, stop or reset) raised: the ModuleError of
+    that hook (`hook`, also as `phase`), with the module's path, its top-level group (`unit`)
+    and the plan's cycle count when it happened."""
+
+    def __init__(self, path: str, hook: str, cycle: int, cause: BaseException, *,
+                 time: float | None = None, unit: str | None = None,
+                 location: SourceLocation | None = None, container: str | None = None):
+        super().__init__(path, hook, cycle, cause, time=time, unit=unit, location=location,
+                         container=container)
+        self.hook = hook
+        where = f" (raised at {location})" if location is not None else ""
+        self.args = (f"module '{path}' failed in its lifecycle hook {hook}(): "
+                     f"{type(cause).__name__}: {cause}{where}",)
+
+
+class TransitionError(MCAFrameError):
+    """A lifecycle hook was asked for in a state that does not allow it (mcaframe.lifecycle):
+    e.g. starting a running module, or a failed one without a reset first."""
+
+    def __init__(self, path: str, hook: str, state: str, legal_from: tuple[str, ...]):
+        self.path = path
+        self.hook = hook
+        self.state = str(state)
+        self.legal_from = tuple(str(s) for s in legal_from)
+        advice = " (reset() it first)" if self.state == "error" else ""
+        super().__init__(
+            f"module '{path}' cannot {hook}() while {self.state}{advice}: {hook}() is legal "
+            f"only from {' or '.join(self.legal_from)}")
+
+
 class TargetError(MCAFrameError):
     """A command-line TARGET could not be resolved to a group."""

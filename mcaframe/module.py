@@ -13,6 +13,13 @@ the new array would reach no consumer. The guard is an instance `__setattr__` ra
 class-level descriptor because reads of `self.so` are the hot path: with no descriptor on the
 class, CPython keeps specialising them as plain instance-attribute loads, so a read costs what
 it cost before. The price is on attribute writes of modules (README, "When a module fails").
+
+Lifecycle (mcaframe.lifecycle has the state diagram): `configure()` once before the first
+start, `start()` / `stop()` around every run, `reset()` back to the initial run state. The
+default `start()` calls `reset()`, so a module keeps its run state in one place: it assigns it
+in `reset()` (and calls `self.reset()` at the end of `__init__` if the state must exist before
+the first start), and overrides `start()` / `stop()` only for real resources (a bus, a file, a
+thread), calling `super().start()` to reset. `module.lifecycle` is the current `Lifecycle`.
 """
 
 from __future__ import annotations
@@ -23,6 +30,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 
 from mcaframe.errors import ParameterError, StructureError, VectorRebindError
+from mcaframe.lifecycle import Lifecycle
 from mcaframe.parameter import Parameter, storage_name
 from mcaframe.ports import VECTORS, ElementIndex, check_element_names
 
@@ -98,7 +106,7 @@ class Module:
         self.parent = None
         self.time = CycleTime()
         self.container: str | None = None
-        self.lifecycle = "idle"  # idle, running, stopped or error
+        self.lifecycle = Lifecycle.UNCONFIGURED  # changed only by mcaframe.lifecycle
         self.error: BaseException | None = None
         declared = {
             "si": sensor_inputs if sensor_inputs is not None else type(self).sensor_inputs,
@@ -236,14 +244,23 @@ class Module:
         `mcaframe.batch.MemberError(row, ...)` to name a failing instance."""
         return None
 
+    def configure(self) -> None:
+        """Called once, before the first start, on the compiled plan: set up what needs the
+        bound vectors, the final parameters or the container's period (`self.time.period`),
+        and refuse a configuration that cannot run. Default: nothing."""
+
     def start(self) -> None:
-        """Called once before the first cycle (open devices, spawn helpers)."""
+        """Called before each run's first cycle: open devices, spawn helpers. The default
+        resets the run state (`reset()`); an override calls `super().start()` to keep that."""
+        self.reset()
 
     def stop(self) -> None:
-        """Called once after the last cycle or when the module's group is stopped."""
+        """Called after a run's last cycle, or once when the module's group fails: close what
+        `start()` opened."""
 
     def reset(self) -> None:
-        """Return to the initial state (vectors are zeroed by the plan)."""
+        """Return to the initial run state: by `start()` and `Plan.reset()` (the plan zeroes the
+        vectors). Must be idempotent; assign the run state here, not in `__init__` only."""
 
     def parameters_changed(self, name: str) -> None:
         """Called after a parameter changed; recompute derived values here."""

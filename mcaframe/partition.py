@@ -13,6 +13,7 @@ from mcaframe.batch import BatchGroup, BatchStep, MemberError, batch_groups
 from mcaframe.copies import Link, copy_ops, merge_ranges
 from mcaframe.errors import ModuleError, StructureError
 from mcaframe.failure_site import user_location
+from mcaframe.lifecycle import Lifecycle, stop_after_failure
 from mcaframe.module import CycleTime, Module, overrides
 from mcaframe.pass_check import checked_method, output_pass
 from mcaframe.ports import VECTORS
@@ -274,9 +275,7 @@ class Partition:
             self.cycle_count += 1  # the cycle did complete, minus the failed unit
         finally:
             for leaf in stopping:
-                _stop_quietly(leaf)
-                if leaf.lifecycle == "running":
-                    leaf.lifecycle = "stopped"
+                stop_after_failure(leaf)
         first = errors[0]
         raise first from first.cause
 
@@ -312,7 +311,7 @@ class Partition:
         for leaf in _leaves(unit) if unit.is_group else [unit]:
             if leaf.lifecycle == "running" and all(leaf is not m for m in stopping):
                 stopping.append(leaf)
-        module.lifecycle = "error"
+        module.lifecycle = Lifecycle.ERROR
         return error
 
 
@@ -361,13 +360,6 @@ def _failing_modules(exc: BaseException, modules: list[Module], step) -> tuple[l
             return [step.members[row]], step.batch.phase
         return list(step.members), step.batch.phase
     return [], ""
-
-
-def _stop_quietly(module: Module) -> None:
-    try:
-        module.stop()
-    except Exception:  # noqa: BLE001 - a failing stop hook must not hide the first error
-        log.exception("stop() of '%s' failed", module.path)
 
 
 def _leaves(group: Module):

@@ -32,10 +32,17 @@ from typing import Any
 import numpy as np
 
 from mcaframe.copies import Link
-from mcaframe.errors import AlgebraicLoopError, ModuleError, StructureError
+from mcaframe.errors import (
+    AlgebraicLoopError,
+    LifecycleError,
+    ModuleError,
+    StructureError,
+    TransitionError,
+)
 from mcaframe.handover import Handover
+from mcaframe.lifecycle import TRANSITIONS, Lifecycle, stop_after_failure, transition
 from mcaframe.module import Module
-from mcaframe.partition import Partition, _stop_quietly
+from mcaframe.partition import Partition
 from mcaframe.pass_check import check_declaration, output_pass
 from mcaframe.ports import VECTORS
 from mcaframe.sharing import share_inputs as share_inputs_of
@@ -339,31 +346,91 @@ class Plan:
         group = self.find(path)
         return self._requested_active.get(id(group), True)
 
+    # -- lifecycle (mcaframe.lifecycle has the state diagram) -----------------------------
+    def configure(self) -> None:
+        """Configure every module not configured yet (`start()` does it too). A failing hook
+        fails its top-level group as a failing cycle does; the first error is raised."""
+        self._run_hooks("configure", [leaf for leaf in self.leaves
+                                      if leaf.lifecycle == Lifecycle.UNCONFIGURED])
+
     def start(self) -> None:
+        """Configure what is not yet, then start every module in declaration order.
+
+        Refused (TransitionError) while a module runs or has failed (reset() first). A failing
+        hook leaves its top-level group out (its modules already started are stopped) and the
+        other groups start; the first LifecycleError is raised, every one is in `errors`."""
         for leaf in self.leaves:
-            leaf.start()
-            leaf.lifecycle = "running"
+            failed = id(self.unit_of(leaf)) in self._failed_units
+            if leaf.lifecycle in (Lifecycle.RUNNING, Lifecycle.ERROR) or failed:
+                raise TransitionError(leaf.path, "start",
+                                      Lifecycle.ERROR if failed else leaf.lifecycle,
+                                      tuple(TRANSITIONS["start"]))
+        first = self._run_hooks("configure", [leaf for leaf in self.leaves
+                                              if leaf.lifecycle == Lifecycle.UNCONFIGURED],
+                                raise_first=False)
+        self._run_hooks("start", self.leaves, first=first)
 
     def stop(self) -> None:
-        for leaf in reversed(self.leaves):
-            if leaf.lifecycle == "running":
-                _stop_quietly(leaf)
-                leaf.lifecycle = "stopped"
+        """Stop every running module, in reverse declaration order (nothing running: nothing
+        to do). A failing stop hook fails its group; the others still stop; the first
+        LifecycleError is raised."""
+        self._run_hooks("stop", [leaf for leaf in reversed(self.leaves)
+                                 if leaf.lifecycle == Lifecycle.RUNNING], skip_failed=False)
 
     def reset(self) -> None:
-        """Zero all vectors, clear failures and activation overrides, call reset hooks."""
+        """Zero all vectors, clear failures and activation overrides, call every reset hook.
+
+        Failed modules go to `stopped`; while the plan runs (a module is running) they are
+        started again, so the failed groups run again from their initial state."""
         self.buffer[:] = 0.0
         self.errors.clear()
         self._failed_units.clear()
         self._requested_active.clear()
         self._version += 1
+        running = any(leaf.lifecycle == Lifecycle.RUNNING for leaf in self.leaves)
+        recovered = [leaf for leaf in self.leaves if leaf.lifecycle == Lifecycle.ERROR]
         for leaf in self.leaves:
             leaf.error = None
             leaf._changed_snapshots = {}
-            leaf.reset()
-        for partition in self.partitions.values():
-            partition.cycle_count = 0
-            partition.rebuild()
+        try:
+            first = self._run_hooks("reset", self.leaves, raise_first=False)
+            if running:
+                self._run_hooks("start", recovered, first=first)
+            elif first is not None:
+                raise first
+        finally:
+            for partition in self.partitions.values():
+                partition.cycle_count = 0
+                partition.rebuild()
+
+    def _run_hooks(self, hook: str, leaves: list[Module], *, skip_failed: bool = True,
+                   raise_first: bool = True,
+                   first: LifecycleError | None = None) -> LifecycleError | None:
+        """Run `hook` on `leaves` (those of failed groups skipped unless `skip_failed` is
+        False). A failing hook fails its top-level group like a failing cycle: the error is in
+        `errors`, the group is left out of the cycles, and its running modules are stopped.
+        Raises the first error (`first`, from an earlier call, wins) once all have run."""
+        for leaf in leaves:
+            unit = self.unit_of(leaf)
+            if skip_failed and id(unit) in self._failed_units:
+                continue
+            partition = self.partitions[self.container_of[id(leaf)]]
+            try:
+                transition(leaf, hook, cycle=partition.cycle_count, time=partition.time.now,
+                           unit=unit.path, container=partition.name)
+            except LifecycleError as error:
+                first = first or error
+                self.errors.append(error)
+                self._failed_units.add(id(unit))
+                self._version += 1
+                log.error("%s; stopping '%s'", error, unit.path)
+                for other in reversed(self.leaves):
+                    if other is not leaf and other.lifecycle == Lifecycle.RUNNING \
+                            and self.unit_of(other) is unit:
+                        stop_after_failure(other)
+        if first is not None and raise_first:
+            raise first
+        return first
 
     def cycle(self) -> None:
         """One cycle of every partition, in declaration order (single-rate convenience)."""

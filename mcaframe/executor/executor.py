@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mcaframe.errors import ModuleError
+from mcaframe.errors import LifecycleError, ModuleError
 from mcaframe.executor.clock import NS_PER_S, Clock, Grid, SimClock, make_clock
 from mcaframe.executor.container import Container
 from mcaframe.executor.errors import ExecutorError, OverrunEscalation
@@ -246,7 +246,7 @@ class Executor:
         with ShutdownSignals(self._on_signal, enabled=self.handle_signals):
             try:
                 if not any(leaf.lifecycle == "running" for leaf in self.plan.leaves):
-                    self.plan.start()
+                    self._start_plan()
                 for observer in self.observers:
                     if hasattr(observer, "on_start"):
                         observer.on_start(self)
@@ -359,10 +359,29 @@ class Executor:
                            f"{type(error).__name__}: {error}")
         return called
 
+    def _start_plan(self) -> None:
+        """Start hooks: a failing one is a module failure (its group is out, the run fails;
+        without keep_going the run stops before its first cycle)."""
+        before = len(self.plan.errors)
+        try:
+            self.plan.start()
+        except LifecycleError:
+            for error in self.plan.errors[before:]:
+                container = self.containers[error.container]
+                container.errors.append(error)
+                container.stats.errors += 1
+                self._report_module_error(container, error)
+
     def _finish(self) -> None:
         """Stop hooks, then observers (the recorder closes its file), then the table."""
+        before = len(self.plan.errors)
         try:
             self.plan.stop()
+        except LifecycleError:  # every stop hook ran; a failing one fails the run
+            self._failed = True
+            for error in self.plan.errors[before:]:
+                self.containers[error.container].errors.append(error)
+                self._emit(f"error: {error}")
         except Exception as error:  # noqa: BLE001 - observers must still close
             self._emit(f"error: stop hooks failed: {type(error).__name__}: {error}")
         for observer in self.observers:
