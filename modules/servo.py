@@ -33,9 +33,6 @@ class SimulatedAxis(Module):
         self._q = 0.0
         self._dq = 0.0
 
-    def start(self) -> None:
-        self.reset()
-
     def sense(self) -> None:
         self.so[0] = self._q
         self.so[1] = self._dq

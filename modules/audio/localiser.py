@@ -103,9 +103,12 @@ class PairLocaliser(Module):
         self.speech_before = False  # an onset's first window is mostly silence: not trusted
 
     def start(self) -> None:
+        """Refuse a cycle rate the frame does not fill (checked each start: the rate is the
+        run's), then reset."""
         problem = frame_rate_problem(self.frame, self.sample_rate, self.time.period)
         if problem:
             raise AudioError(f"localiser '{self.path}': {problem}")
+        super().start()
 
     def sense(self) -> None:
         si, so, frame, buffer = self.si, self.so, self.frame, self.buffer

@@ -218,7 +218,7 @@ class JointDriver(Module):
         self._all_joints_stale = [1.0] * n
         # q, dq, i, status, stale, then fault, fault_joint, fault_board, fault_code
         self._pack_values = struct.Struct(f"={5 * n + 4}d").pack_into
-        self._init_state()
+        self.reset()
 
     @property
     def nodes(self) -> tuple[int, ...]:
@@ -226,8 +226,9 @@ class JointDriver(Module):
         return tuple(arbitration_id - p.SETPOINT_BASE
                      for arbitration_id, _, _, _ in self._setpoint_frames)
 
-    # ---- run-state ------------------------------------------------------------------------------
-    def _init_state(self) -> None:
+    # ---- run state and lifecycle -----------------------------------------------------------------
+    def reset(self) -> None:
+        """The run state of a fresh start, and the outputs before the first reply."""
         n = self._n
         self._seq = 0
         self._heartbeat = 0
@@ -252,6 +253,7 @@ class JointDriver(Module):
         self._reported: set[tuple[FaultKind, int, int]] = set()
         self.board_states: dict[int, p.BoardStatus] = {}
         self._alive: set[int] = set()  # boards that answered since start()
+        self._write_initial_outputs()
 
     def _write_initial_outputs(self) -> None:
         n = self._n
@@ -263,9 +265,9 @@ class JointDriver(Module):
         so[5 * n + 2] = -1.0
         self._values = so[:5 * n].tolist()  # q, dq, i, status, stale: written back each sense
 
-    # ---- lifecycle ----
     def start(self) -> None:
-        """Open the bus (and simulated boards, logger); nothing is sent until the first cycle."""
+        """Open the bus (and simulated boards, logger), then reset; nothing is sent until the
+        first cycle."""
         if self._given_bus is not None:
             self.bus = self._given_bus
         else:
@@ -291,8 +293,7 @@ class JointDriver(Module):
             self._logger = can.Logger(self.log_file)
             self.frame_listeners.append(self._logger.on_message_received)
         self.counters = DriverCounters()
-        self._init_state()
-        self._write_initial_outputs()
+        super().start()
 
     def stop(self) -> None:
         """Brake every board, then close what start() opened."""
@@ -317,10 +318,6 @@ class JointDriver(Module):
         self.bus = None
         self._link_bus = None
         self._own_bus = False
-
-    def reset(self) -> None:
-        self._init_state()
-        self._write_initial_outputs()
 
     def record_side_topics(self, recorder) -> RecorderFrames:
         """Every frame this driver sends and receives goes into the run's log on

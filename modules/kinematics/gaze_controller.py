@@ -68,21 +68,15 @@ class GazeController(Module):
         context = np.ones(robot.model.nq, dtype=bool)
         context[self.solver.qi] = False
         self._context_q = np.flatnonzero(context)
-        self._init_run_state()
+        self.reset()
 
-    def _init_run_state(self) -> None:
+    def reset(self) -> None:
         self._initialized = False
         self._looking = False
         self._within_limits = True
         self._target = np.zeros(3)
         self._converged = False
         self._solved_context: np.ndarray | None = None
-
-    def start(self) -> None:
-        self._init_run_state()
-
-    def reset(self) -> None:
-        self._init_run_state()
 
     def sense(self) -> None:
         m = self.measured

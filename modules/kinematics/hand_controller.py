@@ -110,9 +110,9 @@ class HandController(Module):
         context = np.ones(robot.model.nq, dtype=bool)
         context[self._arm_q] = False
         self._context_q = np.flatnonzero(context)
-        self._init_run_state()
+        self.reset()
 
-    def _init_run_state(self) -> None:
+    def reset(self) -> None:
         self._tip: pin.SE3 | None = None
         forget_si(self)
         self._initialized = False
@@ -129,12 +129,6 @@ class HandController(Module):
         self._t0 = 0.0
         self._command_error = math.inf
         self._converged_context: np.ndarray | None = None
-
-    def start(self) -> None:
-        self._init_run_state()
-
-    def reset(self) -> None:
-        self._init_run_state()
 
     # -- sense: where the hand is, how far from the target -----------------------------------
     def sense(self) -> None:

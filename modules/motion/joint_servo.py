@@ -63,18 +63,12 @@ class JointServo(Module):
         self._n = n
         self._lower, self._upper = self.lower.tolist(), self.upper.tolist()
         self._v_max, self._a_max = self.v_max.tolist(), self.a_max.tolist()
-        self._init_run_state()
+        self.reset()
 
-    def _init_run_state(self) -> None:
+    def reset(self) -> None:
         self._ready = False
         self._setpoint = [0.0] * self._n
         self._velocity = [0.0] * self._n
-
-    def start(self) -> None:
-        self._init_run_state()
-
-    def reset(self) -> None:
-        self._init_run_state()
 
     # scalar Python on purpose: for 2-7 joints numpy's per-call overhead costs more than the
     # arithmetic (this runs for every subsystem every cycle)

@@ -55,20 +55,14 @@ class JointTrajectory(Module):
         self.v_max = np.broadcast_to(np.asarray(velocity_limit, dtype=float), (n,)).copy()
         self.a_max = np.broadcast_to(np.asarray(acceleration_limit, dtype=float), (n,)).copy()
         self._n = n
-        self._init_run_state()
+        self.reset()
 
-    def _init_run_state(self) -> None:
+    def reset(self) -> None:
         self._segment: MinJerkSegment | None = None
         self._goal: np.ndarray | None = None
         self._t0 = 0.0
         self._hold: np.ndarray | None = None
         self._status = TrajectoryStatus.IDLE
-
-    def start(self) -> None:
-        self._init_run_state()
-
-    def reset(self) -> None:
-        self._init_run_state()
 
     def sense(self) -> None:
         so = self.so

@@ -77,9 +77,9 @@ class Navigator(Module):
         )
         self.planner = planner
         self.limits = limits or FollowerLimits()
-        self._init_run_state()
+        self.reset()
 
-    def _init_run_state(self) -> None:
+    def reset(self) -> None:
         self.follower = PathFollower(self.limits)
         self._status = NavStatus.IDLE
         self._goal: np.ndarray | None = None
@@ -95,12 +95,6 @@ class Navigator(Module):
         self._allowance = 0.0  # how far the base may still drive on the old route
         self.replans = 0
         self.reason = ""
-
-    def start(self) -> None:
-        self._init_run_state()
-
-    def reset(self) -> None:
-        self._init_run_state()
 
     def sense(self) -> None:
         si, so = self.si, self.so

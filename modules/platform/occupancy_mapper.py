@@ -60,9 +60,9 @@ class OccupancyMapper(Module):
             self._slices.append((first - 1, slice(first, len(inputs))))
         super().__init__(name, sensor_inputs=inputs, sensor_outputs=OUTPUTS,
                          **parameter_values)
-        self._init_run_state()
+        self.reset()
 
-    def _init_run_state(self) -> None:
+    def reset(self) -> None:
         self.grid.reset()
         self._seen = [0.0] * len(self.scanners)
         self._full_at: list[tuple[float, float, float] | None] = [None] * len(self.scanners)
@@ -70,12 +70,6 @@ class OccupancyMapper(Module):
         self._turn = [0] * len(self.scanners)  # which n-th beams clear in the next scan
         self._counted_at = -1
         self.integrated = 0
-
-    def start(self) -> None:
-        self._init_run_state()
-
-    def reset(self) -> None:
-        self._init_run_state()
 
     def sense(self) -> None:
         si = self.si

@@ -45,20 +45,14 @@ class WheelController(Module):
             controller_outputs=(f"q_{left}", f"q_{right}", "enable"),
             **parameter_values,
         )
-        self._init_run_state()
+        self.reset()
 
-    def _init_run_state(self) -> None:
+    def reset(self) -> None:
         self._ready = False
         self._setpoint = [0.0, 0.0]
         self._followed = [0.0, 0.0]  # setpoint the boards answered in the latest replies
         self._sent = [0.0, 0.0]
         self._angle = [0.0, 0.0]
-
-    def start(self) -> None:
-        self._init_run_state()
-
-    def reset(self) -> None:
-        self._init_run_state()
 
     def sense(self) -> None:
         si, so = self.si, self.so

@@ -40,16 +40,10 @@ class WheelOdometry(Module):
             sensor_outputs=POSE_ELEMENTS + tuple(f"q_{n}" for n, _ in self.passive),
             **parameter_values,
         )
-        self._init_run_state()
-
-    def _init_run_state(self) -> None:
-        self.odometry = Odometry(self.drive, self.x0, self.y0, self.theta0)
-
-    def start(self) -> None:
-        self._init_run_state()
+        self.reset()
 
     def reset(self) -> None:
-        self._init_run_state()
+        self.odometry = Odometry(self.drive, self.x0, self.y0, self.theta0)
 
     def sense(self) -> None:
         si, so = self.si, self.so

@@ -83,9 +83,12 @@ class MicrophonePair(Module):
             self._size_history()
 
     def start(self) -> None:
+        """Refuse a cycle rate the frame does not fill (checked each start: the rate is the
+        run's), then reset."""
         problem = frame_rate_problem(self.frame, self.sample_rate, self.time.period)
         if problem:
             raise WorldError(f"microphones '{self.path}': {problem}")
+        super().start()
 
     def sense(self) -> None:
         frame, history = self.frame, self.history

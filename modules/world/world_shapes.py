@@ -91,9 +91,6 @@ class MovingShapes(Module):
     def reset(self) -> None:
         self.world.reset()
 
-    def start(self) -> None:
-        self.world.reset()
-
     def sense(self) -> None:
         si = self.si
         for k, mover in enumerate(self.movers):
