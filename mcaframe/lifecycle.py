@@ -13,7 +13,8 @@
   start      open resources. The default calls reset(), so a module that only defines reset()
              starts every run from its initial run state; a module whose run state must survive
              a start overrides start() without calling super().start(), and says why.
-  stop       close what start opened.
+  stop       close what start opened. A start() that raises closes what it opened itself:
+             stop() follows only a start that succeeded (and a failure in the cycles).
   reset      back to the initial run state (idempotent; the plan zeroes the vectors).
 
 Anything else (start a running module, stop one never started, start a failed one without a

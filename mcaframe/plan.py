@@ -40,7 +40,13 @@ from mcaframe.errors import (
     TransitionError,
 )
 from mcaframe.handover import Handover
-from mcaframe.lifecycle import TRANSITIONS, Lifecycle, stop_after_failure, transition
+from mcaframe.lifecycle import (
+    TRANSITIONS,
+    Lifecycle,
+    allowed,
+    stop_after_failure,
+    transition,
+)
 from mcaframe.module import Module
 from mcaframe.partition import Partition
 from mcaframe.pass_check import check_declaration, output_pass
@@ -357,18 +363,24 @@ class Plan:
         """Configure what is not yet, then start every module in declaration order.
 
         Refused (TransitionError) while a module runs or has failed (reset() first). A failing
-        hook leaves its top-level group out (its modules already started are stopped) and the
-        other groups start; the first LifecycleError is raised, every one is in `errors`."""
+        hook leaves its top-level group out (its modules already started are stopped; a start()
+        that raises closes what it opened itself) and the other groups start; the first
+        LifecycleError is raised, every one is in `errors`."""
         for leaf in self.leaves:
             failed = id(self.unit_of(leaf)) in self._failed_units
             if leaf.lifecycle in (Lifecycle.RUNNING, Lifecycle.ERROR) or failed:
                 raise TransitionError(leaf.path, "start",
                                       Lifecycle.ERROR if failed else leaf.lifecycle,
                                       tuple(TRANSITIONS["start"]))
+        self._start_the_rest()
+
+    def _start_the_rest(self, first: LifecycleError | None = None) -> None:
+        """Configure and start every module not running (and not in a failed group)."""
         first = self._run_hooks("configure", [leaf for leaf in self.leaves
                                               if leaf.lifecycle == Lifecycle.UNCONFIGURED],
-                                raise_first=False)
-        self._run_hooks("start", self.leaves, first=first)
+                                raise_first=False, first=first)
+        self._run_hooks("start", [leaf for leaf in self.leaves if leaf.lifecycle in (
+            Lifecycle.CONFIGURED, Lifecycle.STOPPED)], first=first)
 
     def stop(self) -> None:
         """Stop every running module, in reverse declaration order (nothing running: nothing
@@ -380,22 +392,22 @@ class Plan:
     def reset(self) -> None:
         """Zero all vectors, clear failures and activation overrides, call every reset hook.
 
-        Failed modules go to `stopped`; while the plan runs (a module is running) they are
-        started again, so the failed groups run again from their initial state."""
+        Failed modules go to `stopped`; while the plan runs (a module is running) every
+        module not running is started, so the failed groups run again from their initial
+        state."""
         self.buffer[:] = 0.0
         self.errors.clear()
         self._failed_units.clear()
         self._requested_active.clear()
         self._version += 1
         running = any(leaf.lifecycle == Lifecycle.RUNNING for leaf in self.leaves)
-        recovered = [leaf for leaf in self.leaves if leaf.lifecycle == Lifecycle.ERROR]
         for leaf in self.leaves:
             leaf.error = None
             leaf._changed_snapshots = {}
         try:
             first = self._run_hooks("reset", self.leaves, raise_first=False)
             if running:
-                self._run_hooks("start", recovered, first=first)
+                self._start_the_rest(first)
             elif first is not None:
                 raise first
         finally:
@@ -412,8 +424,8 @@ class Plan:
         Raises the first error (`first`, from an earlier call, wins) once all have run."""
         for leaf in leaves:
             unit = self.unit_of(leaf)
-            if skip_failed and id(unit) in self._failed_units:
-                continue
+            if skip_failed and id(unit) in self._failed_units or not allowed(leaf, hook):
+                continue  # a failure earlier in this loop stopped its group already
             partition = self.partitions[self.container_of[id(leaf)]]
             try:
                 transition(leaf, hook, cycle=partition.cycle_count, time=partition.time.now,
