@@ -115,11 +115,16 @@ def run_scenario(plan, *, nets: Sequence[CoordinationModule], done: Callable[[],
     firing_log = _FiringLog(nets)  # the recorder logs the firings itself
     stopper = _StopWhen(done, partition or next(iter(plan.partitions)))
     observers.insert(0, stopper)
-    executor = Executor(plan, rates, "sim" if sim else "real", observers=observers,
-                        print_table=not quiet, log=(lambda line: None) if quiet else None)
-    if before_run is not None:
-        plan.start()
-        before_run()
+    try:
+        executor = Executor(plan, rates, "sim" if sim else "real", observers=observers,
+                            print_table=not quiet, log=(lambda line: None) if quiet else None)
+        if before_run is not None:
+            plan.start()
+            before_run()
+    except BaseException:
+        if recorder is not None:
+            recorder.discard()  # the run never started: no log, and nothing replaced
+        raise
     started = time.perf_counter()
     result = executor.run(duration=duration)
     wall = time.perf_counter() - started

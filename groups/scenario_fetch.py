@@ -348,11 +348,15 @@ def _judge_crate(placer, grid, footprint: float, metrics: dict) -> list[str]:
 
 def demo(out: Path, sim: bool = False, quiet: bool = False) -> int:
     """`make demo`: fetch-and-place on the real-time executor, recorded, with a structure SVG."""
+    from mcaframe.log.output import LogOutput
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "fetch_and_place.mcap"
+    # the demo owns its folder: its log of an earlier run is replaced once the new one is done
+    output = LogOutput(log_path, overwrite=True, option="demo log")
     started = time.perf_counter()
-    result = run(sim=sim, record=str(log_path), quiet=True)
+    result = run(sim=sim, record=output, quiet=True)
     elapsed = time.perf_counter() - started
     svg = _draw(out / "armar_fetch_and_place.svg")
     clock = "simulated" if sim else "real-time"
@@ -363,7 +367,10 @@ def demo(out: Path, sim: bool = False, quiet: bool = False) -> int:
     print(f"  firings: {' -> '.join(result['firings'])}")
     if result["reason"]:
         print(f"  reason: {result['reason']}")
-    if log_path is not None:
+    report = output.report()
+    if not report.complete:
+        print(f"log:   FAILED: {report.error}")
+    else:
         print(f"log:   {log_path}")
         print("       open it in Foxglove: File > Open local file..., or drag it into "
               "app.foxglove.dev")
@@ -371,7 +378,7 @@ def demo(out: Path, sim: bool = False, quiet: bool = False) -> int:
         print(f"       replay it: mcaframe replay {log_path} {REPLAY_TARGET} --rate 1")
     if svg is not None:
         print(f"graph: {svg}")
-    return 0 if result["success"] else 1
+    return 0 if result["success"] and report.complete else 1
 
 
 def _draw(path: Path):

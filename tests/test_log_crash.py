@@ -1,5 +1,6 @@
-"""Crash safety: a killed recorder leaves a file readable up to its last flushed chunk; SIGINT
-finishes the file; a file cut at any byte reads its complete chunks with a warning."""
+"""Crash safety: a killed recorder leaves its partial file readable up to its last flushed chunk
+(and the target untouched); SIGINT finishes the file; a file cut at any byte reads its complete
+chunks with a warning."""
 
 from __future__ import annotations
 
@@ -83,8 +84,10 @@ def test_sigkill_loses_at_most_the_flush_window(tmp_path):
     killed_at = time.monotonic()
     process.wait()
     thread.join(5)
+    assert not path.exists()  # only a complete log is ever renamed into place
+    partial = path.with_name(path.name + ".partial")
     with pytest.warns(TruncatedLogWarning, match="truncated"):
-        log = mlog.open(str(path))
+        log = mlog.open(str(partial))
     with log:
         assert log.truncated
         data = log.read("/robot/arm")
@@ -114,6 +117,7 @@ def test_sigint_finishes_the_file(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         log = mlog.open(str(path))
+    assert not path.with_name(path.name + ".partial").exists()
     with log:
         assert not log.truncated and log.statistics is not None
         data = log.read("/robot/arm")

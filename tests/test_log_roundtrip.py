@@ -54,7 +54,7 @@ def test_names_and_paths_follow_the_structure(tmp_path):
         assert gain.names == ("si.q_shoulder", "si.q_elbow", "si.q_wrist", "so.q_shoulder",
                               "so.q_elbow", "so.q_wrist", "ci.cmd", "co.cmd")
         np.testing.assert_array_equal(gain["so.q_elbow"], 2.0 * gain["si.q_elbow"])
-    _record(path, "group")
+    _record(path, "group", overwrite=True)
     with mlog.open(str(path)) as log:
         arm = log.read("/robot/arm")
         assert "gain.so.q_elbow" in arm.names and "so.q_elbow" in arm.names

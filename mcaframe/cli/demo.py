@@ -2,7 +2,8 @@
 
 It runs the registered demo (entry-point group `mcaframe.demos`: this distribution registers
 fetch-and-place on the ARMAR-like robot) on the real-time executor with recording, and writes
-the MCAP log and an SVG of the structure into `--out`.
+the MCAP log and an SVG of the structure into `--out`. The demo owns that folder: a later run
+replaces its files there (the log only once the new one is complete).
 """
 
 from __future__ import annotations
@@ -31,7 +32,9 @@ def run_demo(args) -> int:
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("demo", help="run the main demo and write its log and graph")
-    parser.add_argument("--out", default="out", help="folder for the log and the graph")
+    parser.add_argument("--out", default="out",
+                        help="folder the demo owns: its log and graph there are replaced on "
+                        "each run (a log only once the new one is complete)")
     parser.add_argument("--sim", action="store_true", help="simulated instead of real-time clock")
     parser.add_argument("--name", help="which registered demo (default: the first by name)")
     parser.set_defaults(func=run_demo)

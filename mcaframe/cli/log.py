@@ -1,27 +1,27 @@
-"""`mcaframe log info|echo FILE`: what a recording holds, and its decoded values by name."""
+"""`mcaframe log info|echo|verify FILE`: what a recording holds, its decoded values by name,
+and whether every byte of it checks out."""
 
 from __future__ import annotations
 
 import json
 import sys
 
+from mcaframe.log.cli_options import add_read_arguments, one_line_warnings, read_options
+from mcaframe.log.errors import LogError
 
-def info_dict(path: str) -> dict:
-    """The `log info --json` document (also used by tests and the demo)."""
+
+def info_dict(path: str, **options) -> dict:
+    """The `log info --json` document (also used by tests and the demo); `options` go to
+    `open_log` (strict, verify_crc, limits)."""
     from mcaframe.log import open_log
     from mcaframe.log.failures import read_failures
 
-    with open_log(path) as log:
-        spans: dict[int, list[int]] = {}
-        for ref in log.chunks:
-            for cid in ref.index or log._by_channel:
-                span = spans.setdefault(cid, [ref.start_ns, ref.end_ns])
-                span[0] = min(span[0], ref.start_ns)
-                span[1] = max(span[1], ref.end_ns)
+    with open_log(path, **options) as log:
+        spans = log.topic_spans()
         topics = []
         for name in sorted(log.topics):
             topic = log.topics[name]
-            first, last = spans.get(topic.channel_id, [0, 0])
+            first, last = spans.get(name, (0, 0))
             seconds = (last - first) / 1e9
             rate = (topic.message_count - 1) / seconds if topic.message_count > 1 and seconds \
                 else 0.0
@@ -30,7 +30,7 @@ def info_dict(path: str) -> dict:
                            "elements": len(topic.names) if topic.names else None})
         try:
             structure = log.structure
-        except Exception:  # noqa: BLE001 - a foreign MCAP file has no structure
+        except LogError:  # a foreign MCAP file has no structure
             structure = {"modules": []}
         modules = [{"path": m["path"], "class": m.get("class"), "kind": m.get("kind"),
                     "container": m.get("container"),
@@ -41,6 +41,7 @@ def info_dict(path: str) -> dict:
             "bytes": log.size,
             "truncated": log.truncated,
             "missing": log.missing or None,
+            "damaged": list(log.damaged),
             "duration_s": round(log.duration_s, 6),
             "start_s": log.start_ns / 1e9,
             "end_s": log.end_ns / 1e9,
@@ -57,7 +58,9 @@ def info_dict(path: str) -> dict:
 
 
 def _info(args) -> int:
-    document = info_dict(args.file)
+    options = read_options(args)
+    with one_line_warnings():
+        document = info_dict(args.file, **options)
     if args.json:
         print(json.dumps(document, indent=2, default=str))
         return 0
@@ -66,6 +69,8 @@ def _info(args) -> int:
           f"{document['end_s']:.3f} s), granularity {document['granularity']}")
     if document["truncated"]:
         print(f"  TRUNCATED: {document['missing']}")
+    for damage in document["damaged"]:
+        print(f"  DAMAGED: {damage}")
     groups = sum(1 for m in document["modules"] if m["kind"] == "group")
     print(f"  structure: {len(document['modules'])} nodes ({groups} groups), "
           f"nets {', '.join(document['nets']) or 'none'}, "
@@ -89,9 +94,15 @@ def _info(args) -> int:
 
 
 def _echo(args) -> int:
+    options = read_options(args)
+    with one_line_warnings():
+        return _echo_lines(args, options)
+
+
+def _echo_lines(args, options) -> int:
     from mcaframe.log import open_log
 
-    with open_log(args.file) as log:
+    with open_log(args.file, **options) as log:
         info = log.topic(args.topic)
         start = log.start_ns / 1e9 + (args.start or 0.0)
         end = None if args.duration is None else start + args.duration
@@ -120,13 +131,44 @@ def _echo(args) -> int:
     return 0
 
 
+def _verify(args) -> int:
+    from mcaframe.log import open_log
+
+    options = read_options(args)
+    options["strict"] = False  # verify lists every problem rather than stopping at the first
+    with open_log(args.file, warn=False, **options) as log:
+        problems = log.verify()
+        chunks = len(log.chunks)
+        truncated = log.missing if log.truncated else None
+    if args.json:
+        print(json.dumps({"file": args.file, "ok": not problems and truncated is None,
+                          "chunks": chunks, "truncated": truncated, "problems": problems},
+                         indent=2))
+    else:
+        for problem in problems:
+            print(f"DAMAGED: {problem}")
+        if truncated:
+            print(f"TRUNCATED: {truncated}")
+        if not problems and truncated is None:
+            crcs = "" if options["verify_crc"] else " (CRCs not checked: --no-crc)"
+            print(f"{args.file}: OK, {chunks} chunks{crcs}")
+    return 0 if not problems and truncated is None else 1
+
+
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("log", help="inspect an MCAP recording (info, echo)")
+    parser = subparsers.add_parser("log", help="inspect an MCAP recording (info, echo, verify)")
     inner = parser.add_subparsers(dest="log_command", metavar="ACTION")
     info = inner.add_parser("info", help="duration, topics with counts and rates, structure")
     info.add_argument("file", metavar="FILE")
     info.add_argument("--json", action="store_true", help="machine-readable output")
+    add_read_arguments(info)
     info.set_defaults(func=_info)
+    verify = inner.add_parser("verify", help="check every chunk and CRC of a log (exit 1 if "
+                              "anything is damaged or cut off)")
+    verify.add_argument("file", metavar="FILE")
+    verify.add_argument("--json", action="store_true", help="machine-readable output")
+    add_read_arguments(verify)
+    verify.set_defaults(func=_verify)
     echo = inner.add_parser("echo", help="decoded values of one topic, by element name")
     echo.add_argument("file", metavar="FILE")
     echo.add_argument("--topic", required=True, help="topic, e.g. /robot/arm/ik")
@@ -135,5 +177,6 @@ def register(subparsers) -> None:
     echo.add_argument("--duration", type=float, default=None, help="seconds to show")
     echo.add_argument("--limit", type=int, default=0, help="stop after N messages")
     echo.add_argument("--json", action="store_true", help="one JSON object per message")
+    add_read_arguments(echo)
     echo.set_defaults(func=_echo)
     parser.set_defaults(func=lambda args: parser.print_help() or 2)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from mcaframe.log.cli_options import add_read_arguments, add_record_arguments
+
 
 def _parse_sets(items: list[str]) -> list[tuple[str, str, str]]:
     from mcaframe.log.errors import ReplayError
@@ -60,11 +62,21 @@ def _verdict(result, args) -> str:
 
 
 def run_replay(args) -> int:
+    from mcaframe.log.cli_options import one_line_warnings, read_options, record_output
+
+    output = record_output(args, inputs=[args.file])  # before the log is even opened
+    options = read_options(args)
+    with one_line_warnings():
+        return _replay(args, output, options)
+
+
+def _replay(args, output, options) -> int:
     from mcaframe.log import open_log
+    from mcaframe.log.cli_options import announce, recording_outcome
     from mcaframe.log.rebuild import build_graph
     from mcaframe.log.replay import Replayer, check, live_leaves
 
-    with open_log(args.file) as log:
+    with open_log(args.file, **options) as log:
         _check_window(args, log.duration_s)
         live = live_leaves(log, check_path=args.check, topics=args.topics)
         group = build_graph(log.structure, args.target, live)
@@ -90,20 +102,23 @@ def run_replay(args) -> int:
                     print(f"  {key:<50} max |error| = {error:.3g}{flag}")
                 print(_verdict(result, args))
             return 0 if result.passed else 1
-        observers = []
-        if args.record:
+        replayer = Replayer(log, group, topics=args.topics)
+        if output is not None:
             from mcaframe.log import Recorder
 
-            replayer = Replayer(log, group, topics=args.topics)
             granularity = log.recording.get("granularity", "group")
-            observers.append(Recorder(args.record, replayer.plan, granularity=granularity,
-                                      config={"replay_of": args.file}))
-            replayer.observers = observers
-        else:
-            replayer = Replayer(log, group, topics=args.topics)
+            replayer.observers = [Recorder(output, replayer.plan, granularity=granularity,
+                                           config={"replay_of": args.file})]
+            if not args.json:
+                announce(output)
         result = replayer.run(rate=args.rate, start=args.start, duration=args.duration,
                               loop=args.loop, progress=None)
+        report = recording_outcome(output)
         document = {"file": args.file, **result.to_dict()}
+        if log.damaged:
+            document["damaged"] = list(log.damaged)
+        if report is not None:
+            document["recording"] = report.to_dict()
         if args.json:
             print(json.dumps(document, indent=2))
         else:
@@ -112,9 +127,9 @@ def run_replay(args) -> int:
             print(f"replayed {result.steps} cycles ({result.first_s} .. {result.last_s} s) in "
                   f"{result.wall_s:.3f} s wall ({speed:.1f}x real time), {len(result.played)} "
                   f"modules played, {len(result.live)} live")
-            if args.record:
+            if report is not None and report.complete:
                 print(f"  re-recorded to {args.record}")
-        return 0
+        return 0 if report is None or report.complete else 1
 
 
 def register(subparsers) -> None:
@@ -138,7 +153,8 @@ def register(subparsers) -> None:
                         help="max abs error allowed by --check (default 1e-9)")
     parser.add_argument("--set", action="append", metavar="PATH.PARAM=VALUE",
                         help="change a parameter of the rebuilt graph (repeatable)")
-    parser.add_argument("--record", metavar="OUT.mcap", default=None,
-                        help="record the replayed graph's port traffic")
+    add_record_arguments(parser, help_text="record the replayed graph's port traffic",
+                         policy=False)
+    add_read_arguments(parser)
     parser.add_argument("--json", action="store_true", help="machine-readable result")
     parser.set_defaults(func=run_replay)

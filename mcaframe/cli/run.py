@@ -12,6 +12,7 @@ import sys
 from importlib.metadata import entry_points
 
 from mcaframe.errors import TargetError
+from mcaframe.log.cli_options import add_record_arguments
 
 SCENARIO_GROUP = "mcaframe.scenarios"
 _SHOWN = 8  # output elements printed after a run; --json gives all
@@ -39,34 +40,45 @@ def _parse_rates(text: str) -> float | dict[str, float]:
 
 def run_target(args) -> int:
     from mcaframe.executor import Executor
+    from mcaframe.log.cli_options import announce, record_output, recording_outcome
     from mcaframe.targets import resolve_target
 
     if args.scenario:
         return _run_scenario(args)
+    output = record_output(args)  # checked with the other arguments, before anything opens
     group = resolve_target(args.target)
     plan = group.compile(strict=args.strict)
-    observers = []
+    executor = Executor(plan, _parse_rates(args.rate), "sim" if args.sim else "real",
+                        print_table=not args.json, keep_going=args.keep_going)
     recorder = None
-    if args.record:
+    if output is not None:  # the file is created only once everything else is known good
         from mcaframe.log import Recorder
 
-        recorder = Recorder(args.record, plan, config={
+        recorder = Recorder(output, plan, config={
             "target": args.target, "rate": args.rate, "clock": "sim" if args.sim else "real"})
-        observers.append(recorder)
-    executor = Executor(plan, _parse_rates(args.rate), "sim" if args.sim else "real",
-                        observers=observers, print_table=not args.json,
-                        keep_going=args.keep_going)
+        executor.observers.append(recorder)
+        if not args.json:
+            announce(output)
     result = executor.run(duration=args.duration, cycles=args.cycles)
+    report = recording_outcome(output)
+    errors = [str(error) for error in result.errors]
+    exit_code = result.exit_code
+    if report is not None and not report.complete:
+        errors.append(report.error)
+        exit_code = exit_code or 1  # data was lost: never a success
     if args.json:
-        print(json.dumps({
+        document = {
             "target": args.target,
             "reason": result.reason,
-            "exit_code": result.exit_code,
-            "errors": [str(error) for error in result.errors],
+            "exit_code": exit_code,
+            "errors": errors,
             "failures": [error.to_dict() for error in result.errors],
             "stats": executor.stats(),
             "outputs": {vector: group.named(vector) for vector in ("so", "co")},
-        }, indent=2, default=float))
+        }
+        if report is not None:
+            document["recording"] = report.to_dict()
+        print(json.dumps(document, indent=2, default=float))
     else:
         print(f"{args.target}: {result.reason}")
         for error in result.errors:
@@ -80,12 +92,15 @@ def run_target(args) -> int:
                 hidden = len(values) - _SHOWN
                 more = f" ... and {hidden} more (--json)" if hidden > 0 else ""
                 print(f"  {group.path}.{vector}: {shown}{more}")
-        if recorder is not None:
-            print(f"  recorded to {args.record}")
-    return result.exit_code
+        if report is not None and report.complete:
+            print(f"  recorded to {args.record} ({report.seconds_kept:.3f} s of log time)")
+    return exit_code
 
 
 def _run_scenario(args) -> int:
+    from mcaframe.log.cli_options import announce, record_output, recording_outcome
+
+    output = record_output(args)  # before the scenario (and its robot) is even loaded
     scenarios = {ep.name: ep for ep in entry_points(group=SCENARIO_GROUP)}
     key = f"{args.target}.{args.scenario}"
     if key not in scenarios:
@@ -97,8 +112,16 @@ def _run_scenario(args) -> int:
         )
     scenario = scenarios[key].load()
     options = _scenario_options(scenario, key, args.extra_arguments)
-    verdict = scenario(sim=args.sim, record=args.record, duration=args.duration,
+    if not args.json:
+        announce(output)
+    verdict = scenario(sim=args.sim, record=output, duration=args.duration,
                        seed=args.seed, quiet=args.json, **options)
+    report = recording_outcome(output)
+    if report is not None:
+        verdict["recording"] = report.to_dict()
+        if not report.complete:  # the run lost data: not a success, whatever the task did
+            verdict["success"] = False
+            verdict["reason"] = "; ".join(r for r in (verdict.get("reason"), report.error) if r)
     if args.json:
         print(json.dumps(verdict, indent=2, default=float))
     else:
@@ -144,7 +167,7 @@ def register(subparsers) -> None:
                         help="simulated clock: lockstep, as fast as possible, deterministic")
     parser.add_argument("--rate", default="1000",
                         help="Hz for every container, or name=Hz,name=Hz per container")
-    parser.add_argument("--record", metavar="FILE.mcap", help="record all port traffic to MCAP")
+    add_record_arguments(parser)
     parser.add_argument("--scenario", help="run a registered scenario of TARGET")
     parser.add_argument("--seed", type=int, default=1, help="random seed of a scenario")
     parser.add_argument("--strict", action="store_true", help="unconnected inputs are errors")

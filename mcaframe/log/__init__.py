@@ -1,24 +1,39 @@
 """MCAP recording of all port traffic, reading logs back as numpy arrays, and replay.
 
 `Recorder(path, plan)` is the executor observer; `mcaframe.log.open(path)` reads a log;
-`read_structure(path)` gives the structure dict stored in it.
+`read_structure(path)` gives the structure dict stored in it. The names are loaded on first
+use, so a command that only parses its arguments does not import the reader and writer.
 """
 
-from mcaframe.log.errors import LogError, ReplayError, TruncatedLogWarning
-from mcaframe.log.metadata import read_structure
-from mcaframe.log.reader import LogFile, TopicData, open_log
-from mcaframe.log.recorder import Recorder
+from importlib import import_module
 
-open = open_log  # noqa: A001 - `mcaframe.log.open(path)` is the documented entry point
+_WHERE = {
+    "CorruptLogError": "errors",
+    "CorruptLogWarning": "errors",
+    "LogError": "errors",
+    "LogWriteError": "errors",
+    "ReplayError": "errors",
+    "TruncatedLogWarning": "errors",
+    "LogOutput": "output",
+    "ReadLimits": "integrity",
+    "read_structure": "metadata",
+    "LogFile": "reader",
+    "TopicData": "reader",
+    "open_log": "reader",
+    "Recorder": "recorder",
+}
 
-__all__ = [
-    "LogError",
-    "LogFile",
-    "Recorder",
-    "ReplayError",
-    "TopicData",
-    "TruncatedLogWarning",
-    "open",
-    "open_log",
-    "read_structure",
-]
+__all__ = sorted([*_WHERE, "open"])
+
+
+def __getattr__(name: str):
+    if name == "open":  # `mcaframe.log.open(path)` is the documented entry point
+        name = "open_log"
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'mcaframe.log' has no attribute '{name}'")
+    return getattr(import_module(f"{__name__}.{module}"), name)
+
+
+def __dir__() -> list[str]:
+    return __all__

@@ -13,11 +13,17 @@ Everything else (header, schemas, channels, metadata, attachments, summary, foot
 Each chunk is followed by its message index records and written with a single write call, and
 schemas/channels/metadata/attachments live in the data section ahead of the chunks: a file cut off
 at any byte is readable up to its last complete chunk.
+
+CRCs: each chunk's (CRC32 of its uncompressed records; at ~2 GB/s it costs a fifth of what lz4
+does), each attachment's and the summary's; metadata records carry one of their own
+(integrity.py). The data section's CRC is left at 0 ("not available"): it would cost another
+pass over every chunk's bytes and protects nothing our reader uses that the others do not.
+A failed write (disk full, I/O error) raises LogWriteError and the writer refuses any further
+write: what reached the file before stays readable.
 """
 
 from __future__ import annotations
 
-import io
 import struct
 import zlib
 from collections import defaultdict
@@ -41,12 +47,13 @@ from mcap.records import (
     SummaryOffset,
 )
 
-from mcaframe.log.errors import LogError
+from mcaframe.log.errors import LogError, LogWriteError
+from mcaframe.log.integrity import seal_metadata
 from mcaframe.log.schema import CDR_HEADER
 
 MAGIC = b"\x89MCAP0\r\n"
 MESSAGE_HEADER_BYTES = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, log/publish time
-LIBRARY = "mcaframe.log"
+LIBRARY = "mcaframe.log/2"  # /2: every metadata record carries its CRC (integrity.py)
 
 
 def _compressor(compression: str):
@@ -160,13 +167,11 @@ class BlockBuffer:
 
 
 class McapFileWriter:
-    """Writes one MCAP file; not thread-safe (the Recorder serialises calls)."""
+    """Writes one MCAP file to an open binary stream; not thread-safe (the Recorder serialises
+    calls). The stream is not closed here: whoever opened it decides what becomes of it."""
 
-    def __init__(self, path: str, *, compression: str = "zstd"):
-        try:
-            self._stream = io.open(path, "wb", buffering=0)  # noqa: UP020 (log.open shadows it)
-        except OSError as error:
-            raise LogError(f"cannot create log file '{path}': {error}") from error
+    def __init__(self, stream, path: str, *, compression: str = "zstd"):
+        self._stream = stream
         self.path = path
         compression = "" if compression == "none" else compression
         self._compression = compression
@@ -183,6 +188,8 @@ class McapFileWriter:
         self._end_time = 0
         self.bytes_written = 0
         self.finished = False
+        self.failure: LogWriteError | None = None
+        self.last_chunk_readable = False  # after a failed chunk write: its record is whole
         self._write(MAGIC)
         builder = RecordBuilder()
         Header(profile="", library=LIBRARY).write(builder)
@@ -190,12 +197,22 @@ class McapFileWriter:
 
     # ---- low level -------------------------------------------------------------------------
     def _write(self, data) -> None:
+        if self.failure is not None:
+            raise self.failure
         view = memoryview(data)
-        while view.nbytes:
-            n = self._stream.write(view)
-            view = view[n:]
-            self._offset += n
-        self.bytes_written = self._offset
+        try:
+            while view.nbytes:
+                n = self._stream.write(view)
+                if not n:
+                    raise OSError(0, "the file accepted no more bytes")
+                view = view[n:]
+                self._offset += n
+        except OSError as error:
+            self.failure = LogWriteError(f"writing '{self.path}' failed at byte {self._offset}: "
+                                         f"{error.strerror or error}")
+            raise self.failure from error
+        finally:
+            self.bytes_written = self._offset
 
     def _record(self, record) -> tuple[int, int]:
         builder = RecordBuilder()
@@ -222,7 +239,7 @@ class McapFileWriter:
         return channel.id
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
-        offset, length = self._record(Metadata(name=name, metadata=dict(data)))
+        offset, length = self._record(Metadata(name=name, metadata=seal_metadata(name, data)))
         self._metadata_indexes.append(MetadataIndex(offset=offset, length=length, name=name))
 
     def add_attachment(self, name: str, media_type: str, data: bytes, log_time: int = 0) -> None:
@@ -268,7 +285,7 @@ class McapFileWriter:
     def _write_chunk(self, records: bytes, t0: int, t1: int, channel_ids, times, offsets,
                      ragged=None) -> None:
         compressed = self._compress(records)
-        crc = 0  # "not available" per the MCAP spec: a CRC pass costs as much as compressing
+        crc = zlib.crc32(records)
         usize = records.nbytes if isinstance(records, memoryview) else len(records)
         compression = self._compression.encode()
         head = struct.pack("<BQQQQI", Opcode.CHUNK, 0, t0, t1, usize, crc)
@@ -280,7 +297,13 @@ class McapFileWriter:
         index_start = chunk_start + chunk_length
         index_bytes, index_offsets = self._message_indexes(index_start, channel_ids, times,
                                                            offsets, ragged)
-        self._write(b"".join((head, compressed, index_bytes)))
+        try:
+            self._write(b"".join((head, compressed, index_bytes)))
+        except LogWriteError:
+            # the chunk record itself may have made it (the reader then scans it for lack of
+            # its index): what the caller may count as kept
+            self.last_chunk_readable = self._offset >= index_start
+            raise
         counts = ({cid: len(v) for cid, v in ragged.items()} if ragged is not None
                   else {int(cid): times.shape[1] for cid in channel_ids})
         for cid, n in counts.items():
@@ -363,11 +386,4 @@ class McapFileWriter:
         Footer(summary_start=summary_start, summary_offset_start=summary_offset_start,
                summary_crc=crc).write(tail)
         self._write(tail.end() + MAGIC)
-        self._stream.close()
         self.finished = True
-
-    def abandon(self) -> None:
-        """Close without a summary (the file stays readable up to its last chunk)."""
-        if not self.finished:
-            self._stream.close()
-            self.finished = True

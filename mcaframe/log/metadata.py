@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import json
 
-LOG_FORMAT = "mcaframe.log/1"
+LOG_FORMAT = "mcaframe.log/2"  # /2: CRCs everywhere, written through a partial file
 STRUCTURE_ATTACHMENT = "mcaframe.structure.json"
 NET_ATTACHMENT = "coordination_net.pnml"  # a net given to the recorder explicitly
 MODULE_NET_PREFIX = "coordination_net/"  # + module path + ".pnml": each coordination module's

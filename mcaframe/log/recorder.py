@@ -9,11 +9,17 @@ thread (default) or inside the loop at flush time (`writer_thread=False`). Which
 arrangement and which topic granularity are the defaults was decided by measurement: see
 `mcaframe bench record` and mcaframe/log/README.md.
 
-Crash safety: rows reach the file at least every `flush_period_s` (wall clock) as a complete
-chunk plus its indexes written with one write call; a kill loses at most that window. `close()`
-(also on normal interpreter exit, and after KeyboardInterrupt unwinds the run) writes the
-summary. The file writes happen on the writer thread, which never receives KeyboardInterrupt,
-so a SIGINT cannot tear a chunk in half.
+Crash safety: the log is written to `<path>.partial` (output.py: checked, locked) and renamed to
+`path` by `close()` once the summary is written, so `path` only ever holds a complete log. Rows
+reach the partial file at least every `flush_period_s` (wall clock) as a complete chunk plus its
+indexes written with one write call; a kill loses at most that window and leaves the partial
+file, readable up to its last chunk. `close()` also runs on normal interpreter exit and after
+KeyboardInterrupt unwinds the run. The file writes happen on the writer thread, which never
+receives KeyboardInterrupt, so a SIGINT cannot tear a chunk in half.
+
+A failed write (disk full, I/O error) ends the recording: the next `on_cycle` raises
+LogWriteError (the executor reports it and drops the recorder) and, with `on_error="stop"`,
+stops the run; the partial file keeps what was written, and `report()` says how many seconds.
 """
 
 from __future__ import annotations
@@ -21,6 +27,8 @@ from __future__ import annotations
 import atexit
 import json
 import logging
+import os
+import sys
 import threading
 import time
 import weakref
@@ -30,9 +38,10 @@ from typing import Any
 import numpy as np
 
 from mcaframe.log import metadata as meta
-from mcaframe.log.errors import LogError
+from mcaframe.log.errors import LogError, LogWriteError
 from mcaframe.log.failures import FAILURE_SCHEMA, FAILURE_SCHEMA_NAME, FAILURES_TOPIC, FailureMarks
 from mcaframe.log.mcap_file import BlockBuffer, BlockLayout, McapFileWriter
+from mcaframe.log.output import LogOutput, OutputReport
 from mcaframe.log.schema import GRANULARITIES, TopicLayout, topic_layouts
 
 log = logging.getLogger("mcaframe.log")
@@ -106,6 +115,7 @@ class _Tap:
             if self.width else [_nothing] * self.capacity
         self.written = 0  # rows produced (loop thread only)
         self.taken = 0  # rows turned into chunks (writer side only)
+        self.kept_s: float | None = None  # log time of the last row safely in the file
         self.high_water = self.capacity // 2
         self.last_flush = time.monotonic()
         self.frozen_columns: np.ndarray | None = None  # NaN from a failure on (failures.py)
@@ -115,30 +125,51 @@ class Recorder:
     """Observer that records a plan's port traffic (plus JSON side topics) to an MCAP file.
 
     Use as `with Recorder(path, plan) as rec:` or call `close()`; both finish the file.
+    `path` is a file name or a LogOutput (checked earlier by a command). An existing file is
+    only replaced with `overwrite=True`, and only once the new log is complete. `on_error`:
+    "stop" (default) or "continue" the run when a write fails (see the module docstring).
     """
 
-    def __init__(self, path: str, plan, *, flush_period_s: float = 0.1,
+    def __init__(self, path: str | LogOutput, plan, *, flush_period_s: float = 0.1,
                  config: dict | None = None, net_pnml: str | None = None,
                  granularity: str = DEFAULT_GRANULARITY, writer_thread: bool = True,
                  compression: str = DEFAULT_COMPRESSION, stats_period_s: float = 1.0,
-                 watch_nets: bool = True):
+                 watch_nets: bool = True, overwrite: bool = False, on_error: str | None = None):
         if granularity not in GRANULARITIES:
             raise LogError(f"unknown granularity '{granularity}' (choose from {GRANULARITIES})")
         if not flush_period_s > 0:
             raise LogError(f"flush_period_s must be > 0 (got {flush_period_s})")
-        self.path = str(path)
+        output = path if isinstance(path, LogOutput) else LogOutput(
+            path, overwrite=overwrite, on_error=on_error or "stop")
+        self.output = output
+        self.on_error = on_error or output.on_error
+        if self.on_error not in ("stop", "continue"):
+            raise LogError(f"unknown on_error policy '{on_error}' (stop or continue)")
+        self.path = str(output)
         self.plan = plan
         self.flush_period_s = float(flush_period_s)
         self.granularity = granularity
         self.structure = plan.structure()
-        self._file = McapFileWriter(self.path, compression=compression)
+        self._closed = False
+        self._halted = False  # closed or failed: on_cycle takes the slow path
+        self._failure: LogWriteError | None = None
+        self._surfaced = False
+        self._thread = None
+        stream = output.open()
+        try:
+            self._file = McapFileWriter(stream, output.partial, compression=compression)
+            self._set_up(plan, config, net_pnml, writer_thread, stats_period_s, watch_nets)
+        except BaseException:
+            output.discard()
+            raise
+
+    def _set_up(self, plan, config, net_pnml, writer_thread, stats_period_s,
+                watch_nets) -> None:
         self._lock = threading.Lock()
         self._json_channels: dict[str, int] = {}
         self._json_sequence: dict[str, int] = {}
         self._pending: list[tuple[str, int, int, bytes]] = []
         self._pending_lock = threading.Lock()
-        self._closed = False
-        self._error: BaseException | None = None
         self.firings = 0
         self.stats_period_s = stats_period_s
         self._executor = None
@@ -153,7 +184,7 @@ class Recorder:
         self._side = [side for leaf in plan.leaves
                       if (side := leaf.record_side_topics(self)) is not None]
         self._taps: dict[str, _Tap] = {}
-        layouts = topic_layouts(self.structure, granularity)
+        layouts = topic_layouts(self.structure, self.granularity)
         first = next(iter(plan.partitions))
         for layout in layouts:
             if layout.container not in plan.partitions:
@@ -171,13 +202,12 @@ class Recorder:
                                       {name: tap.layouts for name, tap in self._taps.items()})
         self.add_json_topic(FAILURES_TOPIC, FAILURE_SCHEMA_NAME, FAILURE_SCHEMA)
         self._wake = threading.Event()
-        self._thread = None
         if writer_thread:
             self._thread = threading.Thread(target=self._writer_loop, name="mcaframe-recorder",
                                             daemon=True)
             self._thread.start()
         self_ref = weakref.ref(self)
-        self._atexit = lambda: (r := self_ref()) is not None and r.close()
+        self._atexit = partial(_close_at_exit, self_ref)
         atexit.register(self._atexit)
 
     # ---- set-up ------------------------------------------------------------------------------
@@ -236,10 +266,14 @@ class Recorder:
     def on_cycle(self, partition, t_intended: float) -> None:
         """Record the partition's vectors as they are after this cycle, at log_time t."""
         tap = self._by_partition_id.get(id(partition))
-        if tap is None or self._closed:
+        if tap is None or self._halted:
             tap = self._tap_for(partition)
+            if tap is None:
+                return  # the recording failed and has been reported
         if tap.written - tap.taken >= tap.capacity:
-            self._flush_tap(tap)  # writer fell behind a whole ring: flush here, drop nothing
+            # writer fell behind a whole ring: flush here, drop nothing
+            if not self._flush_in_loop(tap, self._flush_tap_locked):
+                return
         if len(self._plan_errors) != self._failures.logged:
             self._note_failures(partition.name, t_intended)
         row = tap.written % tap.capacity
@@ -263,9 +297,12 @@ class Recorder:
             if tap.written - tap.taken >= tap.high_water:
                 self._wake.set()
         elif time.monotonic() - tap.last_flush >= self.flush_period_s:
-            self._flush_due(tap)
+            self._flush_in_loop(tap, self._flush_due_locked)
 
-    def _tap_for(self, partition) -> _Tap:
+    def _tap_for(self, partition) -> _Tap | None:
+        if self._failure is not None:
+            self._surface()
+            return None
         if self._closed:
             raise LogError(f"recorder for '{self.path}' is closed")
         tap = self._taps.get(partition.name)
@@ -319,6 +356,8 @@ class Recorder:
 
     def log_json(self, topic: str, t: float, obj: Any) -> None:
         """A JSON message on any topic (Foxglove decodes `json` channels natively)."""
+        if self._failure is not None:
+            return  # reported once already; a listener inside a module must not fail for it
         data = json.dumps(obj, default=str).encode()
         t_ns = int(round(t * 1e9))
         # only a short lock here: the loop thread must never wait for a chunk being written
@@ -359,9 +398,18 @@ class Recorder:
         self.log_json(f"/can/{bus}", t, {"frames": out})
 
     # ---- writing -----------------------------------------------------------------------------
-    def _flush_tap(self, tap: _Tap) -> None:
+    def _flush_in_loop(self, tap: _Tap, flush) -> bool:
+        """A flush on the loop thread; a write error is reported right here (raises once)."""
         with self._lock:
-            self._flush_tap_locked(tap)
+            if self._failure is None:
+                try:
+                    flush(tap)
+                except Exception as error:  # noqa: BLE001 - reported as the recording's failure
+                    self._fail(error)
+        if self._failure is not None:
+            self._surface()
+            return False
+        return True
 
     def _flush_tap_locked(self, tap: _Tap) -> None:
         end = tap.written
@@ -372,8 +420,14 @@ class Recorder:
             # same rounding as int(round(t * 1e9)) per cycle, done once per block
             times = np.round(np.asarray(tap.times[a:a + n]) * 1e9).astype(np.uint64)
             sequences = np.maximum(np.asarray(tap.sequences[a:a + n], dtype=np.int64), 0)
-            self._file.write_block(tap.records, times, sequences.astype(np.uint32),
-                                   tap.values[a:a + n])
+            try:
+                self._file.write_block(tap.records, times, sequences.astype(np.uint32),
+                                       tap.values[a:a + n])
+            except LogWriteError:
+                if self._file.last_chunk_readable:
+                    tap.kept_s = tap.times[a + n - 1]
+                raise
+            tap.kept_s = tap.times[a + n - 1]
             start += n
         tap.taken = end
         tap.last_flush = time.monotonic()
@@ -401,20 +455,26 @@ class Recorder:
             self._file.write_messages(messages)
         self._json_flushed = time.monotonic()
 
-    def _flush_due(self, tap: _Tap) -> None:
+    def _flush_due_locked(self, tap: _Tap) -> None:
         """In-loop arrangement: this partition's rows (and side messages) are due."""
         if self._executor is not None and time.monotonic() - self._stats_logged >= \
                 self.stats_period_s:
             self._record_executor_stats()
-        with self._lock:
-            self._flush_tap_locked(tap)
-            if time.monotonic() - self._json_flushed >= 0.75 * self.flush_period_s:
-                self._flush_json_locked()
+        self._flush_tap_locked(tap)
+        if time.monotonic() - self._json_flushed >= 0.75 * self.flush_period_s:
+            self._flush_json_locked()
 
     def flush(self) -> None:
         """Write everything recorded so far as complete chunks."""
         with self._lock:
-            self._flush_all_locked()
+            if self._failure is None:
+                try:
+                    self._flush_all_locked()
+                except Exception as error:  # noqa: BLE001 - the recording's failure
+                    self._fail(error)
+        if self._failure is not None:
+            self._surfaced = True
+            raise self._failure
 
     def _writer_loop(self) -> None:
         clock = time.thread_time
@@ -430,6 +490,8 @@ class Recorder:
                         self.stats_period_s:
                     self._record_executor_stats()
                 with self._lock:
+                    if self._failure is not None:
+                        break  # an in-loop flush failed
                     for tap in self._taps.values():
                         due = now - tap.last_flush >= 0.75 * self.flush_period_s
                         if tap.written > tap.taken and (due or tap.written - tap.taken
@@ -438,26 +500,102 @@ class Recorder:
                     if now - self._json_flushed >= 0.75 * self.flush_period_s:
                         self._flush_json_locked()
                 self.writer_cpu_s += clock() - started
-        except BaseException as error:  # noqa: BLE001 - reported by close()
-            self._error = error
+        except BaseException as error:  # noqa: BLE001 - surfaced by the next on_cycle
+            with self._lock:
+                self._fail(error)
 
-    def close(self) -> None:
-        """Flush, write the summary and footer; safe to call twice."""
-        if self._closed:
+    # ---- failure -----------------------------------------------------------------------------
+    def _kept_s(self) -> float:
+        """Log time up to which every partition's rows are in the file."""
+        kept = [tap.kept_s or 0.0 for tap in self._taps.values() if tap.written]
+        return min(kept) if kept else 0.0
+
+    def _fail(self, error: BaseException) -> None:
+        """The recording is over: keep the partial file, remember why (call with the lock)."""
+        if self._failure is not None:
             return
-        for side in self._side:  # the stop hooks' last frames (the boards' DISABLE) too
-            side.close()
-        self._record_executor_stats()
+        cause = str(error) if isinstance(error, LogError) else f"{type(error).__name__}: {error}"
+        kept = self._kept_s()
+        output = self.output
+        before = "was left as it was" if output.overwrite and os.path.exists(output.target) \
+            else "was not written"
+        message = (f"recording to '{self.path}' failed: {cause}; the first {kept:.3f} s of log "
+                   f"time are readable in '{output.partial}', '{output.target}' {before}")
+        self._failure = LogWriteError(message)
+        self._failure_cause = cause
+        self._halted = True
+        output.keep_partial(message, kept)
+
+    def _surface(self) -> None:
+        """Raise the failure once, from the observer hook that notices it; with the "stop"
+        policy the run is asked to stop first."""
+        if self._surfaced:
+            return
+        self._surfaced = True
+        if self.on_error == "stop":
+            if self._executor is not None:
+                self._executor.stop(f"recording failed: {self._failure_cause}")
+            then = "the run stops (on_error=stop)"
+        else:
+            then = "the run goes on unrecorded (on_error=continue)"
+        raise LogWriteError(f"{self._failure}; {then}") from self._failure
+
+    @property
+    def failure(self) -> LogWriteError | None:
+        """Why the recording failed (None while it is fine and after a complete close)."""
+        return self._failure
+
+    def report(self) -> OutputReport:
+        """Where the log is, whether it is complete, and how much of the run it holds."""
+        return self.output.report()
+
+    # ---- end ---------------------------------------------------------------------------------
+    def _stop_writer(self) -> None:
         self._closed = True
+        self._halted = True
         atexit.unregister(self._atexit)
         if self._thread is not None:
             self._wake.set()
             self._thread.join()
+
+    def close(self) -> None:
+        """Flush, write the summary and footer, rename the file into place; safe to call twice.
+        Raises LogWriteError if the recording failed and nobody was told yet."""
+        if self._closed:
+            return
+        for side in self._side:  # the stop hooks' last frames (the boards' DISABLE) too
+            side.close()
+        anything = self._recorded_anything()
+        if self._failure is None and anything:
+            self._record_executor_stats()
+        self._stop_writer()
         with self._lock:
-            self._flush_all_locked()
-            self._file.finish()
-        if self._error is not None:
-            raise LogError(f"recording to '{self.path}' failed: {self._error}") from self._error
+            if self._failure is None and not anything:
+                # the run ended before its first cycle: no empty log replaces anything
+                self.output.discard()
+                return
+            if self._failure is None:
+                try:
+                    self._flush_all_locked()
+                    self._file.finish()
+                    self.output.seconds_kept = self._latest_time()
+                    self.output.commit()
+                except Exception as error:  # noqa: BLE001 - the recording's failure
+                    self._fail(error)
+        if self._failure is not None and not self._surfaced:
+            self._surfaced = True
+            raise self._failure
+
+    def _recorded_anything(self) -> bool:
+        return any(tap.written for tap in self._taps.values()) or bool(self._json_sequence)
+
+    def discard(self) -> None:
+        """Drop the recording without touching the target (the run it was for never started):
+        the partial file is removed."""
+        if self._closed:
+            return
+        self._stop_writer()
+        self.output.discard()
 
     @property
     def bytes_written(self) -> int:
@@ -468,6 +606,17 @@ class Recorder:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _close_at_exit(recorder_ref) -> None:
+    """Interpreter exit finishes an open recording; a failure is one line, not a traceback."""
+    recorder = recorder_ref()
+    if recorder is None:
+        return
+    try:
+        recorder.close()
+    except LogError as error:
+        print(f"mcaframe: error: {error}", file=sys.stderr)
 
 
 def _coordination_modules(plan) -> list:
