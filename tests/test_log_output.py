@@ -173,7 +173,7 @@ def test_a_file_that_appears_during_the_run_is_left_alone(tmp_path):
         assert not log.truncated and len(log.read("/robot/arm")) == 30
 
 
-def test_a_run_that_never_cycled_leaves_no_log_and_replaces_nothing(existing):
+def test_a_run_that_never_cycled_replaces_nothing(existing):
     before = _digest(existing)
     recorder = mlog.Recorder(str(existing), build().compile(), overwrite=True)
     recorder.close()

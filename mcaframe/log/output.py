@@ -303,6 +303,9 @@ class LogOutput:
         self._stream = None
         self._fd = None
 
+    def target_exists(self) -> bool:
+        return os.path.lexists(self.target)
+
     # ---- reporting ----------------------------------------------------------------------------
     @property
     def complete(self) -> bool:
@@ -313,8 +316,8 @@ class LogOutput:
             os.path.exists(self.partial) else None
         error = self.error
         if error is None and self.state in ("new", "discarded"):
-            error = f"nothing was recorded to '{self.target}' (the run ended before its first " \
-                "cycle)"
+            error = f"nothing was recorded (the run ended before its first cycle): " \
+                f"'{self.target}' was left as it was"
         return OutputReport(self.target, self.complete, kept_in, error, self.seconds_kept,
                             self.bytes)
 

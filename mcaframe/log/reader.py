@@ -121,8 +121,8 @@ class LogFile:
             ref.damaged = why
         if not ref.reported or self.strict:
             ref.reported = True
-            self._damage(f"{self._describe_chunk(ref)} {ref.damaged}; its messages are "
-                         "skipped")
+            then = "refused (strict)" if self.strict else "its messages are skipped"
+            self._damage(f"{self._describe_chunk(ref)} {ref.damaged}; {then}")
 
     def _describe_chunk(self, ref: ChunkRef) -> str:
         names = sorted(self._by_channel[cid].topic for cid in ref.index

@@ -570,8 +570,8 @@ class Recorder:
             self._record_executor_stats()
         self._stop_writer()
         with self._lock:
-            if self._failure is None and not anything:
-                # the run ended before its first cycle: no empty log replaces anything
+            if self._failure is None and not anything and self.output.target_exists():
+                # the run ended before its first cycle: an empty log replaces nothing
                 self.output.discard()
                 return
             if self._failure is None:
