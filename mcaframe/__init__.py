@@ -13,12 +13,14 @@ from mcaframe.errors import (
     ParameterError,
     PassError,
     StructureError,
+    StructureFormatError,
     VectorRebindError,
 )
 from mcaframe.group import Group
 from mcaframe.module import CycleTime, Module
 from mcaframe.parameter import Parameter
 from mcaframe.plan import Partition, Plan
+from mcaframe.structure import Structure
 
 try:
     __version__ = version("mcaframe")
@@ -37,6 +39,8 @@ __all__ = [
     "Partition",
     "PassError",
     "Plan",
+    "Structure",
     "StructureError",
+    "StructureFormatError",
     "VectorRebindError",
 ]

@@ -40,23 +40,6 @@ class Edge:
         vector = self.src_vector if end == "src" else self.dst_vector
         return f"{module.path}.{vector}"
 
-    def to_dict(self) -> dict:
-        src_names = self.src.element_names(self.src_vector)
-        dst_names = self.dst.element_names(self.dst_vector)
-        return {
-            "kind": self.kind,
-            "owner": self.owner.path,
-            "export": self.export,
-            "src": self.src.path,
-            "src_vector": self.src_vector,
-            "dst": self.dst.path,
-            "dst_vector": self.dst_vector,
-            "pairs": [[src_names[s], dst_names[d]] for s, d in self.pairs],
-            "range": None
-            if self.index_range is None
-            else dict(zip(("src_start", "count", "dst_start"), self.index_range, strict=True)),
-        }
-
 
 def resolve_pairs(
     src: Module,

@@ -17,6 +17,21 @@ class AlgebraicLoopError(StructureError):
     """Elements feed back into themselves within one pass without a delay edge."""
 
 
+class StructureFormatError(MCAFrameError):
+    """A structure description (a dict, JSON text, a log's structure attachment) is malformed
+    or of a format this version cannot read. Names where it came from and the key."""
+
+    def __init__(self, problem: str, *, key: str = "", source: str = ""):
+        self.problem = problem
+        self.key = key
+        self.source = source
+        super().__init__(": ".join(part for part in (source, key, problem) if part))
+
+    def within(self, source: str) -> StructureFormatError:
+        """The same error, saying which file or object the description came from."""
+        return StructureFormatError(self.problem, key=self.key, source=source)
+
+
 class PassError(MCAFrameError):
     """A module wrote an output vector in a method its `output_passes` does not name for it."""
 

@@ -17,6 +17,7 @@ from mcaframe.ports import VECTOR_TITLES, VECTORS
 
 if TYPE_CHECKING:
     from mcaframe.plan import Plan
+    from mcaframe.structure import Structure
 
 ElementMapping: TypeAlias = Mapping[str, str] | Sequence[str | tuple[str, str]] | None
 """Which elements an edge connects: None (all common names), {src: dst}, or a list of names."""
@@ -39,9 +40,6 @@ class Gate:
         self.group = group
         self.source = source
         self.element = element
-
-    def to_dict(self) -> dict:
-        return {"group": self.group.path, "source": self.source.path, "element": self.element}
 
 
 class Group(Module):
@@ -271,8 +269,9 @@ class Group(Module):
         return Plan(self, strict=strict, share_inputs=share_inputs, check_passes=check_passes,
                     batch=batch)
 
-    def structure(self, *, strict: bool = False) -> dict:
-        """The compiled structure as plain data, without touching a plan that is running."""
+    def structure(self, *, strict: bool = False) -> Structure:
+        """The compiled structure (mcaframe.structure), without touching a plan that is
+        running; `.to_dict()` gives its JSON form."""
         from mcaframe.plan import Plan
 
         return Plan(self, strict=strict, bind=False).structure()

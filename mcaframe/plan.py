@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from mcaframe.copies import Link
+from mcaframe.describe import declared_edges, module_info
 from mcaframe.errors import AlgebraicLoopError, ModuleError, StructureError
 from mcaframe.handover import Handover
 from mcaframe.module import Module
@@ -39,6 +40,7 @@ from mcaframe.partition import Partition, _stop_quietly
 from mcaframe.pass_check import check_declaration, output_pass
 from mcaframe.ports import VECTORS
 from mcaframe.sharing import share_inputs as share_inputs_of
+from mcaframe.structure import ContainerInfo, ElementRef, ExecutionOrder, Levels, Structure
 
 log = logging.getLogger("mcaframe.plan")
 
@@ -370,41 +372,31 @@ class Plan:
         for partition in self.partitions.values():
             partition.cycle()
 
-    def structure(self) -> dict:
-        """Plain JSON-able description: what the renderer, the recorder and the CLI use."""
+    def structure(self) -> Structure:
+        """The typed description the renderer, the recorder and the CLI use (mcaframe.structure)."""
         sense_level = getattr(self, "_sense_level", {})
         control_level = getattr(self, "_control_level", {})
-        modules = []
-        for index, node in enumerate(self.nodes):
-            doc = (node.doc if node.is_group else type(node).__doc__) or ""
-            modules.append({
-                "path": node.path,
-                "name": node.name,
-                "class": f"{type(node).__module__}.{type(node).__qualname__}",
-                "kind": "group" if node.is_group else "module",
-                "parent": node.parent.path if node.parent is not None and node is not self.root
+        modules = tuple(
+            module_info(
+                node,
+                parent=node.parent.path if node.parent is not None and node is not self.root
                 else None,
-                "container": self.container_of[id(node)],
-                "doc": doc.strip().splitlines()[0] if doc.strip() else "",
-                "vectors": {v: list(node.element_names(v)) for v in VECTORS},
-                "offsets": dict(self.offsets[id(node)]),
-                "parameters": node.parameters(),
-                "levels": None if node.is_group else {
-                    "sense": sense_level.get(index, 0), "control": control_level.get(index, 0)},
-            })
-        edges = [edge.to_dict() for node in self.nodes if node.is_group for edge in node.edges]
-        gates = [gate.to_dict() for node in self.nodes if node.is_group for gate in node.gates]
-        root_prefix = self.root.path
-        return {
-            "format": "mcaframe.structure/1",
-            "root": root_prefix,
-            "buffer_size": int(self.buffer.size),
-            "modules": modules,
-            "edges": edges,
-            "gates": gates,
-            "order": {phase: [self.nodes[i].path for i in self._order[phase]]
-                      for phase in ("sense", "control")},
-            "containers": {name: [m.path for m in part.modules]
-                           for name, part in self.partitions.items()},
-            "unconnected": list(self.unconnected),
-        }
+                container=self.container_of[id(node)],
+                offsets=self.offsets[id(node)],
+                levels=None if node.is_group else Levels(
+                    sense=sense_level.get(index, 0), control=control_level.get(index, 0)),
+            )
+            for index, node in enumerate(self.nodes))
+        edges, gates = declared_edges(self.nodes)
+        return Structure(
+            root=self.root.path,
+            modules=modules,
+            edges=edges,
+            gates=gates,
+            buffer_size=int(self.buffer.size),
+            order=ExecutionOrder(**{phase: tuple(self.nodes[i].path for i in self._order[phase])
+                                    for phase in ("sense", "control")}),
+            containers=tuple(ContainerInfo(name, tuple(m.path for m in part.modules))
+                             for name, part in self.partitions.items()),
+            unconnected=tuple(ElementRef(*text.rsplit(".", 2)) for text in self.unconnected),
+        )

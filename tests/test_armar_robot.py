@@ -25,7 +25,7 @@ def structure():
 
 
 def test_five_subsystems_23_joints(structure):
-    paths = {m["path"] for m in structure["modules"]}
+    paths = {m.path for m in structure.modules}
     for name in SUBSYSTEMS:
         assert f"armar/{name}" in paths
         assert f"armar/{name}/task" in paths  # what a coordination net gates
@@ -33,15 +33,15 @@ def test_five_subsystems_23_joints(structure):
     joints = [j for name in SUBSYSTEMS for j in subsystem_joints(name)]
     assert len(joints) == len(set(joints)) == 23
     assert set(joints) == set(load_model().joint_names)
-    robot_so = next(m for m in structure["modules"] if m["path"] == "armar")["vectors"]["so"]
+    robot_so = structure.module("armar").vectors.so
     for joint in joints:  # every joint angle is visible at the robot level
         owner = next(n for n in SUBSYSTEMS if joint in subsystem_joints(n))
         assert f"{owner}_q_{joint}" in robot_so
 
 
 def test_task_interfaces_at_the_robot_level(structure):
-    root = next(m for m in structure["modules"] if m["path"] == "armar")
-    ci, so = root["vectors"]["ci"], root["vectors"]["so"]
+    root = structure.root_module
+    ci, so = root.vectors.ci, root.vectors.so
     for side in ("left_arm", "right_arm"):
         for e in ("target_x", "target_y", "target_z", "target_roll", "target_pitch",
                   "target_yaw", "target_orient", "target_mode"):
@@ -58,8 +58,8 @@ def test_task_interfaces_at_the_robot_level(structure):
 
 
 def test_platform_pose_and_torso_feed_head_and_arms(structure):
-    edges = [e for e in structure["edges"] if e["owner"] == "armar" and not e["export"]]
-    pairs = {(e["src"], e["dst"]): {tuple(p) for p in e["pairs"]} for e in edges}
+    edges = [e for e in structure.edges if e.owner == "armar" and not e.export]
+    pairs = {(e.src, e.dst): set(e.pairs) for e in edges}
     for dst in ("armar/head", "armar/left_arm", "armar/right_arm"):
         base = pairs[("armar/platform", dst)]
         assert {(n, n) for n in ("base_x", "base_y", "base_theta")} == base

@@ -34,8 +34,10 @@ def test_index_range_edge_like_mca2():
     root.sensor_edge(src, dst, src_start=2, count=3, dst_start=1)
     root.compile().cycle()
     assert list(dst.si) == [0.0, 2.0, 3.0, 4.0, 0.0]
-    edge = root.compile().structure()["edges"][0]
-    assert edge["range"] == {"src_start": 2, "count": 3, "dst_start": 1}
+    edge = root.compile().structure().edges[0]
+    assert (edge.index_range.src_start, edge.index_range.count,
+            edge.index_range.dst_start) == (2, 3, 1)
+    assert edge.pairs == (("s2", "d1"), ("s3", "d2"), ("s4", "d3"))
 
 
 def test_many_scattered_elements_use_one_gather_and_stay_correct():
@@ -61,7 +63,7 @@ def test_control_edges_flow_down_in_the_same_cycle():
     root.ci[0] = 7.0
     plan.cycle()
     assert bottom.co[0] == 7.0
-    assert plan.structure()["order"]["control"] == ["robot/top", "robot/mid", "robot/bottom"]
+    assert plan.structure().order.control == ("robot/top", "robot/mid", "robot/bottom")
 
 
 def test_cross_edge_feeds_sensor_data_into_a_controller_input_same_cycle():
@@ -132,7 +134,7 @@ def test_buffer_is_one_array_and_group_subtrees_are_contiguous():
     head = root.add(Scale("head"))
     root.sensor_edge(arm, head)
     plan = root.compile(strict=False)
-    offsets = {m["path"]: m["offsets"] for m in plan.structure()["modules"]}
-    assert offsets["robot/arm"]["si"] < offsets["robot/arm/a"]["si"] < offsets["robot/arm/b"]["si"]
-    assert offsets["robot/head"]["si"] >= offsets["robot/arm/b"]["co"]
+    offsets = {m.path: m.offsets for m in plan.structure().modules}
+    assert offsets["robot/arm"].si < offsets["robot/arm/a"].si < offsets["robot/arm/b"].si
+    assert offsets["robot/head"].si >= offsets["robot/arm/b"].co
     assert np.shares_memory(a.so, plan.buffer) and np.shares_memory(head.si, plan.buffer)

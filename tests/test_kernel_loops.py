@@ -58,7 +58,7 @@ def test_groups_feeding_each_other_through_independent_elements_are_not_a_loop()
     plan = root.compile()
     plan.cycle()
     assert c.so[0] == 1.0 * 2.0 * 3.0 * 5.0
-    order = plan.structure()["order"]["sense"]
+    order = plan.structure().order.sense
     assert order.index("robot/left/a") < order.index("robot/right/b") < order.index("robot/left/c")
 
 
@@ -78,7 +78,7 @@ def test_delay_edge_breaks_a_loop_with_one_cycle_of_delay():
     # adder.so.unused mirrors the fb it saw: nothing in cycle 1, cycle 1's half of y in cycle 2
     assert seen[0] == (0.0, 0.5)
     assert seen[1] == (0.5, 0.5)
-    assert [e["kind"] for e in plan.structure()["edges"]].count("delay") == 1
+    assert [e.kind for e in plan.structure().edges].count("delay") == 1
 
 
 def test_self_loop_requires_a_delay_and_works_with_one():

@@ -4,6 +4,7 @@ import pytest
 from kernel_blocks import Constant, Explodes, LateEstimate, Relay, Scale
 
 from mcaframe import Group, Module, ModuleError
+from mcaframe.structure import ContainerInfo, GateInfo
 
 
 def _two_subsystems():
@@ -81,8 +82,7 @@ def test_gate_holds_control_pass_and_switches_at_the_next_cycle():
     assert relay.co[0] == -1.0  # held: activation takes effect at the next boundary
     plan.cycle()
     assert relay.co[0] == 4.0
-    assert plan.structure()["gates"] == [
-        {"group": "robot/arm", "source": "robot/net", "element": "arm_active"}]
+    assert plan.structure().gates == (GateInfo("robot/arm", "robot/net", "arm_active"),)
 
 
 def test_set_active_by_path_and_declared_safe_outputs():
@@ -125,7 +125,8 @@ def test_containers_hand_over_latest_complete_value():
     fast.cycle()
     slow_part.cycle()
     assert list(slow.so) == [10.0, 20.0]
-    assert plan.structure()["containers"] == {"fast": ["robot/src"], "slow": ["robot/slow"]}
+    assert plan.structure().containers == (ContainerInfo("fast", ("robot/src",)),
+                                           ContainerInfo("slow", ("robot/slow",)))
 
 
 def test_lifecycle_hooks_and_reset():
@@ -195,7 +196,7 @@ def test_describing_a_running_group_leaves_its_plan_alone_and_recompiling_is_ref
     plan = root.compile()
     plan.cycle()
     structure = root.structure()
-    assert [m["path"] for m in structure["modules"]] == ["robot", "robot/src", "robot/scale"]
+    assert [m.path for m in structure.modules] == ["robot", "robot/src", "robot/scale"]
     src._values = [5.0]
     plan.cycle()
     assert scale.so[0] == 10.0  # still wired through the running plan's buffer

@@ -265,7 +265,7 @@ def test_the_control_pass_orders_by_the_pass_that_writes_each_output():
     late = root.add(LateEstimate("late"))
     root.cross_edge(late, "so", reader, "ci")
     plan = root.compile(check_passes=True)
-    assert plan.structure()["order"]["control"] == ["robot/late", "robot/reader"]
+    assert plan.structure().order.control == ("robot/late", "robot/reader")
     plan.cycle()
     assert reader.co[0] == 1.0  # this cycle's estimate
 
@@ -355,7 +355,7 @@ def test_a_failed_units_stop_hooks_run_after_the_rest_of_the_cycle():
     plan = root.compile()
     plan.start()
     assert np.shares_memory(consumer.si, driver.so)
-    assert plan.structure()["order"]["control"] == ["robot/arm/driver", "robot/controller/pd"]
+    assert plan.structure().order.control == ("robot/arm/driver", "robot/controller/pd")
     plan.cycle()
     with pytest.raises(ModuleError, match="bus off"):
         plan.cycle()

@@ -14,6 +14,7 @@ from test_log_graphs import Gain, build, build_changed, build_gated, run
 
 import mcaframe.log as mlog
 from mcaframe import Group
+from mcaframe.describe import declared_structure
 from mcaframe.log.errors import ReplayError
 from mcaframe.log.rebuild import build_graph, rebuild_from_structure
 from mcaframe.log.replay import Replayer, check, replay
@@ -130,7 +131,7 @@ def test_rebuild_refuses_what_it_cannot_construct(tmp_path):
     with mlog.open(str(path)) as log, pytest.raises(ReplayError, match="robot/inner.*TARGET"):
         rebuild_from_structure(log.structure)
     with pytest.raises(ReplayError, match="root 'robot'"):
-        build_graph({"root": "other"}, "test_log_graphs:build")
+        build_graph(declared_structure(Group("other")), "test_log_graphs:build")
 
 
 def _cli(*args, check_rc=None):

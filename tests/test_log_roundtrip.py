@@ -86,7 +86,7 @@ def test_side_topics_and_self_description(tmp_path):
         assert log.config == {"rate": 1000}
         assert log.recording["granularity"] == "group"
         assert log.metadata["mcaframe.parameters"]["robot/arm/gain.gain"] == "2.0"
-    assert mlog.read_structure(str(path))["root"] == "robot"
+    assert mlog.read_structure(str(path)).root == "robot"
 
 
 def test_time_window_and_streaming_blocks(tmp_path):

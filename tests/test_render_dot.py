@@ -18,8 +18,9 @@ from test_render_support import (
 )
 
 from mcaframe import Group
+from mcaframe.describe import declared_structure
+from mcaframe.errors import StructureFormatError
 from mcaframe.render import RenderError, structure_graph
-from mcaframe.render.declared_structure import declared_structure
 
 
 @pytest.fixture
@@ -219,11 +220,11 @@ def test_a_leaf_alone_is_one_node(robot_structure):
 
 
 def test_malformed_structures_are_refused_with_a_reason(robot_structure):
-    with pytest.raises(RenderError, match="format"):
-        structure_graph({**robot_structure, "format": "something/2"})
-    broken = dict(robot_structure)
-    broken["edges"] = [*robot_structure["edges"], {**robot_structure["edges"][0], "dst": "nowhere"}]
-    with pytest.raises(RenderError, match="nowhere"):
+    data = robot_structure.to_dict()
+    with pytest.raises(StructureFormatError, match="format.*something/2"):
+        structure_graph({**data, "format": "something/2"})
+    broken = {**data, "edges": [*data["edges"], {**data["edges"][0], "dst": "nowhere"}]}
+    with pytest.raises(StructureFormatError, match=r"edges\[\d+\].*dst 'nowhere'"):
         structure_graph(broken)
     with pytest.raises(RenderError, match="depth"):
         structure_graph(robot_structure, depth=-1)

@@ -12,18 +12,19 @@ from test_render_support import build_large_robot, parse_dot
 
 from mcaframe.cli import main
 from mcaframe.render import auto_depth, group_svg, structure_graph
+from mcaframe.structure import Structure
 
 SVG = "{http://www.w3.org/2000/svg}"
 LARGE = "test_render_support:build_large_robot"
 
 
 @pytest.fixture(scope="module")
-def large_structure() -> dict:
+def large_structure() -> Structure:
     return build_large_robot().compile().structure()
 
 
 def test_the_large_robot_is_several_hundred_modules(large_structure):
-    leaves = [m for m in large_structure["modules"] if m["kind"] != "group"]
+    leaves = large_structure.leaves
     assert len(leaves) == 1 + 16 * (1 + 3 * 8) == 401
 
 
@@ -31,7 +32,7 @@ def test_the_large_robot_is_several_hundred_modules(large_structure):
 def test_dot_lays_out_every_module_of_the_large_robot(large_structure):
     root = ET.fromstring(group_svg(large_structure, depth=None))
     titles = {t.text for t in root.iter(f"{SVG}title")}
-    leaves = {m["path"] for m in large_structure["modules"] if m["kind"] != "group"}
+    leaves = {m.path for m in large_structure.leaves}
     assert leaves <= titles
     assert sum(1 for t in titles if t.startswith("cluster_")) == 1 + 16 + 16 * 8
 

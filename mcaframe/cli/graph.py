@@ -95,14 +95,9 @@ def _summary(source: GraphSource, args: argparse.Namespace) -> str:
     if args.net:
         return "coordination net" + (f" at t={args.at:g} s" if args.at is not None else "")
     structure = source.structure
-    root = structure["root"]
-    top = args.group or root
-    if top != root and not top.startswith(root + "/"):
-        top = f"{root}/{top.strip('/')}"
-    inside = {m["path"] for m in structure["modules"]
-              if m["path"] == top or m["path"].startswith(top + "/")}
-    leaves = sum(1 for m in structure["modules"] if m["path"] in inside and m["kind"] != "group")
-    edges = sum(1 for e in structure["edges"] if e["src"] in inside and e["dst"] in inside)
+    top = structure.resolve(args.group) if args.group else structure.root
+    leaves = len(structure.leaves_under(top))
+    edges = len(structure.edges_within(top))
     text = f"{leaves} modules, {edges} edges"
     if args.at is not None:
         text += f", at t={args.at:g} s"

@@ -8,8 +8,10 @@ import sys
 
 def info_dict(path: str) -> dict:
     """The `log info --json` document (also used by tests and the demo)."""
+    from mcaframe.errors import StructureFormatError
     from mcaframe.log import open_log
     from mcaframe.log.failures import read_failures
+    from mcaframe.log.metadata import STRUCTURE_ATTACHMENT
 
     with open_log(path) as log:
         spans: dict[int, list[int]] = {}
@@ -28,14 +30,14 @@ def info_dict(path: str) -> dict:
             topics.append({"topic": name, "messages": topic.message_count,
                            "rate_hz": round(rate, 3), "kind": topic.kind,
                            "elements": len(topic.names) if topic.names else None})
-        try:
-            structure = log.structure
-        except Exception:  # noqa: BLE001 - a foreign MCAP file has no structure
-            structure = {"modules": []}
-        modules = [{"path": m["path"], "class": m.get("class"), "kind": m.get("kind"),
-                    "container": m.get("container"),
-                    "elements": sum(len(v) for v in m.get("vectors", {}).values())}
-                   for m in structure.get("modules", [])]
+        modules, structure_error = [], None
+        if STRUCTURE_ATTACHMENT in log.attachments:  # a foreign MCAP file has none
+            try:
+                modules = [{"path": m.path, "class": m.class_path, "kind": m.kind,
+                            "container": m.container, "elements": m.vectors.count()}
+                           for m in log.structure.modules]
+            except StructureFormatError as error:  # the rest of the file is still worth showing
+                structure_error = str(error)
         return {
             "file": path,
             "bytes": log.size,
@@ -48,6 +50,7 @@ def info_dict(path: str) -> dict:
             "chunks": len(log.chunks),
             "topics": topics,
             "modules": modules,
+            "structure_error": structure_error,
             "firings": log.firings(),
             "failures": read_failures(log),
             "config": log.config,
@@ -67,9 +70,12 @@ def _info(args) -> int:
     if document["truncated"]:
         print(f"  TRUNCATED: {document['missing']}")
     groups = sum(1 for m in document["modules"] if m["kind"] == "group")
-    print(f"  structure: {len(document['modules'])} nodes ({groups} groups), "
-          f"nets {', '.join(document['nets']) or 'none'}, "
-          f"{document['firings']} net firings")
+    if document["structure_error"]:
+        print(f"  structure: UNREADABLE: {document['structure_error']}")
+    else:
+        print(f"  structure: {len(document['modules'])} nodes ({groups} groups), "
+              f"nets {', '.join(document['nets']) or 'none'}, "
+              f"{document['firings']} net firings")
     for failure in document["failures"]:
         where = f" at {failure['file']}:{failure['line']}" if failure.get("file") else ""
         marked = ", ".join(m["topic"] for m in failure.get("marked", [])) or "nothing"

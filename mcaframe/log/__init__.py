@@ -1,7 +1,7 @@
 """MCAP recording of all port traffic, reading logs back as numpy arrays, and replay.
 
 `Recorder(path, plan)` is the executor observer; `mcaframe.log.open(path)` reads a log;
-`read_structure(path)` gives the structure dict stored in it.
+`read_structure(path)` gives the `Structure` stored in it.
 """
 
 from mcaframe.log.errors import LogError, ReplayError, TruncatedLogWarning

@@ -19,7 +19,8 @@ from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
-from mcaframe.log.schema import VECTORS, TopicLayout
+from mcaframe.log.schema import TopicLayout
+from mcaframe.structure import Structure
 
 FAILURES_TOPIC = "/mcaframe/failures"
 FAILURE_SCHEMA_NAME = "mcaframe.ModuleFailure"
@@ -67,15 +68,11 @@ class FailureMarks:
     are the plan's element links: a root export copied from a failed unit's slot is marked
     too, since it goes on repeating the frozen value."""
 
-    def __init__(self, structure: dict, links: Iterable, taps: dict[str, Sequence[TopicLayout]]):
-        self._slots_of: dict[str, list[int]] = {}  # node path -> its buffer slots
-        self._nodes = [module["path"] for module in structure["modules"]]
-        for module in structure["modules"]:
-            slots: list[int] = []
-            for vector in VECTORS:
-                start = module["offsets"][vector]
-                slots.extend(range(start, start + len(module["vectors"][vector])))
-            self._slots_of[module["path"]] = slots
+    def __init__(self, structure: Structure, links: Iterable,
+                 taps: dict[str, Sequence[TopicLayout]]):
+        # node path -> its buffer slots
+        self._slots_of = {module.path: list(module.slots()) for module in structure.modules}
+        self._nodes = [module.path for module in structure.modules]
         self._views = [(link.src, link.dst) for link in links if link.phase == "view"]
         self._columns: dict[str, tuple[np.ndarray, list[tuple[str, int, tuple[str, ...]]]]] = {}
         for name, layouts in taps.items():

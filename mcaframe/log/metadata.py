@@ -2,8 +2,9 @@
 
 A recording carries everything needed to draw, inspect and rebuild the graph without the
 program that made it:
-- attachment `mcaframe.structure.json`: `plan.structure()` at record start (modules with class
-  paths, vectors, element names, offsets, parameters, edges, gates, order, containers);
+- attachment `mcaframe.structure.json`: `plan.structure().to_json()` at record start (modules
+  with class paths, vectors, element names, offsets, parameters, edges, gates, order,
+  containers; `mcaframe.structure`, read back with `Structure.from_json`);
 - attachment `coordination_net.pnml` (if given): the coordination net as PNML;
 - metadata `mcaframe.recording`: log format, granularity, flush period, start wall time;
 - metadata `mcaframe.config`: the run configuration, one key per top-level entry (JSON values),
@@ -16,6 +17,8 @@ describes itself.
 from __future__ import annotations
 
 import json
+
+from mcaframe.structure import Structure
 
 LOG_FORMAT = "mcaframe.log/1"
 STRUCTURE_ATTACHMENT = "mcaframe.structure.json"
@@ -41,11 +44,11 @@ def config_metadata(config: dict | None) -> dict[str, str]:
     return out
 
 
-def parameters_metadata(structure: dict) -> dict[str, str]:
+def parameters_metadata(structure: Structure) -> dict[str, str]:
     out: dict[str, str] = {}
-    for module in structure.get("modules", []):
-        for name, info in (module.get("parameters") or {}).items():
-            out[f"{module['path']}.{name}"] = json.dumps(info.get("value"), default=str)
+    for module in structure.modules:
+        for parameter in module.parameters:
+            out[f"{module.path}.{parameter.name}"] = json.dumps(parameter.value, default=str)
     return out
 
 
@@ -59,8 +62,8 @@ def decode_config(data: dict[str, str]) -> dict:
     return out
 
 
-def read_structure(path: str) -> dict:
-    """The structure dict stored in a recording (what `mcaframe graph FILE.mcap` draws)."""
+def read_structure(path: str) -> Structure:
+    """The structure stored in a recording (what `mcaframe graph FILE.mcap` draws)."""
     from mcaframe.log.reader import open_log
 
     with open_log(path, warn=False) as log:

@@ -42,6 +42,7 @@ from mcap.records import (
 from mcaframe.log import metadata as meta
 from mcaframe.log.errors import LogError, TruncatedLogWarning
 from mcaframe.log.mcap_file import MAGIC
+from mcaframe.structure import Structure
 
 _PAYLOAD = 9 + 2 + 4 + 8 + 8  # message record header bytes before the data
 _PRIMITIVE_FLOAT = "float64"
@@ -372,12 +373,13 @@ class LogFile:
 
     # ---- self description ----------------------------------------------------------------------
     @property
-    def structure(self) -> dict:
+    def structure(self) -> Structure:
         entry = self.attachments.get(meta.STRUCTURE_ATTACHMENT)
         if entry is None:
             raise LogError(f"'{self.path}' holds no mcaframe structure "
                            f"(attachment '{meta.STRUCTURE_ATTACHMENT}' missing)")
-        return json.loads(entry[1])
+        return Structure.from_json(
+            entry[1], source=f"{self.path} (attachment {meta.STRUCTURE_ATTACHMENT})")
 
     @property
     def nets(self) -> dict[str, str]:

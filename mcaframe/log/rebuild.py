@@ -15,7 +15,11 @@ import json
 from typing import Any
 
 from mcaframe.log.errors import ReplayError
-from mcaframe.log.schema import VECTORS
+from mcaframe.ports import VECTORS
+from mcaframe.structure import ModuleInfo, Structure
+
+_KEYWORDS = {"si": "sensor_inputs", "so": "sensor_outputs", "ci": "controller_inputs",
+             "co": "controller_outputs"}
 
 
 def _import_class(path: str, module_path: str):
@@ -47,16 +51,14 @@ def _import_class(path: str, module_path: str):
     return obj
 
 
-def _construct_leaf(info: dict):
-    cls = _import_class(info["class"], info["path"])
-    params = {name: p["value"] for name, p in (info.get("parameters") or {}).items()}
-    names = {v: info["vectors"][v] for v in VECTORS}
-    keywords = {"si": "sensor_inputs", "so": "sensor_outputs", "ci": "controller_inputs",
-                "co": "controller_outputs"}
+def _construct_leaf(info: ModuleInfo):
+    cls = _import_class(info.class_path, info.path)
+    params = info.parameter_values()
+    names = {v: list(info.vectors[v]) for v in VECTORS}
     attempts = [
         ("cls(name, sensor_inputs=..., ..., **parameters)",
-         lambda: cls(info["name"], **{keywords[v]: names[v] for v in VECTORS}, **params)),
-        ("cls(name, **parameters)", lambda: cls(info["name"], **params)),
+         lambda: cls(info.name, **{_KEYWORDS[v]: names[v] for v in VECTORS}, **params)),
+        ("cls(name, **parameters)", lambda: cls(info.name, **params)),
     ]
     failures = []
     for description, build in attempts:
@@ -70,24 +72,22 @@ def _construct_leaf(info: dict):
             return module
         failures.append(f"{description}: built element names {json.dumps(got)} differ from "
                         f"the recorded {json.dumps(names)}")
-    raise ReplayError(f"cannot rebuild '{info['path']}' (class {info['class']}) from the log: "
+    raise ReplayError(f"cannot rebuild '{info.path}' (class {info.class_path}) from the log: "
                       + "; ".join(failures) + ". Give a TARGET (package.module:factory) that "
                       "builds the graph")
 
 
-def _stand_in(info: dict):
+def _stand_in(info: ModuleInfo):
     """A module that only carries the recorded element names: replay writes its vectors from
     the log and never calls it, so its real class (and constructor arguments) is not needed."""
     from mcaframe.log.played import PlayedModule
 
-    keywords = {"si": "sensor_inputs", "so": "sensor_outputs", "ci": "controller_inputs",
-                "co": "controller_outputs"}
-    module = PlayedModule(info["name"], **{keywords[v]: info["vectors"][v] for v in VECTORS})
-    module.recorded_class = info["class"]
+    module = PlayedModule(info.name, **{_KEYWORDS[v]: list(info.vectors[v]) for v in VECTORS})
+    module.recorded_class = info.class_path
     return module
 
 
-def rebuild_from_structure(structure: dict, live: set[str] | None = None):
+def rebuild_from_structure(structure: Structure, live: set[str] | None = None):
     """A fresh Group equal to the recorded one (same paths, elements, edges, parameters).
 
     With `live` given, only those leaves are built from their classes; every other leaf is a
@@ -95,76 +95,69 @@ def rebuild_from_structure(structure: dict, live: set[str] | None = None):
     from mcaframe.group import Group
 
     modules: dict[str, Any] = {}
-    by_path = {m["path"]: m for m in structure["modules"]}
-    root = None
-    for info in structure["modules"]:
-        if info["kind"] == "group":
+    for info in structure.modules:
+        node: Any
+        if info.is_group:
             # a group's behaviour is its structure: a plain Group rebuilds any group class
-            node = Group(info["name"], doc=info.get("doc", ""))
-        elif live is not None and info["path"] not in live:
+            node = Group(info.name, doc=info.doc)
+        elif live is not None and info.path not in live:
             node = _stand_in(info)
         else:
             node = _construct_leaf(info)
-        parent = info.get("parent")
-        parent_container = by_path[parent]["container"] if parent else "main"
-        if info.get("container") and info["container"] != parent_container:
-            node.container = info["container"]
-        if parent is None:
-            root = node
-        else:
-            modules[parent].add(node)
-        modules[info["path"]] = node
-    if root is None:
-        raise ReplayError("the recorded structure has no root")
-    edges = structure.get("edges", [])
+        parent = structure.parent(info.path) if info.path != structure.root else None
+        parent_container = parent.container if parent is not None else "main"
+        if info.container != parent_container:
+            node.container = info.container
+        if parent is not None:
+            modules[parent.path].add(node)
+        modules[info.path] = node
+    root = modules[structure.root]
+    edges = structure.edges
     # exports create group elements that other edges use: inner groups' exports first
-    exports = sorted((e for e in edges if e.get("export")),
-                     key=lambda e: -e["owner"].count("/"))
-    for edge in exports + [e for e in edges if not e.get("export")]:
-        owner = modules[edge["owner"]]
-        src, dst = modules[edge["src"]], modules[edge["dst"]]
-        pairs = [tuple(p) for p in edge["pairs"]]
-        if edge.get("export"):
+    exports = sorted((e for e in edges if e.export), key=lambda e: -e.owner.count("/"))
+    for edge in exports + [e for e in edges if not e.export]:
+        owner = modules[edge.owner]
+        src, dst = modules[edge.src], modules[edge.dst]
+        pairs = edge.pairs
+        if edge.export:
             if src is owner:  # input export: group element -> inner element
-                owner.export(edge["src_vector"], dst, names=[d for _, d in pairs],
+                owner.export(edge.src_vector, dst, names=[d for _, d in pairs],
                              rename={d: s for s, d in pairs})
             else:
-                owner.export(edge["dst_vector"], src, names=[s for s, _ in pairs],
+                owner.export(edge.dst_vector, src, names=[s for s, _ in pairs],
                              rename={s: d for s, d in pairs})
             continue
         mapping = dict(pairs)
-        kind = edge["kind"]
-        if kind == "sensor":
+        if edge.kind == "sensor":
             owner.sensor_edge(src, dst, mapping)
-        elif kind == "control":
+        elif edge.kind == "control":
             owner.control_edge(src, dst, mapping)
-        elif kind == "cross":
-            owner.cross_edge(src, edge["src_vector"], dst, edge["dst_vector"], mapping)
-        elif kind == "delay":
-            owner.delay_edge(src, edge["src_vector"], dst, edge["dst_vector"], mapping)
-        else:
-            raise ReplayError(f"unknown edge kind '{kind}' in the recorded structure")
-    for gate in structure.get("gates", []):
-        target, source = modules[gate["group"]], modules[gate["source"]]
+        elif edge.kind == "cross":
+            owner.cross_edge(src, edge.src_vector, dst, edge.dst_vector, mapping)
+        else:  # "delay": a Structure holds no other kind
+            owner.delay_edge(src, edge.src_vector, dst, edge.dst_vector, mapping)
+    for gate in structure.gates:
+        target, source = modules[gate.group], modules[gate.source]
         owner = target.parent
-        while owner is not None and not (gate["source"] + "/").startswith(owner.path + "/"):
+        while owner is not None and not (gate.source + "/").startswith(owner.path + "/"):
             owner = owner.parent
         if owner is None:
-            raise ReplayError(f"cannot place the gate of '{gate['group']}' (source "
-                              f"'{gate['source']}' shares no group with it)")
-        owner.gate(target, source, gate["element"])
+            raise ReplayError(f"cannot place the gate of '{gate.group}' (source "
+                              f"'{gate.source}' shares no group with it)")
+        owner.gate(target, source, gate.element)
     return root
 
 
-def build_graph(structure: dict, target: str | None = None, live: set[str] | None = None):
+def build_graph(structure: Structure, target: str | None = None,
+                live: set[str] | None = None):
     """The Group to replay into: TARGET if given, else rebuilt from the structure (only the
     `live` leaves from their classes, if given)."""
     if target:
         from mcaframe.targets import resolve_target
 
         group = resolve_target(target)
-        if group.path != structure.get("root"):
+        if group.path != structure.root:
             raise ReplayError(f"TARGET '{target}' builds root '{group.path}', the log's root is "
-                              f"'{structure.get('root')}'")
+                              f"'{structure.root}'")
         return group
     return rebuild_from_structure(structure, live)

@@ -194,7 +194,7 @@ class Recorder:
     def _describe(self, config, net_pnml, nets) -> None:
         f = self._file
         f.add_attachment(meta.STRUCTURE_ATTACHMENT, "application/json",
-                         json.dumps(self.structure, default=str).encode())
+                         self.structure.to_json().encode())
         if net_pnml:
             f.add_attachment(meta.NET_ATTACHMENT, "application/xml", net_pnml.encode())
         if nets:
@@ -207,7 +207,7 @@ class Recorder:
             "format": meta.LOG_FORMAT,
             "granularity": self.granularity,
             "flush_period_s": repr(self.flush_period_s),
-            "root": str(self.structure.get("root", "")),
+            "root": self.structure.root,
             "partitions": json.dumps(list(self.plan.partitions)),
             "started_unix": repr(time.time()),
         })

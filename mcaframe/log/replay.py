@@ -27,11 +27,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mcaframe.errors import StructureError
 from mcaframe.log.errors import ReplayError
 from mcaframe.log.failures import read_failure_times
 from mcaframe.log.reader import LogFile, TopicData
 from mcaframe.log.recorder import CLOCK_TOPIC_PREFIX
-from mcaframe.log.schema import VECTORS, topic_layouts
+from mcaframe.log.schema import topic_layouts
+from mcaframe.structure import Structure
 
 
 def _noop(*_args, **_kwargs) -> None:
@@ -123,7 +125,7 @@ class Replayer:
             raise ReplayError(f"topics not recorded as port topics: {', '.join(unknown)} "
                               f"(recorded: {', '.join(self.layouts)})")
         self.observers = list(observers or [])
-        self._element_names = self._recorded_names(structure)
+        self._element_names = structure.slot_elements()
         by_path = {m.path: m for m in group.walk() if not m.is_group}
         leaves = set(by_path)
         covered = {node for t in self.selected for node in self.layouts[t].nodes}
@@ -163,16 +165,6 @@ class Replayer:
         self.plan.start()
 
     # ---- set-up ------------------------------------------------------------------------------
-    @staticmethod
-    def _recorded_names(structure: dict) -> dict[int, tuple[str, str, str]]:
-        names = {}
-        for module in structure["modules"]:
-            for vector in VECTORS:
-                start = module["offsets"][vector]
-                for j, element in enumerate(module["vectors"][vector]):
-                    names[start + j] = (module["path"], vector, element)
-        return names
-
     def _live_slot(self, path: str, vector: str, element: str) -> int | None:
         try:
             module = self.plan.find(path)
@@ -193,7 +185,8 @@ class Replayer:
                 continue
             w_cols, w_slots, c_cols, c_slots, c_keys = [], [], [], [], []
             for col, rec_index in enumerate(layout.indices.tolist()):
-                path, vector, element = self._element_names[rec_index]
+                recorded = self._element_names[rec_index]
+                path, vector, element = recorded.path, recorded.vector, recorded.element
                 in_subtree = prefix is not None and (path == prefix
                                                      or path.startswith(prefix + "/"))
                 wanted = (topic in self.selected and path in played) or in_subtree
@@ -429,10 +422,9 @@ def live_leaves(log: LogFile, *, check_path: str | None = None,
     """Leaves that will run (not be played): the checked subtree, or those no played topic
     covers. Replay builds only these from their classes when rebuilding from the log."""
     structure = log.structure
-    leaves = {m["path"] for m in structure["modules"] if m["kind"] != "group"}
     if check_path is not None:
-        prefix = _full_path(structure, check_path)
-        return {p for p in leaves if p == prefix or p.startswith(prefix + "/")}
+        return {m.path for m in structure.leaves_under(_checked_path(structure, check_path))}
+    leaves = {m.path for m in structure.leaves}
     granularity = log.recording.get("granularity", "module")
     layouts = {lay.topic: lay for lay in topic_layouts(structure, granularity)}
     selected = topics if topics is not None else [t for t in layouts if t in log.topics]
@@ -440,12 +432,13 @@ def live_leaves(log: LogFile, *, check_path: str | None = None,
     return leaves - covered
 
 
-def _full_path(structure: dict, module_path: str) -> str:
-    prefix = module_path.strip("/")
-    root = structure.get("root")
-    if prefix != root and not prefix.startswith(f"{root}/"):
-        prefix = f"{root}/{prefix}"
-    return prefix
+def _checked_path(structure: Structure, module_path: str) -> str:
+    """The full path of the module or group to check, which the recording must hold."""
+    try:
+        return structure.resolve(module_path)
+    except StructureError:
+        raise ReplayError(f"'{module_path}' is no module or group of the recording "
+                          f"(root '{structure.root}')") from None
 
 
 def replay(log: LogFile, group, **options) -> ReplayResult:
@@ -459,13 +452,12 @@ def check(log: LogFile, group, module_path: str, *, tolerance: float = 1e-9,
           start: float | None = None, duration: float | None = None,
           progress: bool | None = False) -> ReplayResult:
     """Re-simulate the module/group at `module_path` against its recorded boundary inputs."""
-    prefix = _full_path(log.structure, module_path)
-    root = log.structure.get("root")
-    leaves = [m["path"] for m in log.structure["modules"] if m["kind"] != "group"]
-    live = {p for p in leaves if p == prefix or p.startswith(prefix + "/")}
+    structure = log.structure
+    prefix = _checked_path(structure, module_path)
+    live = {m.path for m in structure.leaves_under(prefix)}
     if not live:
-        raise ReplayError(f"'{module_path}' is no module or group of the recording "
-                          f"(root '{root}')")
+        raise ReplayError(f"'{module_path}' holds no module of the recording to check "
+                          f"(an empty group)")
     replayer = Replayer(log, group, live=live, compare_under=prefix)
     return replayer.run(rate=0.0, start=start, duration=duration, progress=progress,
                         tolerance=tolerance)

@@ -1,4 +1,4 @@
-"""Topic layouts and ros2msg schemas generated from a plan's structure dict.
+"""Topic layouts and ros2msg schemas generated from a plan's `Structure`.
 
 Why CDR + ros2msg: Foxglove decodes it without plugins, and a struct of float64 fields in CDR is
 the 4-byte encapsulation header followed by the raw little-endian doubles, so a message is
@@ -16,11 +16,14 @@ A layout decides which buffer elements go into which topic (the granularity):
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from mcaframe.log.errors import LogError
+from mcaframe.structure import ModuleInfo, Structure, as_structure
 
 VECTORS = ("si", "so", "ci", "co")
 GRANULARITIES = ("vector", "module", "group", "partition")
@@ -98,13 +101,20 @@ class _TypeNames:
 
 
 class _Node:
-    def __init__(self, info: dict):
-        self.path: str = info["path"]
-        self.name: str = info["name"]
-        self.container: str = info.get("container") or "main"
-        self.vectors: dict[str, list[str]] = {v: list(info["vectors"][v]) for v in VECTORS}
-        self.offsets: dict[str, int] = dict(info["offsets"])
+    def __init__(self, path: str, name: str, container: str, vectors: dict[str, list[str]],
+                 offsets: dict[str, int]):
+        self.path = path
+        self.name = name
+        self.container = container
+        self.vectors = vectors
+        self.offsets = offsets
         self.children: list[_Node] = []
+
+    @classmethod
+    def of(cls, info: ModuleInfo) -> _Node:
+        return cls(info.path, info.name, info.container,
+                   {v: list(info.vectors[v]) for v in VECTORS},
+                   info.buffer_offsets().to_dict())
 
     def has_data(self) -> bool:
         return any(self.vectors[v] for v in VECTORS)
@@ -119,22 +129,17 @@ class _Node:
         return out
 
 
-def _tree(structure: dict) -> _Node:
+def _tree(structure: Structure) -> _Node:
+    """The node tree (a Structure lists parents before their children, the root first)."""
+    if not structure.compiled:
+        raise LogError(f"structure {structure.root!r} is declared, not compiled: it has no "
+                       "buffer offsets to record or replay")
     nodes: dict[str, _Node] = {}
-    root = None
-    for info in structure["modules"]:
-        node = _Node(info)
-        nodes[node.path] = node
-        parent = info.get("parent")
-        if parent is None:
-            root = node
-        else:
-            if parent not in nodes:
-                raise LogError(f"structure: module '{node.path}' listed before its parent")
-            nodes[parent].children.append(node)
-    if root is None:
-        raise LogError("structure has no root module (no entry with parent null)")
-    return root
+    for info in structure.modules:
+        node = nodes[info.path] = _Node.of(info)
+        if info.parent is not None:
+            nodes[info.parent].children.append(node)
+    return nodes[structure.root]
 
 
 class _Message:
@@ -236,7 +241,8 @@ def _module_layouts(nodes, type_names):
     return out
 
 
-def topic_layouts(structure: dict, granularity: str = "module") -> list[TopicLayout]:
+def topic_layouts(structure: Structure | Mapping[str, Any],
+                  granularity: str = "module") -> list[TopicLayout]:
     """Every topic a recording of this structure writes, at the given granularity.
 
     Group and partition granularity fall back to per-module topics for a subtree that spans
@@ -244,7 +250,7 @@ def topic_layouts(structure: dict, granularity: str = "module") -> list[TopicLay
     """
     if granularity not in GRANULARITIES:
         raise LogError(f"unknown granularity '{granularity}' (choose from {GRANULARITIES})")
-    root = _tree(structure)
+    root = _tree(as_structure(structure))
     type_names = _TypeNames()
     if granularity == "vector":
         return _vector_layouts(list(_walk(root)), type_names)
@@ -274,9 +280,8 @@ def topic_layouts(structure: dict, granularity: str = "module") -> list[TopicLay
         else:
             by_container.setdefault(child.container, []).append(child)
     for container, children in by_container.items():
-        pseudo = _Node({"path": f"{root.path}", "name": root.name, "container": container,
-                        "vectors": {v: [] for v in VECTORS},
-                        "offsets": {v: 0 for v in VECTORS}})
+        pseudo = _Node(root.path, root.name, container, {v: [] for v in VECTORS},
+                       {v: 0 for v in VECTORS})
         pseudo.children = children
         layouts.append(
             _layout(f"/{container}", container, type_names, f"partition_{container}",

@@ -1,4 +1,4 @@
-"""Structure graphs: draw a structure dict (from a plan or a log) with graphviz.
+"""Structure graphs: draw a `Structure` (from a plan or a log) with graphviz.
 
 `structure_graph` builds the `graphviz.Digraph`, `write_graph` writes it (.svg/.png/.pdf through
 `dot`, or .dot), `group_svg`/`repr_svg` give inline SVG for notebooks.

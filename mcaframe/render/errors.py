@@ -11,7 +11,9 @@ INSTALL_HINT = (
 
 
 class RenderError(MCAFrameError):
-    """A structure cannot be drawn as asked (bad structure dict, unknown group, bad format)."""
+    """A structure cannot be drawn as asked (unknown group, bad option, bad output format).
+
+    A malformed structure description is a `mcaframe.errors.StructureFormatError`."""
 
 
 class DotNotFoundError(RenderError):

@@ -1,6 +1,6 @@
 """Where a graph's content comes from: a group built by code, or an MCAP log recorded by mcaframe.
 
-Both end as the same thing, a structure dict plus (for a log at a time T) the inactive groups and
+Both end as the same thing, a `Structure` plus (for a log at a time T) the inactive groups and
 the net marking, so the drawing cannot depend on which one it came from.
 """
 
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import logging
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,10 +16,11 @@ from typing import Any
 
 import graphviz
 
+from mcaframe.describe import declared_structure
 from mcaframe.errors import StructureError
-from mcaframe.render.declared_structure import declared_structure
 from mcaframe.render.errors import RenderError
 from mcaframe.render.log_state import coordination_module, log_state, marking_at
+from mcaframe.structure import Structure
 
 LOG_SUFFIXES = (".mcap",)
 MCAP_MAGIC = b"\x89MCAP0\r\n"
@@ -30,7 +31,7 @@ class GraphSource:
     """What `mcaframe graph` draws: the structure, and the run state at a moment if known."""
 
     name: str
-    structure: Mapping[str, Any]
+    structure: Structure
     inactive: frozenset[str] = frozenset()
     origin: str = ""
     # (module path, Net, Marking or None), loaded only when a net is drawn: a log's PNML is not
@@ -41,7 +42,7 @@ class GraphSource:
         """The coordination net inside `group` (default: the whole target) with its marking."""
         nets = self.load_nets()
         if group:
-            root = self.structure["root"]
+            root = self.structure.root
             prefix = group if group == root or group.startswith(root + "/") else (
                 f"{root}/{group.strip('/')}")
             nets = [n for n in nets if n[0] == prefix or n[0].startswith(prefix + "/")]
@@ -92,10 +93,10 @@ def source_from_group(group: Any, *, origin: str = "") -> GraphSource:
               file=sys.stderr)
         structure = declared_structure(group)
     return GraphSource(
-        name=structure["root"],
+        name=structure.root,
         structure=structure,
         load_nets=lambda: _nets_of(group),
-        origin=origin or structure["root"],
+        origin=origin or structure.root,
     )
 
 
@@ -136,7 +137,7 @@ def _from_log(path: Path, at: float | None) -> GraphSource:
 
     with open_log(str(path), warn=False) as log:
         structure = log.structure
-        source = GraphSource(name=structure["root"], structure=structure, origin=str(path))
+        source = GraphSource(name=structure.root, structure=structure, origin=str(path))
         if at is not None:
             source.inactive = log_state(log, structure, at).inactive
         nets = log.nets
@@ -147,7 +148,7 @@ def _from_log(path: Path, at: float | None) -> GraphSource:
 
 
 def _net_from_log(
-    path: Path, pnml: str, structure: Mapping[str, Any], at: float | None,
+    path: Path, pnml: str, structure: Structure, at: float | None,
     module: str | None = None,
 ) -> tuple[str, Any, Any]:
     """A net stored in a log, in its initial marking or (with --at) the marking then; `module`

@@ -16,16 +16,16 @@ element names, because DOT port names must be plain identifiers whatever the ele
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Set
 from html import escape
 
 from mcaframe.render import style
-from mcaframe.render.structure_view import ModuleInfo
+from mcaframe.structure import ModuleInfo
 
 TOP = ("ci", "so")  # left to right, as seen on the node
 BOTTOM = ("co", "si")
 UNCONNECTED_MARK = "∅"  # after an input element no edge drives: it reads 0
-NOTHING: Mapping[str, set[str]] = {}
+NOTHING: Mapping[str, Set[str]] = {}
 
 
 def element_port(vector: str, index: int) -> str:
@@ -39,7 +39,7 @@ def module_label(
     inactive: bool,
     subtitle: str,
     collapsed: bool = False,
-    unconnected: Mapping[str, set[str]] = NOTHING,
+    unconnected: Mapping[str, Set[str]] = NOTHING,
 ) -> str:
     """Label of a leaf module, or of a group drawn as one node (`collapsed`).
 
@@ -71,7 +71,7 @@ def interface_label(
     *,
     ports: bool,
     inactive: bool,
-    unconnected: Mapping[str, set[str]] = NOTHING,
+    unconnected: Mapping[str, Set[str]] = NOTHING,
 ) -> str:
     """The inside view of a drawn group's own vectors: `top` holds ci/so, `bottom` co/si."""
     vectors = TOP if side == "top" else BOTTOM
@@ -96,18 +96,18 @@ def _vector_rows(
     ports: bool,
     inactive: bool,
     outer_first: bool,
-    unconnected: Mapping[str, set[str]],
+    unconnected: Mapping[str, Set[str]],
 ) -> str:
     """One row of two vector cells; with ports, a header row plus one row per element index
     (the header on the node's outer edge: above for ci/so, below for co/si)."""
     if not ports:
         cells = "".join(
-            _vector_cell(info, v, inactive=inactive, unconnected=unconnected.get(v, set()))
+            _vector_cell(info, v, inactive=inactive, unconnected=unconnected.get(v, frozenset()))
             for v in vectors
         )
         return f"<TR>{cells}</TR>"
     header = "".join(
-        _vector_header(info, v, inactive=inactive, unconnected=unconnected.get(v, set()))
+        _vector_header(info, v, inactive=inactive, unconnected=unconnected.get(v, frozenset()))
         for v in vectors
     )
     count = max(len(info.vectors[v]) for v in vectors)
@@ -119,7 +119,7 @@ def _vector_rows(
             if index < len(names):
                 fill = style.INACTIVE_FILL if inactive else style.vector_fill(vector)
                 align = "LEFT" if vector in ("ci", "co") else "RIGHT"
-                name = _marked(names[index], unconnected.get(vector, set()))
+                name = _marked(names[index], unconnected.get(vector, frozenset()))
                 cells += (
                     f'<TD PORT="{element_port(vector, index)}" BGCOLOR="{fill}" ALIGN="{align}">'
                     f'<FONT POINT-SIZE="9">{name}</FONT></TD>'
@@ -131,16 +131,16 @@ def _vector_rows(
     return "".join(ordered)
 
 
-def _marked(name: str, unconnected: set[str]) -> str:
+def _marked(name: str, unconnected: Set[str]) -> str:
     return escape(name) + (f" {UNCONNECTED_MARK}" if name in unconnected else "")
 
 
-def _count(names: tuple[str, ...], unconnected: set[str]) -> str:
+def _count(names: tuple[str, ...], unconnected: Set[str]) -> str:
     open_inputs = sum(1 for n in names if n in unconnected)
     return f"({len(names)}" + (f", {open_inputs} {UNCONNECTED_MARK}" if open_inputs else "") + ")"
 
 
-def _vector_header(info: ModuleInfo, vector: str, *, inactive: bool, unconnected: set[str]) -> str:
+def _vector_header(info: ModuleInfo, vector: str, *, inactive: bool, unconnected: Set[str]) -> str:
     names = info.vectors[vector]
     fill = style.EMPTY_FILL if not names or inactive else style.vector_fill(vector)
     font = style.INACTIVE_COLOR if inactive else style.vector_color(vector)
@@ -149,7 +149,7 @@ def _vector_header(info: ModuleInfo, vector: str, *, inactive: bool, unconnected
     return f'<TD PORT="{vector}" BGCOLOR="{fill}">{head} {text}</TD>'
 
 
-def _vector_cell(info: ModuleInfo, vector: str, *, inactive: bool, unconnected: set[str]) -> str:
+def _vector_cell(info: ModuleInfo, vector: str, *, inactive: bool, unconnected: Set[str]) -> str:
     names = info.vectors[vector]
     fill = style.EMPTY_FILL if not names or inactive else style.vector_fill(vector)
     font = style.INACTIVE_COLOR if inactive else style.vector_color(vector)

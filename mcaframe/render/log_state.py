@@ -10,11 +10,12 @@ not in the log and cannot be shown.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from mcaframe.errors import StructureError
 from mcaframe.render.errors import RenderError
+from mcaframe.structure import Structure
 
 GATE_THRESHOLD = 0.5
 RECENT_S = 1.0  # read this much log before T first, not the whole log
@@ -26,7 +27,7 @@ class LogState:
     inactive: frozenset[str] = frozenset()
 
 
-def log_state(log: Any, structure: Mapping[str, Any], at: float) -> LogState:
+def log_state(log: Any, structure: Structure, at: float) -> LogState:
     """Inactive groups and net markings in the open log `log` at `at` s from its start."""
     if at < 0:
         raise RenderError(f"--at must be >= 0 s, got {at:g}")
@@ -37,28 +38,28 @@ def log_state(log: Any, structure: Mapping[str, Any], at: float) -> LogState:
     t = start + at
     state = LogState(time=at)
     inactive = set()
-    for gate in structure.get("gates", []):
-        value = _element_at(log, structure, gate["source"], "co", gate["element"], t)
+    for gate in structure.gates:
+        value = _element_at(log, structure, gate.source, "co", gate.element, t)
         if value is not None and not value > GATE_THRESHOLD:
-            inactive.add(gate["group"])
+            inactive.add(gate.group)
     state.inactive = frozenset(inactive)
     return state
 
 
-def coordination_module(structure: Mapping[str, Any], net: Any) -> str | None:
+def coordination_module(structure: Structure, net: Any) -> str | None:
     """Path of the module running `net`: the one whose sensor outputs hold `m_<place>` for
     every place of the net (how a coordination module publishes its marking)."""
     from mcaframe.coordination import place_element
 
     wanted = {place_element(p.name) for p in net.places}
-    for module in structure["modules"]:
-        if module["kind"] != "group" and wanted <= set(module["vectors"]["so"]):
-            return module["path"]
+    for module in structure.leaves:
+        if wanted <= set(module.vectors.so):
+            return module.path
     return None
 
 
 def marking_at(
-    log: Any, structure: Mapping[str, Any], module: str, net: Any, at: float
+    log: Any, structure: Structure, module: str, net: Any, at: float
 ) -> dict[str, int] | None:
     """Tokens per place of `net` at `at` s, as `module` published them (None: not yet)."""
     from mcaframe.coordination import place_element
@@ -74,14 +75,17 @@ def marking_at(
 
 
 def _element_at(
-    log: Any, structure: Mapping[str, Any], path: str, vector: str, element: str, t: float
+    log: Any, structure: Structure, path: str, vector: str, element: str, t: float
 ) -> float | None:
     """Last recorded value of one element at or before log time t (None: not recorded yet)."""
-    slot = _buffer_slot(structure, path, vector, element)
+    try:
+        slot = structure.slot(path, vector, element)
+    except StructureError as error:
+        raise RenderError(f"{log.path}: {error}") from None
     from mcaframe.log.schema import topic_layouts
 
     granularity = log.recording.get("granularity", "module")
-    for layout in topic_layouts(dict(structure), granularity):
+    for layout in topic_layouts(structure, granularity):
         if layout.topic not in log.topics:
             continue
         positions = (layout.indices == slot).nonzero()[0]
@@ -94,13 +98,3 @@ def _element_at(
             return None
         return float(data.values[-1, int(positions[0])])
     return None
-
-
-def _buffer_slot(structure: Mapping[str, Any], path: str, vector: str, element: str) -> int:
-    for module in structure["modules"]:
-        if module["path"] == path:
-            names = module["vectors"][vector]
-            if element not in names:
-                break
-            return int(module["offsets"][vector]) + names.index(element)
-    raise RenderError(f"log structure has no element {path}.{vector}[{element}]")

@@ -1,4 +1,4 @@
-"""Structure dict -> `graphviz.Digraph`: groups as nested clusters, modules as MCA2-style nodes.
+"""Structure -> `graphviz.Digraph`: groups as nested clusters, modules as MCA2-style nodes.
 
 Layout in MCA2's sense: sensor data flows up, control flows down, so drivers sit at the bottom and
 coordination on top. The graph uses `rankdir=BT` (rank 0 at the bottom) and gives every edge the
@@ -34,16 +34,17 @@ from typing import Any
 
 import graphviz
 
+from mcaframe.errors import StructureError
 from mcaframe.render import labels, style
 from mcaframe.render.errors import RenderError
-from mcaframe.render.structure_view import ModuleInfo, StructureView
+from mcaframe.structure import EdgeInfo, GateInfo, ModuleInfo, Structure, as_structure
 
 SENSOR_VECTORS = frozenset(("si", "so"))
 CONTROL_VECTORS = frozenset(("ci", "co"))
 
 
 def structure_graph(
-    structure: Mapping[str, Any],
+    structure: Structure | Mapping[str, Any],
     *,
     depth: int | None = None,
     group: str | None = None,
@@ -51,7 +52,7 @@ def structure_graph(
     inactive: Iterable[str] = (),
     edge_labels: bool | None = None,
 ) -> graphviz.Digraph:
-    """Draw a structure dict.
+    """Draw a structure (a `Structure`, or its JSON form as a dict).
 
     depth: how many levels of groups open as clusters, counted from the drawn group (1 opens only
         the drawn group, 0 draws it as one node, None opens all); deeper groups become one node.
@@ -62,12 +63,13 @@ def structure_graph(
     """
     if depth is not None and depth < 0:
         raise RenderError(f"depth must be >= 0, got {depth}")
-    view = StructureView(structure)
+    view = as_structure(structure)
     return _GraphBuilder(view, depth, group, ports, inactive, edge_labels).build()
 
 
 def auto_depth(
-    structure: Mapping[str, Any], *, group: str | None = None, limit: int | None = None
+    structure: Structure | Mapping[str, Any], *, group: str | None = None,
+    limit: int | None = None,
 ) -> int | None:
     """The deepest `depth` whose drawing has at most `limit` nodes (None: everything fits).
 
@@ -75,7 +77,7 @@ def auto_depth(
     modules side by side make a picture tens of thousands of points wide.
     """
     limit = style.AUTO_DEPTH_NODE_LIMIT if limit is None else limit
-    view = StructureView(structure)
+    view = as_structure(structure)
 
     def nodes(depth: int | None) -> int:
         return _GraphBuilder(view, depth, group, False, (), None).node_count
@@ -107,7 +109,7 @@ class _DotEdge:
 class _GraphBuilder:
     def __init__(
         self,
-        view: StructureView,
+        view: Structure,
         depth: int | None,
         group: str | None,
         ports: bool,
@@ -116,14 +118,17 @@ class _GraphBuilder:
     ):
         self.view = view
         self.depth = depth
-        self.top = view.resolve_group(group) if group else view.root
+        self.top = _resolve(view, group) if group else view.root
         self.ports = ports
-        self.inactive = {view.resolve_group(p) for p in inactive}
-        self.drawn = set(view.subtree(self.top))
+        self.inactive = {_resolve(view, p) for p in inactive}
+        self.children = {info.path: [c.path for c in view.children(info.path)]
+                         for info in view.modules}
+        subtree = view.subtree(self.top)
+        self.drawn = {info.path for info in subtree}
         self.level = {self.top: 0}
-        for path in view.subtree(self.top):
-            if path != self.top:
-                self.level[path] = self.level[view.modules[path].parent] + 1
+        for info in subtree:
+            if info.path != self.top and info.parent is not None:
+                self.level[info.path] = self.level[info.parent] + 1
         self.interfaces: dict[str, set[str]] = {}  # expanded group -> sides drawn
         self.node_count = sum(1 for p in self.drawn if self._is_node(p))
         self.edge_labels = (
@@ -134,21 +139,21 @@ class _GraphBuilder:
     # --- which paths are clusters, nodes or hidden -------------------------------------------
 
     def _expanded(self, path: str) -> bool:
-        info = self.view.modules[path]
-        if not info.is_group or not info.children:  # an empty cluster would not be drawn at all
+        info = self.view.module(path)
+        if not info.is_group or not self.children[path]:  # an empty cluster is not drawn at all
             return False
         return self.depth is None or self.level[path] < self.depth
 
     def _is_node(self, path: str) -> bool:
         if self._expanded(path):
             return False
-        parent = self.view.modules[path].parent
-        return path == self.top or self._expanded(parent)
+        parent = self.view.module(path).parent
+        return path == self.top or (parent is not None and self._expanded(parent))
 
     def _representative(self, path: str) -> str:
         """The drawn node that stands for `path` (itself, or the collapsed group around it)."""
         chain = []
-        for p in self.view.ancestors(path):
+        for p in self._ancestors(path):
             chain.append(p)
             if p == self.top:
                 break
@@ -158,7 +163,10 @@ class _GraphBuilder:
         return path
 
     def _greyed(self, path: str) -> bool:
-        return any(p in self.inactive for p in self.view.ancestors(path))
+        return any(p in self.inactive for p in self._ancestors(path))
+
+    def _ancestors(self, path: str) -> list[str]:
+        return [info.path for info in self.view.ancestors(path)]
 
     def _end(self, path: str, vector: str, other: str) -> _End | None:
         """Where an edge from `path`.`vector` to the module `other` attaches."""
@@ -168,7 +176,7 @@ class _GraphBuilder:
         if self._expanded(path):
             side = "top" if on_top else "bottom"
             self.interfaces.setdefault(path, set()).add(side)
-            inside = other != path and path in self.view.ancestors(other)
+            inside = other != path and path in self._ancestors(other)
             # the inside face of the top interface is its bottom, and vice versa
             compass = "n" if on_top != inside else "s"
             return _End(_interface_id(path, side), path, vector, compass)
@@ -185,7 +193,7 @@ class _GraphBuilder:
             edges.extend(self._structure_edge(edge))
         for gate in self.view.gates:
             edges.extend(self._gate_edge(gate))
-        info = self.view.modules[self.top]
+        info = self.view.module(self.top)
         graph_attr = dict(style.GRAPH_ATTR)
         if self.node_count > style.AUTO_LABEL_NODE_LIMIT:
             graph_attr.update(style.LARGE_GRAPH_ATTR)
@@ -202,7 +210,7 @@ class _GraphBuilder:
         for dot_edge in edges:
             graph.edge(dot_edge.tail, dot_edge.head, **dot_edge.attrs)
         present = {kind for e in edges for kind in e.attrs.get("class", "").split()}
-        if any(self._drawn_with_vectors(p) for p in self.view.unconnected):
+        if any(self._drawn_with_vectors(ref.path) for ref in self.view.unconnected or ()):
             present.add("unconnected")
         if present:
             graph.attr(label=_legend(present), labelloc="b", labeljust="l")
@@ -213,7 +221,7 @@ class _GraphBuilder:
         return path in self.drawn and (self._expanded(path) or self._is_node(path))
 
     def _emit_group(self, graph: graphviz.Digraph, path: str) -> None:
-        info = self.view.modules[path]
+        info = self.view.module(path)
         greyed = self._greyed(path)
         for side in ("top", "bottom"):
             vectors = labels.TOP if side == "top" else labels.BOTTOM
@@ -236,25 +244,25 @@ class _GraphBuilder:
                         _interface_id(path, side),
                         label=labels.interface_label(
                             info, side, ports=self.ports, inactive=greyed,
-                            unconnected=self.view.unconnected.get(path, labels.NOTHING),
+                            unconnected=self.view.unconnected_in(path),
                         ),
                         tooltip=f"{info.path}: the group's own "
                         + ("ci, so" if side == "top" else "co, si"),
                     )
             # dot's initial order of siblings is the reverse of their statements here (BT)
-            for child in reversed(info.children):
+            for child in reversed(self.children[path]):
                 if self._expanded(child):
                     self._emit_group(cluster, child)
                 else:
                     self._emit_node(cluster, child)
 
     def _emit_node(self, graph: graphviz.Digraph, path: str) -> None:
-        info = self.view.modules[path]
+        info = self.view.module(path)
         subtitle = info.short_class or ("group" if info.is_group else "module")
         if info.is_group:
-            count = self.view.leaf_count(path)
+            count = len(self.view.leaves_under(path))
             subtitle += f" · {count} module{'s' if count != 1 else ''}"
-        parent = self.view.modules.get(info.parent) if info.parent else None
+        parent = self.view.parent(path)
         if (parent and parent.container != info.container) or (
             parent is None and info.container != "main"
         ):
@@ -269,7 +277,7 @@ class _GraphBuilder:
                 inactive=self._greyed(path),
                 subtitle=subtitle,
                 collapsed=info.is_group,
-                unconnected=self.view.unconnected.get(path, labels.NOTHING),
+                unconnected=self.view.unconnected_in(path),
             ),
             tooltip=_tooltip(info),
         )
@@ -278,7 +286,7 @@ class _GraphBuilder:
         text = info.name
         if info.short_class and info.short_class != "Group":
             text += f" · {info.short_class}"
-        parent = self.view.modules.get(info.parent) if info.parent else None
+        parent = self.view.parent(info.path)
         if (parent and parent.container != info.container) or (
             parent is None and info.container != "main"
         ):
@@ -290,16 +298,16 @@ class _GraphBuilder:
 
     # --- edges ----------------------------------------------------------------------------------
 
-    def _structure_edge(self, edge: Mapping[str, Any]) -> list[_DotEdge]:
-        kind = edge.get("kind", "sensor")
-        src_vector, dst_vector = edge["src_vector"], edge["dst_vector"]
-        src = self._end(edge["src"], src_vector, edge["dst"])
-        dst = self._end(edge["dst"], dst_vector, edge["src"])
+    def _structure_edge(self, edge: EdgeInfo) -> list[_DotEdge]:
+        kind = edge.kind
+        src_vector, dst_vector = edge.src_vector, edge.dst_vector
+        src = self._end(edge.src, src_vector, edge.dst)
+        dst = self._end(edge.dst, dst_vector, edge.src)
         if src is None or dst is None or src.node == dst.node:
             return []
         pairs = self._index_pairs(edge)
         classes = [kind]
-        if edge.get("export"):
+        if edge.export:
             classes.append("export")
         attrs = dict(style.EDGE_STYLE.get(kind, style.EDGE_STYLE["sensor"]))
         if kind == "delay":
@@ -307,8 +315,8 @@ class _GraphBuilder:
         marks = []
         if kind == "delay":
             marks.append(style.DELAY_MARK)
-        src_container = self.view.modules[edge["src"]].container
-        dst_container = self.view.modules[edge["dst"]].container
+        src_container = self.view.module(edge.src).container
+        dst_container = self.view.module(edge.dst).container
         if src_container != dst_container:
             classes.append("cross-container")
             attrs["penwidth"] = style.CROSS_CONTAINER_PENWIDTH
@@ -348,11 +356,8 @@ class _GraphBuilder:
                 out.append(_DotEdge(src.node, dst.node, element_attrs))
         return out
 
-    def _gate_edge(self, gate: Mapping[str, Any]) -> list[_DotEdge]:
-        group, source, element = gate["group"], gate["source"], gate["element"]
-        for path in (group, source):
-            if path not in self.view.modules:
-                raise RenderError(f"gate {source}[{element}] -> {group}: unknown module {path!r}")
+    def _gate_edge(self, gate: GateInfo) -> list[_DotEdge]:
+        group, source, element = gate.group, gate.source, gate.element
         self.gated_by.setdefault(group, []).append(f"{source}.co[{element}]")
         if group not in self.drawn or source not in self.drawn:
             return []
@@ -360,7 +365,7 @@ class _GraphBuilder:
         target = self._representative(group)
         if src is None or src.node == target or self._expanded(source):
             return []
-        co = self.view.modules[source].vectors["co"]
+        co = self.view.module(source).vectors.co
         index = co.index(element) if element in co else None
         attrs = dict(style.EDGE_STYLE["gate"])
         attrs.update(
@@ -384,11 +389,11 @@ class _GraphBuilder:
     def _anchor(self, group: str) -> str:
         """A node inside an open group for an edge that ends at the group's border: its top
         interface if it has one, else the first node drawn inside (never an empty node)."""
-        info = self.view.modules[group]
+        info = self.view.module(group)
         if "top" in self.interfaces.get(group, ()) or any(info.vectors[v] for v in labels.TOP):
             self.interfaces.setdefault(group, set()).add("top")
             return _interface_id(group, "top")
-        first = info.children[0]
+        first = self.children[group][0]
         return self._anchor(first) if self._expanded(first) else first
 
     def _port(self, end: _End, index: int | None) -> str | None:
@@ -399,38 +404,25 @@ class _GraphBuilder:
             return f"{labels.element_port(end.vector, index)}:{side}"
         return f"{end.vector}:{end.compass}"
 
-    def _index_pairs(self, edge: Mapping[str, Any]) -> list[tuple[int, int]]:
+    def _index_pairs(self, edge: EdgeInfo) -> list[tuple[int, int]]:
         """Element index pairs of an edge, from its name pairs or its MCA2 index range."""
-        src = self.view.modules[edge["src"]].vectors[edge["src_vector"]]
-        dst = self.view.modules[edge["dst"]].vectors[edge["dst_vector"]]
-        pairs = edge.get("pairs") or []
-        if pairs:
-            out = []
-            for s, d in pairs:
-                if s not in src or d not in dst:
-                    raise RenderError(
-                        f"edge {edge['src']}.{edge['src_vector']}[{s}] -> "
-                        f"{edge['dst']}.{edge['dst_vector']}[{d}] names an element the "
-                        "structure does not list"
-                    )
-                out.append((src.index(s), dst.index(d)))
-            return out
-        span = edge.get("range")
-        if span:
-            a, n, b = span["src_start"], span["count"], span["dst_start"]
-            return [(a + k, b + k) for k in range(n)]
+        src = self.view.module(edge.src).vectors[edge.src_vector]
+        dst = self.view.module(edge.dst).vectors[edge.dst_vector]
+        if edge.pairs:  # the structure checked that both ends list these names
+            return [(src.index(s), dst.index(d)) for s, d in edge.pairs]
+        span = edge.index_range
+        if span is not None:
+            return [(span.src_start + k, span.dst_start + k) for k in range(span.count)]
         return []
 
-    def _element_text(
-        self, edge: Mapping[str, Any], pairs: list[tuple[int, int]], exact: bool
-    ) -> str:
-        span = edge.get("range")
-        if span:
-            a, n, b = span["src_start"], span["count"], span["dst_start"]
-            return f"{edge['src_vector']}[{a}:{a + n}]→{edge['dst_vector']}[{b}:{b + n}]"
+    def _element_text(self, edge: EdgeInfo, pairs: list[tuple[int, int]], exact: bool) -> str:
+        span = edge.index_range
+        if span is not None:
+            a, n, b = span.src_start, span.count, span.dst_start
+            return f"{edge.src_vector}[{a}:{a + n}]→{edge.dst_vector}[{b}:{b + n}]"
         if self.ports and exact:
             return ""  # the ports show the names
-        names = edge.get("pairs") or []
+        names = edge.pairs
         if len(names) <= 2:
             return ", ".join(s if s == d else f"{s}→{d}" for s, d in names)
         return f"{len(names)} elements"
@@ -478,9 +470,16 @@ def _interface_id(path: str, side: str) -> str:
 
 
 def _tooltip(info: ModuleInfo) -> str:
-    return f"{info.path} ({info.class_name})" + (f": {info.doc}" if info.doc else "")
+    return f"{info.path} ({info.class_path})" + (f": {info.doc}" if info.doc else "")
 
 
-def _edge_tooltip(edge: Mapping[str, Any]) -> str:
-    src = f"{edge['src']}.{edge['src_vector']}"
-    return f"{edge['kind']}: {src} -> {edge['dst']}.{edge['dst_vector']}"
+def _edge_tooltip(edge: EdgeInfo) -> str:
+    return f"{edge.kind}: {edge.src}.{edge.src_vector} -> {edge.dst}.{edge.dst_vector}"
+
+
+def _resolve(structure: Structure, path: str) -> str:
+    """A group or module to draw, by full path or relative to the root."""
+    try:
+        return structure.resolve(path)
+    except StructureError as error:
+        raise RenderError(str(error)) from None

@@ -1,0 +1,802 @@
+"""The structure description: what a group is, as immutable data that outlives the program.
+
+One type for what `Plan.structure()` reports, what the recorder stores in every log (attachment
+`mcaframe.structure.json`) and what the renderer, the log reader and replay read: modules with
+their class paths, element names, buffer offsets, parameters and execution levels; edges, gates,
+the execution order, the thread containers and the inputs no edge drives. It knows nothing of
+live modules, which is why a log alone can be drawn, inspected and rebuilt exactly like the code
+that wrote it. `mcaframe.describe` builds it from a group; `Structure.from_dict` is the one
+parser of its JSON form, and it checks everything it reads.
+
+A structure is *compiled* (from a plan: buffer offsets, levels, order, containers, unconnected
+inputs are known) or *declared* (a group that does not compile, drawn as written: those fields
+are None).
+
+JSON form (`to_dict`), format `mcaframe.structure/2`: the keys of `/1` (`format`, `root`,
+`buffer_size`, `modules`, `edges`, `gates`, `order`, `containers`, `unconnected`), with the same
+values, plus `compiled` (true or false) as the last key; every key is always present, a declared
+structure has null for what only compiling yields. `from_dict` reads `/1` as well, as logs on
+disk have it.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from mcaframe.edges import EDGE_KINDS
+from mcaframe.errors import StructureError, StructureFormatError
+from mcaframe.ports import VECTORS
+
+STRUCTURE_FORMAT = "mcaframe.structure/2"
+FORMAT_V1 = "mcaframe.structure/1"
+READABLE_FORMATS = (FORMAT_V1, STRUCTURE_FORMAT)
+PHASES = ("sense", "control")
+KINDS = ("group", "module")
+
+# ---- parts ------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PortNames:
+    """Element names of a node's four port vectors; `names["so"]` and `names.so` both work."""
+
+    si: tuple[str, ...] = ()
+    so: tuple[str, ...] = ()
+    ci: tuple[str, ...] = ()
+    co: tuple[str, ...] = ()
+
+    def __getitem__(self, vector: str) -> tuple[str, ...]:
+        if vector not in VECTORS:
+            raise KeyError(f"no port vector {vector!r} (vectors are {', '.join(VECTORS)})")
+        names: tuple[str, ...] = getattr(self, vector)
+        return names
+
+    def count(self) -> int:
+        """Elements in all four vectors together."""
+        return len(self.si) + len(self.so) + len(self.ci) + len(self.co)
+
+    def to_dict(self) -> dict[str, list[str]]:
+        return {vector: list(self[vector]) for vector in VECTORS}
+
+
+@dataclass(frozen=True)
+class PortOffsets:
+    """Buffer index of each port vector's first element (compiled structures only)."""
+
+    si: int
+    so: int
+    ci: int
+    co: int
+
+    def __getitem__(self, vector: str) -> int:
+        if vector not in VECTORS:
+            raise KeyError(f"no port vector {vector!r} (vectors are {', '.join(VECTORS)})")
+        offset: int = getattr(self, vector)
+        return offset
+
+    def to_dict(self) -> dict[str, int]:
+        return {vector: self[vector] for vector in VECTORS}
+
+
+@dataclass(frozen=True)
+class Levels:
+    """A leaf's execution level per pass: 0 runs first, equal levels do not depend on each
+    other (what a scheduler may run side by side)."""
+
+    sense: int
+    control: int
+
+    def __getitem__(self, phase: str) -> int:
+        if phase not in PHASES:
+            raise KeyError(f"no pass {phase!r} (passes are {', '.join(PHASES)})")
+        level: int = getattr(self, phase)
+        return level
+
+    def to_dict(self) -> dict[str, int]:
+        return {"sense": self.sense, "control": self.control}
+
+
+@dataclass(frozen=True)
+class ParameterInfo:
+    """One parameter of a module as it was when the structure was taken."""
+
+    name: str
+    value: Any
+    default: Any
+    type: str  # "float", "int", "bool" or "str"
+    range: tuple[Any, Any] | None = None
+    choices: tuple[Any, ...] | None = None
+    doc: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "value": self.value,
+            "default": self.default,
+            "type": self.type,
+            "range": list(self.range) if self.range is not None else None,
+            "choices": list(self.choices) if self.choices is not None else None,
+            "doc": self.doc,
+        }
+
+
+@dataclass(frozen=True)
+class ModuleInfo:
+    """One node of the structure tree: a leaf module or a group (a group is a module too)."""
+
+    path: str
+    name: str
+    class_path: str  # "package.module.QualName" of its class
+    kind: str  # "group" or "module"
+    parent: str | None  # path of the enclosing group; None for the root
+    container: str  # the thread container it runs in
+    doc: str  # first line of the docstring (a group: its `doc`)
+    vectors: PortNames
+    offsets: PortOffsets | None = None  # None: declared, not compiled
+    parameters: tuple[ParameterInfo, ...] = ()
+    levels: Levels | None = None  # leaves of a compiled structure only
+
+    @property
+    def is_group(self) -> bool:
+        return self.kind == "group"
+
+    @property
+    def short_class(self) -> str:
+        return self.class_path.rsplit(".", 1)[-1]
+
+    def parameter(self, name: str) -> ParameterInfo:
+        for parameter in self.parameters:
+            if parameter.name == name:
+                return parameter
+        known = ", ".join(p.name for p in self.parameters) or "none"
+        raise StructureError(f"'{self.path}' has no parameter {name!r} (parameters: {known})")
+
+    def parameter_values(self) -> dict[str, Any]:
+        return {parameter.name: parameter.value for parameter in self.parameters}
+
+    def slot(self, vector: str, element: str) -> int:
+        """Buffer index of one element (compiled structures only)."""
+        names = self.vectors[vector]
+        if element not in names:
+            raise StructureError(
+                f"'{self.path}.{vector}' has no element {element!r} "
+                f"(elements: {', '.join(names) or 'none'})")
+        return self.buffer_offsets()[vector] + names.index(element)
+
+    def slots(self) -> tuple[int, ...]:
+        """Buffer indices of all its elements, vector by vector (si, so, ci, co)."""
+        offsets = self.buffer_offsets()
+        return tuple(index for vector in VECTORS
+                     for index in range(offsets[vector], offsets[vector]
+                                        + len(self.vectors[vector])))
+
+    def buffer_offsets(self) -> PortOffsets:
+        """`offsets`, or StructureError when the structure is only declared."""
+        if self.offsets is None:
+            raise StructureError(f"'{self.path}' has no buffer offsets: the structure is "
+                                 "declared, not compiled")
+        return self.offsets
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "path": self.path,
+            "name": self.name,
+            "class": self.class_path,
+            "kind": self.kind,
+            "parent": self.parent,
+            "container": self.container,
+            "doc": self.doc,
+            "vectors": self.vectors.to_dict(),
+            "offsets": self.offsets.to_dict() if self.offsets is not None else None,
+            "parameters": {p.name: p.to_dict() for p in self.parameters},
+            "levels": self.levels.to_dict() if self.levels is not None else None,
+        }
+
+
+@dataclass(frozen=True)
+class IndexRange:
+    """An edge declared MCA2's way: `count` elements from `src_start` to `dst_start`."""
+
+    src_start: int
+    count: int
+    dst_start: int
+
+    def to_dict(self) -> dict[str, int]:
+        return {"src_start": self.src_start, "count": self.count, "dst_start": self.dst_start}
+
+
+@dataclass(frozen=True)
+class EdgeInfo:
+    """One declared edge (or export), with its element pairs by name."""
+
+    kind: str  # "sensor", "control", "cross" or "delay"
+    owner: str  # path of the group that declared it
+    src: str
+    src_vector: str
+    dst: str
+    dst_vector: str
+    pairs: tuple[tuple[str, str], ...]  # (source element, destination element)
+    index_range: IndexRange | None = None
+    export: bool = False
+
+    def describe(self) -> str:
+        return f"{self.kind} edge {self.src}.{self.src_vector} -> {self.dst}.{self.dst_vector}"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "kind": self.kind,
+            "owner": self.owner,
+            "export": self.export,
+            "src": self.src,
+            "src_vector": self.src_vector,
+            "dst": self.dst,
+            "dst_vector": self.dst_vector,
+            "pairs": [[s, d] for s, d in self.pairs],
+            "range": self.index_range.to_dict() if self.index_range is not None else None,
+        }
+
+
+@dataclass(frozen=True)
+class GateInfo:
+    """`group` runs its control pass iff `source.co[element] > 0.5`."""
+
+    group: str
+    source: str
+    element: str
+
+    def to_dict(self) -> dict[str, str]:
+        return {"group": self.group, "source": self.source, "element": self.element}
+
+
+@dataclass(frozen=True)
+class ElementRef:
+    """One element of one port vector, written `path.vector.element`."""
+
+    path: str
+    vector: str
+    element: str
+
+    def __str__(self) -> str:
+        return f"{self.path}.{self.vector}.{self.element}"
+
+
+@dataclass(frozen=True)
+class ExecutionOrder:
+    """Leaf paths in the order the plan calls them, per pass."""
+
+    sense: tuple[str, ...]
+    control: tuple[str, ...]
+
+    def __getitem__(self, phase: str) -> tuple[str, ...]:
+        if phase not in PHASES:
+            raise KeyError(f"no pass {phase!r} (passes are {', '.join(PHASES)})")
+        order: tuple[str, ...] = getattr(self, phase)
+        return order
+
+    def to_dict(self) -> dict[str, list[str]]:
+        return {"sense": list(self.sense), "control": list(self.control)}
+
+
+@dataclass(frozen=True)
+class ContainerInfo:
+    """A thread container and the leaves it runs, in their order."""
+
+    name: str
+    modules: tuple[str, ...]
+
+
+# ---- the structure ------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, repr=False)
+class Structure:
+    """A group's description; see the module docstring. Constructing one checks it."""
+
+    root: str
+    modules: tuple[ModuleInfo, ...]  # every node, groups too, parents before children
+    edges: tuple[EdgeInfo, ...] = ()
+    gates: tuple[GateInfo, ...] = ()
+    buffer_size: int | None = None  # None: declared, not compiled
+    order: ExecutionOrder | None = None
+    containers: tuple[ContainerInfo, ...] | None = None
+    unconnected: tuple[ElementRef, ...] | None = None  # inputs no edge drives (they read 0)
+    _by_path: dict[str, ModuleInfo] = field(init=False, compare=False, repr=False)
+    _children: dict[str, tuple[str, ...]] = field(init=False, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        by_path, children = _index(self)
+        object.__setattr__(self, "_by_path", by_path)
+        object.__setattr__(self, "_children", children)
+        _check_references(self)
+
+    # ---- what it is --------------------------------------------------------------------------
+    @property
+    def compiled(self) -> bool:
+        """True for a plan's structure; False for a group described as declared."""
+        return self.buffer_size is not None
+
+    @property
+    def format(self) -> str:
+        return STRUCTURE_FORMAT
+
+    @property
+    def root_module(self) -> ModuleInfo:
+        return self._by_path[self.root]
+
+    @property
+    def leaves(self) -> tuple[ModuleInfo, ...]:
+        """Every module that is not a group, in declaration order."""
+        return tuple(m for m in self.modules if not m.is_group)
+
+    @property
+    def groups(self) -> tuple[ModuleInfo, ...]:
+        return tuple(m for m in self.modules if m.is_group)
+
+    # ---- lookups -----------------------------------------------------------------------------
+    def __contains__(self, path: object) -> bool:
+        return path in self._by_path
+
+    def module(self, path: str) -> ModuleInfo:
+        """The node at `path` (full path); StructureError naming the known groups if none."""
+        info = self._by_path.get(path)
+        if info is None:
+            raise StructureError(f"no module {path!r} in structure {self.root!r}; "
+                                 f"groups are: {', '.join(sorted(g.path for g in self.groups))}")
+        return info
+
+    def resolve(self, path: str) -> str:
+        """A full path ('robot/arm') or one relative to the root ('arm') as the full path."""
+        stripped = path.strip("/")
+        for candidate in (stripped, f"{self.root}/{stripped}"):
+            if candidate in self._by_path:
+                return candidate
+        self.module(path)  # raises, naming the groups
+        raise AssertionError("unreachable")
+
+    def children(self, path: str) -> tuple[ModuleInfo, ...]:
+        """The nodes directly inside `path`, in the order they were added."""
+        self.module(path)
+        return tuple(self._by_path[child] for child in self._children[path])
+
+    def parent(self, path: str) -> ModuleInfo | None:
+        info = self.module(path)
+        return self._by_path[info.parent] if info.parent is not None else None
+
+    def subtree(self, path: str) -> tuple[ModuleInfo, ...]:
+        """`path` and every node below it, depth first in the order they were added."""
+        self.module(path)
+        out: list[ModuleInfo] = []
+        stack = [path]
+        while stack:
+            current = stack.pop()
+            out.append(self._by_path[current])
+            stack.extend(reversed(self._children[current]))
+        return tuple(out)
+
+    def leaves_under(self, path: str) -> tuple[ModuleInfo, ...]:
+        return tuple(m for m in self.subtree(path) if not m.is_group)
+
+    def ancestors(self, path: str) -> Iterator[ModuleInfo]:
+        """`path` itself, then its parent, up to the root."""
+        current: str | None = path
+        while current is not None:
+            info = self.module(current)
+            yield info
+            current = info.parent
+
+    def is_within(self, path: str, top: str) -> bool:
+        """Is `path` the node `top` or inside it?"""
+        return path == top or path.startswith(top + "/")
+
+    def edges_within(self, top: str) -> tuple[EdgeInfo, ...]:
+        """Edges whose both ends are at or below `top`."""
+        return tuple(e for e in self.edges
+                     if self.is_within(e.src, top) and self.is_within(e.dst, top))
+
+    def container(self, name: str) -> ContainerInfo:
+        for container in self._compiled_field("containers", self.containers):
+            if container.name == name:
+                return container
+        known = ", ".join(c.name for c in self.containers or ())
+        raise StructureError(f"structure {self.root!r} has no container {name!r} "
+                             f"(containers: {known})")
+
+    def slot(self, path: str, vector: str, element: str) -> int:
+        """Buffer index of `path.vector[element]` (compiled structures only)."""
+        return self.module(path).slot(vector, element)
+
+    def slot_elements(self) -> dict[int, ElementRef]:
+        """Which element each buffer index holds (compiled structures only)."""
+        self._compiled_field("buffer_size", self.buffer_size)
+        out: dict[int, ElementRef] = {}
+        for info in self.modules:
+            offsets = info.buffer_offsets()
+            for vector in VECTORS:
+                for number, element in enumerate(info.vectors[vector]):
+                    out[offsets[vector] + number] = ElementRef(info.path, vector, element)
+        return out
+
+    def unconnected_in(self, path: str) -> dict[str, frozenset[str]]:
+        """The inputs of `path` no edge drives, by vector (empty when declared)."""
+        found: dict[str, set[str]] = {}
+        for ref in self.unconnected or ():
+            if ref.path == path:
+                found.setdefault(ref.vector, set()).add(ref.element)
+        return {vector: frozenset(names) for vector, names in found.items()}
+
+    def _compiled_field(self, name: str, value: Any) -> Any:
+        if value is None:
+            raise StructureError(f"structure {self.root!r} is declared, not compiled: it has "
+                                 f"no {name} (compile the group to get one)")
+        return value
+
+    def __getitem__(self, key: str) -> Any:
+        raise TypeError(
+            f"a Structure is typed, not a dict: read structure.{_ATTRIBUTE_OF.get(key, key)} "
+            f"(or structure.to_dict()[{key!r}] for its JSON form)")
+
+    def __repr__(self) -> str:
+        state = f"compiled, buffer {self.buffer_size}" if self.compiled else "declared"
+        return (f"<Structure {self.root!r}: {len(self.leaves)} modules in {len(self.groups)} "
+                f"groups, {len(self.edges)} edges, {len(self.gates)} gates, {state}>")
+
+    # ---- JSON form -----------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON-able form (format /2; see the module docstring)."""
+        return {
+            "format": STRUCTURE_FORMAT,
+            "root": self.root,
+            "buffer_size": self.buffer_size,
+            "modules": [m.to_dict() for m in self.modules],
+            "edges": [e.to_dict() for e in self.edges],
+            "gates": [g.to_dict() for g in self.gates],
+            "order": self.order.to_dict() if self.order is not None else None,
+            "containers": None if self.containers is None
+            else {c.name: list(c.modules) for c in self.containers},
+            "unconnected": None if self.unconnected is None
+            else [str(ref) for ref in self.unconnected],
+            "compiled": self.compiled,
+        }
+
+    def to_json(self) -> str:
+        """`to_dict()` as JSON text; a parameter value JSON cannot hold is written as str()."""
+        return json.dumps(self.to_dict(), default=str)
+
+    @classmethod
+    def from_dict(cls, data: object, *, source: str = "structure") -> Structure:
+        """Read the JSON form (format /1 or /2). `source` says where it came from, e.g. the log
+        file and attachment; every error names it and the key that is wrong."""
+        try:
+            return _parse(data)
+        except StructureFormatError as error:
+            raise error.within(source) from None
+
+    @classmethod
+    def from_json(cls, text: str | bytes, *, source: str = "structure") -> Structure:
+        try:
+            data = json.loads(text)
+        except ValueError as error:  # JSONDecodeError, or bytes that are not UTF-8
+            raise StructureFormatError(f"is not valid JSON ({error})", source=source) from None
+        return cls.from_dict(data, source=source)
+
+
+_ATTRIBUTE_OF = {"class": "module(path).class_path", "range": "index_range",
+                 "modules": "modules (every node) or structure.leaves"}
+
+
+def as_structure(value: Structure | Mapping[str, Any], *, source: str = "structure") -> Structure:
+    """A Structure as it is, or the JSON form (a dict, as `to_dict` or a log gives it) parsed."""
+    if isinstance(value, Structure):
+        return value
+    return Structure.from_dict(value, source=source)
+
+
+# ---- checks every structure passes --------------------------------------------------------------
+
+
+def _index(structure: Structure) -> tuple[dict[str, ModuleInfo], dict[str, tuple[str, ...]]]:
+    """Modules by path and children by parent; checks the tree itself."""
+    if not structure.modules:
+        raise StructureFormatError(f"lists no modules (not even the root {structure.root!r})",
+                                   key="modules")
+    by_path: dict[str, ModuleInfo] = {}
+    children: dict[str, list[str]] = {}
+    for number, info in enumerate(structure.modules):
+        key = f"modules[{number}] ({info.path!r})"
+        if info.path in by_path:
+            raise StructureFormatError("lists the same path twice", key=key)
+        if info.kind not in KINDS:
+            raise StructureFormatError(f"kind is {info.kind!r}, not one of {KINDS}", key=key)
+        if number == 0:
+            if info.path != structure.root or info.parent is not None:
+                raise StructureFormatError(
+                    f"the first module must be the root {structure.root!r}, with parent null",
+                    key=key)
+        elif info.parent is None or info.parent not in by_path:
+            raise StructureFormatError(
+                f"parent {info.parent!r} is not listed before it (parents come first)", key=key)
+        elif not by_path[info.parent].is_group:
+            raise StructureFormatError(f"parent {info.parent!r} is a module, not a group",
+                                       key=key)
+        elif info.path != f"{info.parent}/{info.name}":
+            raise StructureFormatError(
+                f"path is not parent/name ({info.parent!r} + {info.name!r})", key=key)
+        if structure.compiled:
+            if info.offsets is None:
+                raise StructureFormatError("a compiled structure needs its offsets", key=key)
+            for vector in VECTORS:
+                end = info.offsets[vector] + len(info.vectors[vector])
+                if info.offsets[vector] < 0 or end > (structure.buffer_size or 0):
+                    raise StructureFormatError(
+                        f"{vector} spans [{info.offsets[vector]}, {end}), outside the buffer "
+                        f"of {structure.buffer_size}", key=key)
+            if not info.is_group and info.levels is None:
+                raise StructureFormatError("a compiled structure needs the levels of a leaf",
+                                           key=key)
+        by_path[info.path] = info
+        children[info.path] = []
+        if number:
+            children[info.parent or ""].append(info.path)
+    return by_path, {path: tuple(kids) for path, kids in children.items()}
+
+
+def _check_references(structure: Structure) -> None:
+    """Every path, vector and element an edge, gate, order or container names exists."""
+    for number, edge in enumerate(structure.edges):
+        key = f"edges[{number}] ({edge.describe()})"
+        if edge.kind not in EDGE_KINDS:
+            raise StructureFormatError(f"kind {edge.kind!r} is not one of {EDGE_KINDS}", key=key)
+        ends = {}
+        for end, path, vector in (("owner", edge.owner, None), ("src", edge.src, edge.src_vector),
+                                  ("dst", edge.dst, edge.dst_vector)):
+            if path not in structure:
+                raise StructureFormatError(f"{end} {path!r} is not a module of {structure.root!r}",
+                                           key=key)
+            if vector is not None:
+                if vector not in VECTORS:
+                    raise StructureFormatError(f"{end}_vector {vector!r} is not one of {VECTORS}",
+                                               key=key)
+                ends[end] = structure.module(path).vectors[vector]
+        for s, d in edge.pairs:
+            for end, element in (("src", s), ("dst", d)):
+                if element not in ends[end]:
+                    raise StructureFormatError(
+                        f"pairs name {element!r}, which {end} "
+                        f"{edge.src if end == 'src' else edge.dst}."
+                        f"{edge.src_vector if end == 'src' else edge.dst_vector} does not have",
+                        key=key)
+        span = edge.index_range
+        if span is not None and (min(span.src_start, span.count, span.dst_start) < 0
+                                 or span.src_start + span.count > len(ends["src"])
+                                 or span.dst_start + span.count > len(ends["dst"])):
+            raise StructureFormatError(f"range {span.to_dict()} is outside its vectors", key=key)
+    for number, gate in enumerate(structure.gates):
+        key = f"gates[{number}] ({gate.source}.co[{gate.element}] -> {gate.group})"
+        for end, path in (("group", gate.group), ("source", gate.source)):
+            if path not in structure:
+                raise StructureFormatError(f"{end} {path!r} is not a module of {structure.root!r}",
+                                           key=key)
+        if not structure.module(gate.group).is_group:
+            raise StructureFormatError(f"{gate.group!r} is a module, not a group", key=key)
+        if gate.element not in structure.module(gate.source).vectors.co:
+            raise StructureFormatError(f"{gate.source!r} has no controller output "
+                                       f"{gate.element!r}", key=key)
+    if structure.compiled:
+        for name, value in (("order", structure.order), ("containers", structure.containers),
+                            ("unconnected", structure.unconnected)):
+            if value is None:
+                raise StructureFormatError(f"a compiled structure needs its {name}", key=name)
+    leaves = {m.path for m in structure.leaves}
+    if structure.order is not None:
+        for phase in PHASES:
+            for path in structure.order[phase]:
+                if path not in leaves:
+                    raise StructureFormatError(f"{path!r} is not a leaf module",
+                                               key=f"order.{phase}")
+    for container in structure.containers or ():
+        for path in container.modules:
+            if path not in leaves:
+                raise StructureFormatError(f"{path!r} is not a leaf module",
+                                           key=f"containers.{container.name}")
+    for number, ref in enumerate(structure.unconnected or ()):
+        if (ref.path not in structure or ref.vector not in VECTORS
+                or ref.element not in structure.module(ref.path).vectors[ref.vector]):
+            raise StructureFormatError(f"{str(ref)!r} is no element of the structure",
+                                       key=f"unconnected[{number}]")
+
+
+# ---- the parser ---------------------------------------------------------------------------------
+
+
+class _Object:
+    """One JSON object being read; every error names its key path."""
+
+    def __init__(self, data: object, key: str):
+        if not isinstance(data, Mapping):
+            raise StructureFormatError(f"is {_kind(data)}, not an object", key=key or "(top)")
+        self.data = data
+        self.key = key
+
+    def at(self, name: str) -> str:
+        return f"{self.key}.{name}" if self.key else name
+
+    def get(self, name: str, *, required: bool = True) -> Any:
+        if name not in self.data:
+            if required:
+                raise StructureFormatError("is missing", key=self.at(name))
+            return None
+        return self.data[name]
+
+    def text(self, name: str, *, nullable: bool = False, required: bool = True) -> Any:
+        value = self.get(name, required=required)
+        if value is None and (nullable or not required):
+            return None
+        if not isinstance(value, str):
+            raise StructureFormatError(f"is {_kind(value)}, not a string", key=self.at(name))
+        return value
+
+    def integer(self, name: str, *, nullable: bool = False) -> Any:
+        value = self.get(name)
+        if value is None and nullable:
+            return None
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise StructureFormatError(f"is {_kind(value)}, not an integer", key=self.at(name))
+        return value
+
+    def obj(self, name: str, *, nullable: bool = False, required: bool = True) -> _Object | None:
+        value = self.get(name, required=required)
+        if value is None and (nullable or not required):
+            return None
+        return _Object(value, self.at(name))
+
+    def array(self, name: str, *, nullable: bool = False, required: bool = True) -> list | None:
+        value = self.get(name, required=required)
+        if value is None and (nullable or not required):
+            return None
+        if not isinstance(value, list):
+            raise StructureFormatError(f"is {_kind(value)}, not a list", key=self.at(name))
+        return value
+
+    def names(self, name: str) -> tuple[str, ...]:
+        value = self.array(name)
+        assert value is not None
+        for number, item in enumerate(value):
+            if not isinstance(item, str):
+                raise StructureFormatError(f"is {_kind(item)}, not a name",
+                                           key=f"{self.at(name)}[{number}]")
+        return tuple(value)
+
+
+def _kind(value: object) -> str:
+    if value is None:
+        return "null"
+    text = repr(value)
+    return f"{type(value).__name__} {text if len(text) <= 40 else text[:37] + '...'}"
+
+
+def _parse(data: object) -> Structure:
+    top = _Object(data, "")
+    fmt = top.get("format")
+    if fmt not in READABLE_FORMATS:
+        raise StructureFormatError(
+            f"is {fmt!r}; this version of mcaframe reads {' and '.join(READABLE_FORMATS)}",
+            key="format")
+    v1 = fmt == FORMAT_V1
+    root = top.text("root")
+    buffer_size = top.integer("buffer_size", nullable=True)
+    compiled = top.get("compiled", required=not v1)
+    if compiled is None:
+        compiled = buffer_size is not None if v1 else None
+    if not isinstance(compiled, bool):
+        raise StructureFormatError(f"is {_kind(compiled)}, not true or false", key="compiled")
+    if compiled != (buffer_size is not None):
+        raise StructureFormatError(
+            f"compiled is {str(compiled).lower()} but buffer_size is {buffer_size!r}",
+            key="buffer_size")
+    modules = tuple(_module(item, f"modules[{n}]")
+                    for n, item in enumerate(top.array("modules") or ()))
+    edges = tuple(_edge(item, f"edges[{n}]") for n, item in enumerate(top.array("edges") or ()))
+    gates = tuple(_gate(item, f"gates[{n}]") for n, item in enumerate(top.array("gates") or ()))
+    order_data = top.obj("order", nullable=True)
+    order = None if order_data is None else ExecutionOrder(
+        sense=order_data.names("sense"), control=order_data.names("control"))
+    containers_data = top.obj("containers", nullable=True)
+    containers = None if containers_data is None else tuple(
+        ContainerInfo(str(name), containers_data.names(name)) for name in containers_data.data)
+    # a /1 declared structure has no `unconnected` key at all
+    unconnected_data = top.array("unconnected", nullable=True, required=not (v1 and not compiled))
+    unconnected = None if unconnected_data is None else tuple(
+        _element_ref(item, f"unconnected[{n}]") for n, item in enumerate(unconnected_data))
+    return Structure(root=root, modules=modules, edges=edges, gates=gates,
+                     buffer_size=buffer_size, order=order, containers=containers,
+                     unconnected=unconnected)
+
+
+def _module(data: object, key: str) -> ModuleInfo:
+    entry = _Object(data, key)
+    path = entry.text("path")
+    entry.key = f"{key} ({path!r})"
+    vectors = entry.obj("vectors")
+    assert vectors is not None
+    offsets = entry.obj("offsets", nullable=True)
+    levels = entry.obj("levels", nullable=True)
+    parameters = entry.obj("parameters")
+    assert parameters is not None
+    return ModuleInfo(
+        path=path,
+        name=entry.text("name"),
+        class_path=entry.text("class"),
+        kind=entry.text("kind"),
+        parent=entry.text("parent", nullable=True),
+        container=entry.text("container"),
+        doc=entry.text("doc"),
+        vectors=PortNames(**{v: vectors.names(v) for v in VECTORS}),
+        offsets=None if offsets is None else PortOffsets(**{v: offsets.integer(v)
+                                                            for v in VECTORS}),
+        parameters=tuple(_parameter(str(name), parameters.obj(name))
+                         for name in parameters.data),
+        levels=None if levels is None else Levels(sense=levels.integer("sense"),
+                                                  control=levels.integer("control")),
+    )
+
+
+def _parameter(name: str, entry: _Object | None) -> ParameterInfo:
+    assert entry is not None
+    span = entry.array("range", nullable=True)
+    if span is not None and len(span) != 2:
+        raise StructureFormatError(f"has {len(span)} values, not [low, high]",
+                                   key=entry.at("range"))
+    choices = entry.array("choices", nullable=True)
+    return ParameterInfo(
+        name=name,
+        value=entry.get("value"),
+        default=entry.get("default"),
+        type=entry.text("type"),
+        range=None if span is None else (span[0], span[1]),
+        choices=None if choices is None else tuple(choices),
+        doc=entry.text("doc"),
+    )
+
+
+def _edge(data: object, key: str) -> EdgeInfo:
+    entry = _Object(data, key)
+    pairs = []
+    for number, pair in enumerate(entry.array("pairs") or ()):
+        if (not isinstance(pair, list) or len(pair) != 2
+                or not all(isinstance(name, str) for name in pair)):
+            raise StructureFormatError(f"is {_kind(pair)}, not [source name, destination name]",
+                                       key=f"{entry.at('pairs')}[{number}]")
+        pairs.append((pair[0], pair[1]))
+    span = entry.obj("range", nullable=True)
+    export = entry.get("export")
+    if not isinstance(export, bool):
+        raise StructureFormatError(f"is {_kind(export)}, not true or false",
+                                   key=entry.at("export"))
+    return EdgeInfo(
+        kind=entry.text("kind"),
+        owner=entry.text("owner"),
+        src=entry.text("src"),
+        src_vector=entry.text("src_vector"),
+        dst=entry.text("dst"),
+        dst_vector=entry.text("dst_vector"),
+        pairs=tuple(pairs),
+        index_range=None if span is None else IndexRange(
+            src_start=span.integer("src_start"), count=span.integer("count"),
+            dst_start=span.integer("dst_start")),
+        export=export,
+    )
+
+
+def _gate(data: object, key: str) -> GateInfo:
+    entry = _Object(data, key)
+    return GateInfo(group=entry.text("group"), source=entry.text("source"),
+                    element=entry.text("element"))
+
+
+def _element_ref(item: object, key: str) -> ElementRef:
+    parts = item.rsplit(".", 2) if isinstance(item, str) else []
+    if len(parts) != 3 or not all(parts):
+        raise StructureFormatError(f"is {_kind(item)}, not 'path.vector.element'", key=key)
+    return ElementRef(parts[0], parts[1], parts[2])
