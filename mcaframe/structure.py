@@ -309,7 +309,7 @@ class Structure:
         by_path, children = _index(self)
         object.__setattr__(self, "_by_path", by_path)
         object.__setattr__(self, "_children", children)
-        _check_references(self)
+        _check_references(self, by_path)
 
     # ---- what it is --------------------------------------------------------------------------
     @property
@@ -504,37 +504,9 @@ def _index(structure: Structure) -> tuple[dict[str, ModuleInfo], dict[str, tuple
     by_path: dict[str, ModuleInfo] = {}
     children: dict[str, list[str]] = {}
     for number, info in enumerate(structure.modules):
-        key = f"modules[{number}] ({info.path!r})"
-        if info.path in by_path:
-            raise StructureFormatError("lists the same path twice", key=key)
-        if info.kind not in KINDS:
-            raise StructureFormatError(f"kind is {info.kind!r}, not one of {KINDS}", key=key)
-        if number == 0:
-            if info.path != structure.root or info.parent is not None:
-                raise StructureFormatError(
-                    f"the first module must be the root {structure.root!r}, with parent null",
-                    key=key)
-        elif info.parent is None or info.parent not in by_path:
-            raise StructureFormatError(
-                f"parent {info.parent!r} is not listed before it (parents come first)", key=key)
-        elif not by_path[info.parent].is_group:
-            raise StructureFormatError(f"parent {info.parent!r} is a module, not a group",
-                                       key=key)
-        elif info.path != f"{info.parent}/{info.name}":
-            raise StructureFormatError(
-                f"path is not parent/name ({info.parent!r} + {info.name!r})", key=key)
-        if structure.compiled:
-            if info.offsets is None:
-                raise StructureFormatError("a compiled structure needs its offsets", key=key)
-            for vector in VECTORS:
-                end = info.offsets[vector] + len(info.vectors[vector])
-                if info.offsets[vector] < 0 or end > (structure.buffer_size or 0):
-                    raise StructureFormatError(
-                        f"{vector} spans [{info.offsets[vector]}, {end}), outside the buffer "
-                        f"of {structure.buffer_size}", key=key)
-            if not info.is_group and info.levels is None:
-                raise StructureFormatError("a compiled structure needs the levels of a leaf",
-                                           key=key)
+        problem = _module_problem(structure, number, info, by_path)
+        if problem is not None:
+            raise StructureFormatError(problem, key=f"modules[{number}] ({info.path!r})")
         by_path[info.path] = info
         children[info.path] = []
         if number:
@@ -542,52 +514,56 @@ def _index(structure: Structure) -> tuple[dict[str, ModuleInfo], dict[str, tuple
     return by_path, {path: tuple(kids) for path, kids in children.items()}
 
 
-def _check_references(structure: Structure) -> None:
+def _module_problem(structure: Structure, number: int, info: ModuleInfo,
+                    earlier: dict[str, ModuleInfo]) -> str | None:
+    if info.path in earlier:
+        return "lists the same path twice"
+    if info.kind not in KINDS:
+        return f"kind is {info.kind!r}, not one of {KINDS}"
+    if number == 0:
+        if info.path != structure.root or info.parent is not None:
+            return f"the first module must be the root {structure.root!r}, with parent null"
+    elif info.parent is None or info.parent not in earlier:
+        return f"parent {info.parent!r} is not listed before it (parents come first)"
+    elif not earlier[info.parent].is_group:
+        return f"parent {info.parent!r} is a module, not a group"
+    elif info.path != f"{info.parent}/{info.name}":
+        return f"path is not parent/name ({info.parent!r} + {info.name!r})"
+    if structure.buffer_size is None:
+        if info.offsets is not None or info.levels is not None:
+            return ("has offsets or levels, but the structure has no buffer_size (declared, "
+                    "not compiled)")
+        return None
+    if info.offsets is None:
+        return "a compiled structure needs its offsets"
+    for vector, start in zip(VECTORS, (info.offsets.si, info.offsets.so, info.offsets.ci,
+                                       info.offsets.co), strict=True):
+        end = start + len(getattr(info.vectors, vector))
+        if start < 0 or end > structure.buffer_size:
+            return f"{vector} spans [{start}, {end}), outside the buffer of {structure.buffer_size}"
+    if info.levels is None and not info.is_group:
+        return "a compiled structure needs the levels of a leaf"
+    return None
+
+
+def _check_references(structure: Structure, by_path: dict[str, ModuleInfo]) -> None:
     """Every path, vector and element an edge, gate, order or container names exists."""
     for number, edge in enumerate(structure.edges):
-        key = f"edges[{number}] ({edge.describe()})"
-        if edge.kind not in EDGE_KINDS:
-            raise StructureFormatError(f"kind {edge.kind!r} is not one of {EDGE_KINDS}", key=key)
-        ends = {}
-        for end, path, vector in (("owner", edge.owner, None), ("src", edge.src, edge.src_vector),
-                                  ("dst", edge.dst, edge.dst_vector)):
-            if path not in structure:
-                raise StructureFormatError(f"{end} {path!r} is not a module of {structure.root!r}",
-                                           key=key)
-            if vector is not None:
-                if vector not in VECTORS:
-                    raise StructureFormatError(f"{end}_vector {vector!r} is not one of {VECTORS}",
-                                               key=key)
-                ends[end] = structure.module(path).vectors[vector]
-        for s, d in edge.pairs:
-            for end, element in (("src", s), ("dst", d)):
-                if element not in ends[end]:
-                    raise StructureFormatError(
-                        f"pairs name {element!r}, which {end} "
-                        f"{edge.src if end == 'src' else edge.dst}."
-                        f"{edge.src_vector if end == 'src' else edge.dst_vector} does not have",
-                        key=key)
-        span = edge.index_range
-        if span is not None and (min(span.src_start, span.count, span.dst_start) < 0
-                                 or span.src_start + span.count > len(ends["src"])
-                                 or span.dst_start + span.count > len(ends["dst"])):
-            raise StructureFormatError(f"range {span.to_dict()} is outside its vectors", key=key)
+        problem = _edge_problem(structure, edge, by_path)
+        if problem is not None:
+            raise StructureFormatError(problem, key=f"edges[{number}] ({edge.describe()})")
     for number, gate in enumerate(structure.gates):
-        key = f"gates[{number}] ({gate.source}.co[{gate.element}] -> {gate.group})"
-        for end, path in (("group", gate.group), ("source", gate.source)):
-            if path not in structure:
-                raise StructureFormatError(f"{end} {path!r} is not a module of {structure.root!r}",
-                                           key=key)
-        if not structure.module(gate.group).is_group:
-            raise StructureFormatError(f"{gate.group!r} is a module, not a group", key=key)
-        if gate.element not in structure.module(gate.source).vectors.co:
-            raise StructureFormatError(f"{gate.source!r} has no controller output "
-                                       f"{gate.element!r}", key=key)
-    if structure.compiled:
-        for name, value in (("order", structure.order), ("containers", structure.containers),
-                            ("unconnected", structure.unconnected)):
-            if value is None:
-                raise StructureFormatError(f"a compiled structure needs its {name}", key=name)
+        problem = _gate_problem(structure, gate, by_path)
+        if problem is not None:
+            raise StructureFormatError(
+                problem, key=f"gates[{number}] ({gate.source}.co[{gate.element}] -> {gate.group})")
+    for name, value in (("order", structure.order), ("containers", structure.containers),
+                        ("unconnected", structure.unconnected)):
+        if structure.compiled and value is None:
+            raise StructureFormatError(f"a compiled structure needs its {name}", key=name)
+        if not structure.compiled and value is not None:
+            raise StructureFormatError("is given, but the structure has no buffer_size "
+                                       "(declared, not compiled)", key=name)
     leaves = {m.path for m in structure.leaves}
     if structure.order is not None:
         for phase in PHASES:
@@ -607,66 +583,117 @@ def _check_references(structure: Structure) -> None:
                                        key=f"unconnected[{number}]")
 
 
+def _edge_problem(structure: Structure, edge: EdgeInfo,
+                  by_path: dict[str, ModuleInfo]) -> str | None:
+    if edge.kind not in EDGE_KINDS:
+        return f"kind {edge.kind!r} is not one of {EDGE_KINDS}"
+    if edge.owner not in by_path:
+        return f"owner {edge.owner!r} is not a module of {structure.root!r}"
+    names = {}
+    for end, path, vector in (("src", edge.src, edge.src_vector),
+                              ("dst", edge.dst, edge.dst_vector)):
+        if path not in by_path:
+            return f"{end} {path!r} is not a module of {structure.root!r}"
+        if vector not in VECTORS:
+            return f"{end}_vector {vector!r} is not one of {VECTORS}"
+        names[end] = by_path[path].vectors[vector]
+    for pair in edge.pairs:
+        for end, element in zip(("src", "dst"), pair, strict=True):
+            if element not in names[end]:
+                where = (f"{edge.src}.{edge.src_vector}" if end == "src"
+                         else f"{edge.dst}.{edge.dst_vector}")
+                return f"pairs name {element!r}, which {end} {where} does not have"
+    span = edge.index_range
+    if span is not None and (min(span.src_start, span.count, span.dst_start) < 0
+                             or span.src_start + span.count > len(names["src"])
+                             or span.dst_start + span.count > len(names["dst"])):
+        return f"range {span.to_dict()} is outside its vectors"
+    return None
+
+
+def _gate_problem(structure: Structure, gate: GateInfo,
+                  by_path: dict[str, ModuleInfo]) -> str | None:
+    for end, path in (("group", gate.group), ("source", gate.source)):
+        if path not in by_path:
+            return f"{end} {path!r} is not a module of {structure.root!r}"
+    if not by_path[gate.group].is_group:
+        return f"{gate.group!r} is a module, not a group"
+    if gate.element not in by_path[gate.source].vectors.co:
+        return f"{gate.source!r} has no controller output {gate.element!r}"
+    return None
+
+
 # ---- the parser ---------------------------------------------------------------------------------
 
 
 class _Object:
-    """One JSON object being read; every error names its key path."""
+    """One JSON object being read; every error names its key path (built only on error)."""
 
-    def __init__(self, data: object, key: str):
-        if not isinstance(data, Mapping):
-            raise StructureFormatError(f"is {_kind(data)}, not an object", key=key or "(top)")
+    __slots__ = ("data", "parent", "name")
+
+    def __init__(self, data: Any, parent: _Object | None, name: str):
         self.data = data
-        self.key = key
+        self.parent = parent
+        self.name = name
+        if not isinstance(data, Mapping):
+            raise StructureFormatError(f"is {_kind(data)}, not an object", key=self.key)
+
+    @property
+    def key(self) -> str:
+        if self.parent is None:
+            return self.name or "(top)"
+        return self.parent.at(self.name)
 
     def at(self, name: str) -> str:
-        return f"{self.key}.{name}" if self.key else name
+        return f"{self.key}.{name}" if self.parent is not None or self.name else name
 
     def get(self, name: str, *, required: bool = True) -> Any:
-        if name not in self.data:
+        value = self.data.get(name, _MISSING)
+        if value is _MISSING:
             if required:
                 raise StructureFormatError("is missing", key=self.at(name))
             return None
-        return self.data[name]
-
-    def text(self, name: str, *, nullable: bool = False, required: bool = True) -> Any:
-        value = self.get(name, required=required)
-        if value is None and (nullable or not required):
-            return None
-        if not isinstance(value, str):
-            raise StructureFormatError(f"is {_kind(value)}, not a string", key=self.at(name))
         return value
 
+    def text(self, name: str, *, nullable: bool = False) -> Any:
+        value = self.data.get(name, _MISSING)
+        if type(value) is str or (value is None and nullable):
+            return value
+        self.get(name)  # raises if missing
+        raise StructureFormatError(f"is {_kind(value)}, not a string", key=self.at(name))
+
     def integer(self, name: str, *, nullable: bool = False) -> Any:
+        value = self.data.get(name, _MISSING)
+        if type(value) is int or (value is None and nullable):
+            return value
+        self.get(name)  # raises if missing
+        raise StructureFormatError(f"is {_kind(value)}, not an integer", key=self.at(name))
+
+    def obj(self, name: str, *, nullable: bool = False) -> _Object | None:
         value = self.get(name)
         if value is None and nullable:
             return None
-        if not isinstance(value, int) or isinstance(value, bool):
-            raise StructureFormatError(f"is {_kind(value)}, not an integer", key=self.at(name))
-        return value
-
-    def obj(self, name: str, *, nullable: bool = False, required: bool = True) -> _Object | None:
-        value = self.get(name, required=required)
-        if value is None and (nullable or not required):
-            return None
-        return _Object(value, self.at(name))
+        return _Object(value, self, name)
 
     def array(self, name: str, *, nullable: bool = False, required: bool = True) -> list | None:
         value = self.get(name, required=required)
-        if value is None and (nullable or not required):
-            return None
-        if not isinstance(value, list):
-            raise StructureFormatError(f"is {_kind(value)}, not a list", key=self.at(name))
-        return value
+        if type(value) is list or (value is None and (nullable or not required)):
+            return value  # type: ignore[no-any-return]
+        raise StructureFormatError(f"is {_kind(value)}, not a list", key=self.at(name))
 
     def names(self, name: str) -> tuple[str, ...]:
-        value = self.array(name)
-        assert value is not None
-        for number, item in enumerate(value):
-            if not isinstance(item, str):
-                raise StructureFormatError(f"is {_kind(item)}, not a name",
-                                           key=f"{self.at(name)}[{number}]")
-        return tuple(value)
+        value = self.data.get(name)
+        if type(value) is not list:
+            self.array(name)  # raises: missing, or not a list
+        names = tuple(value)
+        if not names or all(type(item) is str for item in names):
+            return names
+        number, item = next((n, i) for n, i in enumerate(names) if type(i) is not str)
+        raise StructureFormatError(f"is {_kind(item)}, not a name",
+                                   key=f"{self.at(name)}[{number}]")
+
+
+_MISSING = object()
 
 
 def _kind(value: object) -> str:
@@ -677,7 +704,7 @@ def _kind(value: object) -> str:
 
 
 def _parse(data: object) -> Structure:
-    top = _Object(data, "")
+    top = _Object(data, None, "")
     fmt = top.get("format")
     if fmt not in READABLE_FORMATS:
         raise StructureFormatError(
@@ -715,9 +742,9 @@ def _parse(data: object) -> Structure:
 
 
 def _module(data: object, key: str) -> ModuleInfo:
-    entry = _Object(data, key)
+    entry = _Object(data, None, key)
     path = entry.text("path")
-    entry.key = f"{key} ({path!r})"
+    entry.name = f"{key} ({path!r})"
     vectors = entry.obj("vectors")
     assert vectors is not None
     offsets = entry.obj("offsets", nullable=True)
@@ -732,9 +759,11 @@ def _module(data: object, key: str) -> ModuleInfo:
         parent=entry.text("parent", nullable=True),
         container=entry.text("container"),
         doc=entry.text("doc"),
-        vectors=PortNames(**{v: vectors.names(v) for v in VECTORS}),
-        offsets=None if offsets is None else PortOffsets(**{v: offsets.integer(v)
-                                                            for v in VECTORS}),
+        vectors=PortNames(vectors.names("si"), vectors.names("so"), vectors.names("ci"),
+                          vectors.names("co")),
+        offsets=None if offsets is None else PortOffsets(
+            offsets.integer("si"), offsets.integer("so"), offsets.integer("ci"),
+            offsets.integer("co")),
         parameters=tuple(_parameter(str(name), parameters.obj(name))
                          for name in parameters.data),
         levels=None if levels is None else Levels(sense=levels.integer("sense"),
@@ -761,11 +790,11 @@ def _parameter(name: str, entry: _Object | None) -> ParameterInfo:
 
 
 def _edge(data: object, key: str) -> EdgeInfo:
-    entry = _Object(data, key)
+    entry = _Object(data, None, key)
     pairs = []
     for number, pair in enumerate(entry.array("pairs") or ()):
-        if (not isinstance(pair, list) or len(pair) != 2
-                or not all(isinstance(name, str) for name in pair)):
+        if type(pair) is not list or len(pair) != 2 or not (
+                type(pair[0]) is str and type(pair[1]) is str):
             raise StructureFormatError(f"is {_kind(pair)}, not [source name, destination name]",
                                        key=f"{entry.at('pairs')}[{number}]")
         pairs.append((pair[0], pair[1]))
@@ -790,7 +819,7 @@ def _edge(data: object, key: str) -> EdgeInfo:
 
 
 def _gate(data: object, key: str) -> GateInfo:
-    entry = _Object(data, key)
+    entry = _Object(data, None, key)
     return GateInfo(group=entry.text("group"), source=entry.text("source"),
                     element=entry.text("element"))
 

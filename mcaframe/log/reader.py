@@ -23,6 +23,7 @@ from collections import deque
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from functools import cached_property
 from itertools import islice
 
 import numpy as np
@@ -372,8 +373,9 @@ class LogFile:
                     self._by_channel[cid].message_count += n // 16
 
     # ---- self description ----------------------------------------------------------------------
-    @property
+    @cached_property
     def structure(self) -> Structure:
+        """The recorded structure, read and checked once per open file."""
         entry = self.attachments.get(meta.STRUCTURE_ATTACHMENT)
         if entry is None:
             raise LogError(f"'{self.path}' holds no mcaframe structure "
