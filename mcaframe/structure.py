@@ -319,6 +319,7 @@ class Structure:
 
     @property
     def format(self) -> str:
+        """The format `to_dict` writes (a structure read from a /1 dict is written as /2)."""
         return STRUCTURE_FORMAT
 
     @property
@@ -482,8 +483,7 @@ class Structure:
         return cls.from_dict(data, source=source)
 
 
-_ATTRIBUTE_OF = {"class": "module(path).class_path", "range": "index_range",
-                 "modules": "modules (every node) or structure.leaves"}
+_ATTRIBUTE_OF = {"modules": "modules (every node, groups too) or structure.leaves"}
 
 
 def as_structure(value: Structure | Mapping[str, Any], *, source: str = "structure") -> Structure:
@@ -571,11 +571,18 @@ def _check_references(structure: Structure, by_path: dict[str, ModuleInfo]) -> N
                 if path not in leaves:
                     raise StructureFormatError(f"{path!r} is not a leaf module",
                                                key=f"order.{phase}")
+    seen: set[str] = set()
     for container in structure.containers or ():
+        key = f"containers.{container.name}"
+        if container.name in seen:
+            raise StructureFormatError("is listed twice", key=key)
+        seen.add(container.name)
         for path in container.modules:
             if path not in leaves:
-                raise StructureFormatError(f"{path!r} is not a leaf module",
-                                           key=f"containers.{container.name}")
+                raise StructureFormatError(f"{path!r} is not a leaf module", key=key)
+            if by_path[path].container != container.name:
+                raise StructureFormatError(
+                    f"{path!r} runs in container {by_path[path].container!r}", key=key)
     for number, ref in enumerate(structure.unconnected or ()):
         if (ref.path not in structure or ref.vector not in VECTORS
                 or ref.element not in structure.module(ref.path).vectors[ref.vector]):

@@ -252,6 +252,8 @@ MALFORMED = [
     (_edit("gates.0.group", "sample/source"), r"'sample/source' is a module, not a group"),
     (_edit("order.sense", ["sample/inner"]), r"order\.sense: 'sample/inner' is not a leaf"),
     (_edit("containers.fast", ["sample/nothing"]), r"containers\.fast: 'sample/nothing'"),
+    (_edit("containers.fast", ["sample/source"]), r"containers\.fast: 'sample/source' runs in "
+     r"container 'main'"),
     (_edit("unconnected", ["sample/inner/mixer.spare"]), r"unconnected\[0\]: is str "
      r"'sample/inner/mixer\.spare', not 'path\.vector\.element'"),
     (_edit("unconnected", ["sample/inner/mixer.ci.nothing"]), r"unconnected\[0\]: "

@@ -333,10 +333,9 @@ class _GraphBuilder:
             reverse = flows_down
 
         exact = src.vector is not None and dst.vector is not None
+        per_element: list[tuple[int, int] | None] = [None]
         if self.ports and exact and pairs:
-            per_element = [(i, j) for i, j in pairs]
-        else:
-            per_element = [None]
+            per_element = list(pairs)
         out = []
         for number, element in enumerate(per_element):
             element_attrs = dict(attrs)
