@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import pytest
 
-from mcaframe import Group, Module
+from mcaframe import Group, Module, Structure
 
 # --- a known nested group ------------------------------------------------------------------------
 
@@ -164,8 +164,8 @@ EDGES = [
 ]
 
 
-def known_structure() -> dict:
-    """The structure dict of `build_robot()`, as the kernel describes it."""
+def known_structure() -> Structure:
+    """The structure of `build_robot()`, as the kernel describes it."""
     return build_robot().compile().structure()
 
 
