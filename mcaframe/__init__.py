@@ -15,6 +15,7 @@ from mcaframe.errors import (
     PassError,
     StructureError,
     TransitionError,
+    StructureFormatError,
     VectorRebindError,
 )
 from mcaframe.group import Group
@@ -22,6 +23,7 @@ from mcaframe.lifecycle import Lifecycle
 from mcaframe.module import CycleTime, Module
 from mcaframe.parameter import Parameter
 from mcaframe.plan import Partition, Plan
+from mcaframe.structure import Structure
 
 try:
     __version__ = version("mcaframe")
@@ -42,7 +44,9 @@ __all__ = [
     "Partition",
     "PassError",
     "Plan",
+    "Structure",
     "StructureError",
     "TransitionError",
+    "StructureFormatError",
     "VectorRebindError",
 ]

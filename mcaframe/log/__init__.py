@@ -1,7 +1,7 @@
 """MCAP recording of all port traffic, reading logs back as numpy arrays, and replay.
 
 `Recorder(path, plan)` is the executor observer; `mcaframe.log.open(path)` reads a log;
-`read_structure(path)` gives the structure dict stored in it. The names are loaded on first
+`read_structure(path)` gives the `Structure` stored in it. The names are loaded on first
 use, so a command that only parses its arguments does not import the reader and writer.
 """
 

@@ -27,6 +27,7 @@ from collections import deque
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from functools import cached_property
 from itertools import islice
 
 import numpy as np
@@ -39,6 +40,7 @@ from mcaframe.log.file_index import CHUNK_HEAD, ChunkRef, FileIndex, Indexer
 from mcaframe.log.integrity import Corrupt, ReadLimits, check_crc, inflate
 from mcaframe.log.mcap_file import MAGIC
 from mcaframe.log.ros2msg import flatten_ros2msg
+from mcaframe.structure import Structure
 
 __all__ = ["LogFile", "TopicData", "TopicInfo", "open_log"]
 
@@ -223,21 +225,15 @@ class LogFile:
         return counts
 
     # ---- self description ----------------------------------------------------------------------
-    @property
-    def structure(self) -> dict:
+    @cached_property
+    def structure(self) -> Structure:
+        """The recorded structure, read and checked once per open file."""
         entry = self.attachments.get(meta.STRUCTURE_ATTACHMENT)
         if entry is None:
             raise LogError(f"'{self.path}' holds no mcaframe structure "
                            f"(attachment '{meta.STRUCTURE_ATTACHMENT}' missing)")
-        try:
-            structure = json.loads(entry[1])
-        except ValueError as error:
-            raise CorruptLogError(f"'{self.path}': attachment '{meta.STRUCTURE_ATTACHMENT}' is "
-                                  f"not valid JSON ({error})") from None
-        if not isinstance(structure, dict) or not isinstance(structure.get("modules"), list):
-            raise CorruptLogError(f"'{self.path}': attachment '{meta.STRUCTURE_ATTACHMENT}' "
-                                  "is not an mcaframe structure")
-        return structure
+        return Structure.from_json(
+            entry[1], source=f"{self.path} (attachment {meta.STRUCTURE_ATTACHMENT})")
 
     @property
     def nets(self) -> dict[str, str]:
