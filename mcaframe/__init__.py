@@ -14,8 +14,8 @@ from mcaframe.errors import (
     ParameterError,
     PassError,
     StructureError,
-    TransitionError,
     StructureFormatError,
+    TransitionError,
     VectorRebindError,
 )
 from mcaframe.group import Group

@@ -10,6 +10,7 @@ import json
 import subprocess
 
 import pytest
+from mcap.opcode import Opcode
 from test_log_graphs import build, run
 
 import mcaframe.log as mlog
@@ -125,8 +126,33 @@ def test_a_write_error_at_close_is_raised_there(tmp_path, disk_with_room):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["end.mcap.partial"]
 
 
-def test_the_command_exits_nonzero_and_json_reports_the_loss(tmp_path, disk_with_room,
-                                                             capsys):
+class _DiskFullAfterFirstChunk(io.RawIOBase):
+    """A file that takes the log's description and its first chunk whatever their size, then
+    fails like a full disk: the loss is then the same however the writer thread is scheduled
+    (a byte budget can fall inside the first chunk on a busy machine, and nothing is kept)."""
+
+    def __init__(self, stream: io.FileIO):
+        self.stream = stream
+        self.chunks = 0
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, data) -> int:
+        if bytes(data[:1]) == bytes([Opcode.CHUNK]):  # a chunk goes out in one write
+            self.chunks += 1
+            if self.chunks > 1:
+                raise OSError(errno.ENOSPC, "No space left on device")
+        return self.stream.write(data)
+
+    def close(self) -> None:
+        self.stream.close()
+        super().close()
+
+
+def test_the_command_exits_nonzero_and_json_reports_the_loss(tmp_path, monkeypatch, capsys):
+    opened = LogOutput.open
+    monkeypatch.setattr(LogOutput, "open", lambda self: _DiskFullAfterFirstChunk(opened(self)))
     path = tmp_path / "run.mcap"
     code = main(["run", "example", "--sim", "--duration", str(LONG_S), "--record", str(path),
                  "--json"])

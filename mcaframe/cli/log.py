@@ -7,7 +7,6 @@ import json
 import sys
 
 from mcaframe.log.cli_options import add_read_arguments, one_line_warnings, read_options
-from mcaframe.log.errors import LogError
 
 
 def info_dict(path: str, **options) -> dict:
