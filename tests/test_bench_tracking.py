@@ -5,13 +5,13 @@ from __future__ import annotations
 import json
 
 from mcaframe.cli import main
-from mcaframe.groups import scenario_tracking_bench
+from mcaframe.groups.scenarios.person_tracking import bench as tracking_bench
 
 
 def test_each_module_of_the_chain_has_its_figures_and_shares_add_up():
-    result = scenario_tracking_bench.measure(seconds=0.3)
+    result = tracking_bench.measure(seconds=0.3)
     assert result["cycles"] == 30
-    assert list(result["modules"]) == list(scenario_tracking_bench.CHAIN)
+    assert list(result["modules"]) == list(tracking_bench.CHAIN)
     shares = [m["share"] for m in result["modules"].values()]
     assert all(0.0 < share < 1.0 for share in shares)
     assert abs(sum(shares) - result["chain_share"]) < 2e-3

@@ -4,8 +4,8 @@ decode with cantools against joint_boards.dbc into the values the driver publish
 import cantools
 import pytest
 
-from mcaframe.groups import scenario_fetch
 from mcaframe.groups.armar import build_robot
+from mcaframe.groups.scenarios.fetch_and_place import scenario as fetch
 from mcaframe.log import open as open_log
 from mcaframe.modules.can import DBC_PATH, JointDriver, protocol
 
@@ -16,7 +16,7 @@ ARM = "fetch_and_place/armar/right_arm/driver"
 @pytest.fixture(scope="module")
 def log(tmp_path_factory):
     path = tmp_path_factory.mktemp("can") / "run.mcap"
-    scenario_fetch.run(sim=True, record=str(path), duration=5.0, quiet=True)
+    fetch.run(sim=True, record=str(path), duration=5.0, quiet=True)
     with open_log(str(path)) as log:
         yield log
 

@@ -100,7 +100,7 @@ def test_the_real_time_executor_fails_the_run_too():
 
 
 def test_a_module_failure_makes_the_scenario_a_failure(monkeypatch, capsys):
-    from mcaframe.groups.scenario_tasks import TaskExecutor
+    from mcaframe.groups.scenarios.table2.tasks import TaskExecutor
 
     original = TaskExecutor.control
 

@@ -22,8 +22,8 @@ def watched(self, *a, **k):
     finally:
         running[0] = False
 executor.Executor.run = watched
-from mcaframe.groups import scenario_fetch
-verdict = scenario_fetch.run(sim=True, record=sys.argv[1], duration=8.0, quiet=True)
+from mcaframe.groups.scenarios.fetch_and_place import scenario as fetch
+verdict = fetch.run(sim=True, record=sys.argv[1], duration=8.0, quiet=True)
 print(json.dumps({"events": events, "phase": verdict["metrics"]["final_phase"]}))
 """
 

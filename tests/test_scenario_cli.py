@@ -11,10 +11,10 @@ import pytest
 from mcaframe.cli import main
 
 SCENARIOS = {
-    "armar.table2": "mcaframe.groups.scenario_table2:run",
-    "armar.fetch-and-place": "mcaframe.groups.scenario_fetch:run",
-    "armar.dual-arm": "mcaframe.groups.scenario_dual_arm:run",
-    "armar.person-tracking": "mcaframe.groups.scenario_tracking:run",
+    "armar.table2": "mcaframe.groups.scenarios.table2.scenario:run",
+    "armar.fetch-and-place": "mcaframe.groups.scenarios.fetch_and_place.scenario:run",
+    "armar.dual-arm": "mcaframe.groups.scenarios.dual_arm.scenario:run",
+    "armar.person-tracking": "mcaframe.groups.scenarios.person_tracking.scenario:run",
 }
 KEYS = {"scenario", "success", "metrics", "firings", "duration_s", "reason"}
 

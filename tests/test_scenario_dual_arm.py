@@ -13,8 +13,10 @@ import pytest
 
 from mcaframe.cli import main
 from mcaframe.errors import ParameterError
-from mcaframe.groups import scenario_dual_arm
-from mcaframe.groups.scenario_common import Firing
+from mcaframe.groups.scenarios.common.run import Firing
+from mcaframe.groups.scenarios.dual_arm import scenario as dual_arm
+from mcaframe.groups.scenarios.dual_arm.task import DumbbellPlan, HandFromObject
+from mcaframe.groups.scenarios.dual_arm.verdict import sync_waits
 from mcaframe.modules.world import Box, Dumbbell
 from mcaframe.nets import load_net
 from mcaframe.nets.dual_arm import SEGMENTS
@@ -26,7 +28,7 @@ LIFT_RISE = 0.12  # DumbbellPlan's default lift: the centre rises this much in '
 
 @pytest.fixture(scope="module")
 def nominal():
-    return scenario_dual_arm.run(sim=True, seed=1, quiet=True)
+    return dual_arm.run(sim=True, seed=1, quiet=True)
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +93,7 @@ def test_without_synchronisation_one_hand_lifts_its_end_alone_and_the_bar_tilts(
 
 
 def test_mirror_image_arms_do_not_exercise_the_synchronisation():
-    result = scenario_dual_arm.run(sim=True, seed=1, quiet=True, right_speed=1.0)
+    result = dual_arm.run(sim=True, seed=1, quiet=True, right_speed=1.0)
     waits = result["metrics"]["sync_waits"]
     assert all(cycles == 0 for point in waits.values() for cycles in point.values())
     assert result["metrics"]["max_tilt_deg"] <= 2.0
@@ -100,13 +102,13 @@ def test_mirror_image_arms_do_not_exercise_the_synchronisation():
 
 def test_scenario_flags():
     parser = argparse.ArgumentParser()
-    scenario_dual_arm.run.add_arguments(parser)
+    dual_arm.run.add_arguments(parser)
     assert vars(parser.parse_args([])) == {"sync": True,
-                                           "right_speed": scenario_dual_arm.RIGHT_SPEED}
+                                           "right_speed": dual_arm.RIGHT_SPEED}
     assert vars(parser.parse_args(["--no-sync", "--right-speed", "0.7"])) == \
         {"sync": False, "right_speed": 0.7}
     with pytest.raises(ParameterError, match="right_speed must lie in"):
-        scenario_dual_arm.build(right_speed=0.0)
+        dual_arm.build(right_speed=0.0)
 
 
 def test_sync_waits_count_cycles_from_each_arms_report_to_its_release():
@@ -114,12 +116,12 @@ def test_sync_waits_count_cycles_from_each_arms_report_to_its_release():
     firings = [Firing(t * period, "net", name, None) for t, name in [
         (2, "start_approach"), (10, "left_sync"), (25, "right_sync"), (25, "start_grasp"),
         (40, "right_sync"), (43, "left_sync"), (43, "start_lift")]]
-    assert scenario_dual_arm.sync_waits(firings, period) == {
+    assert sync_waits(firings, period) == {
         "approach": {"left": 15, "right": 0}, "grasp": {"left": 0, "right": 3}}
     alone = [Firing(t * period, "net", name, None) for t, name in [
         (2, "start_approach"), (10, "left_sync"), (10, "left_start_grasp"), (30, "right_sync"),
         (30, "right_start_grasp")]]
-    assert scenario_dual_arm.sync_waits(alone, period) == {
+    assert sync_waits(alone, period) == {
         "approach": {"left": 0, "right": 0}}
 
 
@@ -166,15 +168,15 @@ def test_one_hand_lifting_its_end_tilts_the_bar_about_the_other_end():
 
 
 def test_follower_corrects_the_object_only_with_a_bar_between_the_hands():
-    plan = scenario_dual_arm.DumbbellPlan((0.5, 0.0, 0.83), 0.30, goal=(0.45, 0.0, 1.10))
-    left = scenario_dual_arm.HandFromObject("left", "left", plan)
+    plan = DumbbellPlan((0.5, 0.0, 0.83), 0.30, goal=(0.45, 0.0, 1.10))
+    left = HandFromObject("left", "left", plan)
     far = left._object_control((0.5, 0.0, 1.0), (0.5, 0.15, 1.0), (0.5, 0.05, 0.83))
     assert far == pytest.approx(plan.hand("left", (0.5, 0.0, 1.0)))
     assert left.grasp_width is None  # not fixed from hands that hold nothing between them
 
 
 def test_object_trajectory_has_the_nets_segments_and_derives_both_hands():
-    plan = scenario_dual_arm.DumbbellPlan((0.5, 0.0, 0.83), 0.30, goal=(0.45, 0.0, 1.10))
+    plan = DumbbellPlan((0.5, 0.0, 0.83), 0.30, goal=(0.45, 0.0, 1.10))
     assert tuple(s.name for s in plan.segments) == SEGMENTS
     assert plan.segments[-1].end == (0.45, 0.0, 1.10)
     assert plan.hand("left", (0.5, 0.0, 1.0)) == pytest.approx([0.5, 0.15, 1.0])
@@ -182,9 +184,9 @@ def test_object_trajectory_has_the_nets_segments_and_derives_both_hands():
 
 
 def test_object_level_correction_levels_the_bar_and_recentres_it():
-    plan = scenario_dual_arm.DumbbellPlan((0.5, 0.0, 0.83), 0.30, goal=(0.45, 0.0, 1.10))
-    left = scenario_dual_arm.HandFromObject("left", "left", plan)
-    right = scenario_dual_arm.HandFromObject("right", "right", plan)
+    plan = DumbbellPlan((0.5, 0.0, 0.83), 0.30, goal=(0.45, 0.0, 1.10))
+    left = HandFromObject("left", "left", plan)
+    right = HandFromObject("right", "right", plan)
     level_l, level_r = (0.5, 0.15, 1.0), (0.5, -0.15, 1.0)
     for follower, mine, other in ((left, level_l, level_r), (right, level_r, level_l)):
         follower._object_control((0.5, 0.0, 1.0), mine, other)  # first call: grasp width

@@ -11,7 +11,7 @@ import pytest
 
 from mcaframe.cli import main
 from mcaframe.errors import TargetError
-from mcaframe.groups import scenario_fetch
+from mcaframe.groups.scenarios.fetch_and_place import scenario as fetch
 
 
 def _cli(capsys, *options: str) -> tuple[int, dict]:
@@ -21,7 +21,7 @@ def _cli(capsys, *options: str) -> tuple[int, dict]:
 
 @pytest.fixture(scope="module")
 def nominal():
-    return scenario_fetch.run(sim=True, seed=1, quiet=True)
+    return fetch.run(sim=True, seed=1, quiet=True)
 
 
 def test_bottle_is_placed_on_target_without_touching_anything(nominal):
@@ -42,7 +42,7 @@ def test_bottle_is_placed_on_target_without_touching_anything(nominal):
 
 def test_firing_order_is_the_scenarios_intent(nominal):
     assert nominal["firings"] == ["person_detected", "grasp_ok", "arrived", "placed"]
-    assert 10.0 < nominal["duration_s"] < scenario_fetch.DEFAULT_DURATION_S
+    assert 10.0 < nominal["duration_s"] < fetch.DEFAULT_DURATION_S
 
 
 def test_one_slip_is_retried_and_the_task_succeeds(capsys):
@@ -56,7 +56,7 @@ def test_one_slip_is_retried_and_the_task_succeeds(capsys):
 
 
 def test_three_slips_end_in_the_nets_safe_state_and_the_verdict_says_why():
-    result = scenario_fetch.run(sim=True, seed=1, quiet=True, slips=3)
+    result = fetch.run(sim=True, seed=1, quiet=True, slips=3)
     assert result["firings"] == ["person_detected", "grasp_retry", "grasp_give_up"]
     assert result["success"] is False
     assert result["reason"].startswith("net ended in its safe state 'aborted' after "
@@ -89,11 +89,11 @@ def test_scenario_options_are_checked(capsys):
                  "--slips", "-1"]) == 1
     assert "--slips" in capsys.readouterr().err
     with pytest.raises(TargetError, match="slips must be a whole number"):
-        scenario_fetch.run(slips=1.5)
+        fetch.run(slips=1.5)
 
 
 def test_board_that_stops_answering_mid_grasp_ends_in_the_nets_safe_state():
-    result = scenario_fetch.run(sim=True, seed=1, quiet=True, fault="right_arm_board")
+    result = fetch.run(sim=True, seed=1, quiet=True, fault="right_arm_board")
     metrics = result["metrics"]
     assert result["success"] is False
     assert result["firings"] == ["person_detected", "fault_grasp"]
@@ -104,15 +104,15 @@ def test_board_that_stops_answering_mid_grasp_ends_in_the_nets_safe_state():
     # detected within the driver's stale limit (10 cycles at 100 Hz) of the injection; the
     # run then holds the safe state for 0.5 s, in which the net's abort brakes the arm: the
     # 4 joints on healthy boards report DISABLED, the 3 on the silent board 2 cannot
-    hold = scenario_fetch.SAFE_STATE_HOLD_S
+    hold = fetch.SAFE_STATE_HOLD_S
     assert 0.0 < result["duration_s"] - hold - metrics["fault_injected_at_s"] <= 0.2
     assert metrics["right_arm_braked_joints"] == 4
     assert metrics["bottle_holder"] == "person"
 
 
 def test_the_fault_run_is_repeatable():
-    first = scenario_fetch.run_board_fault(sim=True, seed=1, quiet=True)
-    again = scenario_fetch.run_board_fault(sim=True, seed=1, quiet=True)
+    first = fetch.run_board_fault(sim=True, seed=1, quiet=True)
+    again = fetch.run_board_fault(sim=True, seed=1, quiet=True)
     assert first["firings"] == again["firings"]
     assert first["duration_s"] == again["duration_s"]
     assert first["metrics"]["fault_injected_at_s"] == again["metrics"]["fault_injected_at_s"]
@@ -121,4 +121,4 @@ def test_the_fault_run_is_repeatable():
 
 def test_unknown_fault_is_refused():
     with pytest.raises(TargetError, match="unknown fault"):
-        scenario_fetch.run(fault="meteor")
+        fetch.run(fault="meteor")

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import pytest
 
-from mcaframe.groups import scenario_table2
-from mcaframe.groups.scenario_common import run_scenario
+from mcaframe.groups.scenarios.common.run import run_scenario
+from mcaframe.groups.scenarios.table2 import scenario as table2
 from mcaframe.nets import load_net
 
 
 @pytest.fixture(scope="module")
 def verdict():
-    return scenario_table2.run(sim=True, seed=1, quiet=True)
+    return table2.run(sim=True, seed=1, quiet=True)
 
 
 def test_every_transition_fires_and_no_group_runs_while_ready(verdict):
@@ -42,8 +42,8 @@ def test_firing_order_is_a_legal_run_of_the_net_and_matches_the_work_done(verdic
 
 
 def test_runs_are_deterministic_per_seed(verdict):
-    again = scenario_table2.run(sim=True, seed=1, quiet=True)
-    other = scenario_table2.run(sim=True, seed=2, quiet=True)
+    again = table2.run(sim=True, seed=1, quiet=True)
+    other = table2.run(sim=True, seed=2, quiet=True)
     assert again["firings"] == verdict["firings"]
     assert again["duration_s"] == verdict["duration_s"]
     assert other["success"]
@@ -51,7 +51,7 @@ def test_runs_are_deterministic_per_seed(verdict):
 
 
 def test_the_monitor_catches_groups_that_are_not_gated_by_the_net():
-    root, parts = scenario_table2.build(seed=1)
+    root, parts = table2.build(seed=1)
     root.gates.clear()  # the subsystems now ignore the net
     plan = root.compile()
     run_scenario(plan, nets=[parts["coordination"]], done=lambda: False, duration=3.0,
@@ -60,7 +60,7 @@ def test_the_monitor_catches_groups_that_are_not_gated_by_the_net():
 
 
 def test_a_too_short_run_is_reported_not_passed():
-    short = scenario_table2.run(sim=True, seed=1, duration=1.0, quiet=True)
+    short = table2.run(sim=True, seed=1, duration=1.0, quiet=True)
     assert short["success"] is False
     assert "never fired" in short["reason"]
 
@@ -69,7 +69,7 @@ def test_a_recorded_run_holds_the_net_its_firings_and_every_module(tmp_path):
     import mcaframe.log
 
     path = tmp_path / "table2.mcap"
-    result = scenario_table2.run(sim=True, seed=1, quiet=True, record=str(path))
+    result = table2.run(sim=True, seed=1, quiet=True, record=str(path))
     log = mcaframe.log.open(str(path))
     try:
         firings = log.read_json("/table2/coordination/firings")

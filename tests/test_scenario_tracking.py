@@ -7,13 +7,14 @@ import math
 
 import pytest
 
-from mcaframe.groups import scenario_tracking
-from mcaframe.groups.scenario_tracking_task import TrackingTask
+from mcaframe.groups.scenarios.person_tracking import scenario as tracking
+from mcaframe.groups.scenarios.person_tracking.task import TrackingTask
+from mcaframe.groups.scenarios.person_tracking.verdict import EXPECTED
 
 
 @pytest.fixture(scope="module")
 def verdict():
-    return scenario_tracking.run(sim=True, seed=1, quiet=True)
+    return tracking.run(sim=True, seed=1, quiet=True)
 
 
 def test_tracking_meets_its_criteria(verdict):
@@ -40,7 +41,7 @@ def test_the_fused_bearing_is_as_good_as_the_better_sense_and_always_there(verdi
 
 
 def test_the_net_runs_through_every_phase_in_order(verdict):
-    assert verdict["firings"] == scenario_tracking.EXPECTED
+    assert verdict["firings"] == EXPECTED
     phases = verdict["metrics"]["phase_time_s"]
     assert phases["turning"] > 0.5  # the platform turned after the person
     assert phases["orienting"] == pytest.approx(verdict["metrics"]["reacquisition_s"][0],

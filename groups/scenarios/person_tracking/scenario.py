@@ -25,21 +25,17 @@ from __future__ import annotations
 from mcaframe import Group
 from mcaframe.coordination import CoordinationModule
 from mcaframe.groups.armar import TASK_GROUPS, build_robot
-from mcaframe.groups.scenario_common import (
-    compile_group,
-    percentile,
-    run_scenario,
-    verdict,
-)
-from mcaframe.groups.scenario_perception import PointTracker
-from mcaframe.groups.scenario_tracking_bearing import BearingMonitor
-from mcaframe.groups.scenario_tracking_task import (
+from mcaframe.groups.scenarios.common.perception import PointTracker
+from mcaframe.groups.scenarios.common.run import compile_group, run_scenario
+from mcaframe.groups.scenarios.person_tracking.bearing import BearingMonitor
+from mcaframe.groups.scenarios.person_tracking.task import (
     EVENTS,
     PHASES,
     SIDES,
     TrackingMonitor,
     TrackingTask,
 )
+from mcaframe.groups.scenarios.person_tracking.verdict import SCENARIO, judge
 from mcaframe.modules.audio import BearingFilter, FrontBackResolver, PairLocaliser
 from mcaframe.modules.world import (
     MicrophonePair,
@@ -52,14 +48,7 @@ from mcaframe.modules.world import (
 from mcaframe.nets import load_net
 from mcaframe.petri.pnml import write_pnml
 
-SCENARIO = "person-tracking"
 DEFAULT_DURATION_S = 60.0
-GAZE_LIMIT_DEG = 5.0
-REACQUIRE_LIMIT_S = 3.0
-MIMIC_LIMIT_M = 0.10
-FUSION_LIMIT = 1.1  # fused bearing p95 over the better sense's
-MIN_BOTH_SAMPLES = 100  # cycles with both senses needed for the fusion's verdict
-EXPECTED = ["seen", "out_of_range", "centred", "lost_tracking", "heard", "reacquired"]
 
 
 def person_script() -> list[Step]:
@@ -209,78 +198,4 @@ def run(sim: bool = True, record: str | None = None, duration: float | None = No
         plan, nets=[parts["coordination"]], done=done, sim=sim, record=record, quiet=quiet,
         duration=duration if duration is not None else DEFAULT_DURATION_S,
         config={"scenario": SCENARIO, "seed": seed}, net_pnml=write_pnml(parts["net"]))
-    return _judge(outcome, parts)
-
-
-def _judge(outcome, parts) -> dict:
-    monitor, referee = parts["monitor"], parts["bearing_monitor"]
-    gaze95 = percentile(monitor.gaze_errors, 95)
-    mimic95 = percentile(monitor.mimic_errors, 95)
-    reacquired = monitor.reacquisitions
-    names = outcome.names
-    metrics = {
-        "gaze_error_p95_deg": round(gaze95, 3),
-        "gaze_error_max_deg": round(max(monitor.gaze_errors), 3) if monitor.gaze_errors
-        else None,
-        "gaze_samples": len(monitor.gaze_errors),
-        "mimic_error_p95_m": round(mimic95, 4),
-        "mimic_samples": len(monitor.mimic_errors),
-        "reacquisition_s": [round(t, 3) for t in reacquired],
-        "phase_time_s": {p: round(t, 2) for p, t in monitor.phase_time.items()},
-        **_bearing_metrics(referee),
-        "wall_s": round(outcome.wall_s, 3),
-        "missed_events": dict(parts["coordination"].missed_events),
-    }
-    failures = []
-    if not monitor.gaze_errors:
-        failures.append("the person was never tracked")
-    elif gaze95 > GAZE_LIMIT_DEG:
-        failures.append(f"gaze error p95 {gaze95:.2f} deg > {GAZE_LIMIT_DEG} deg")
-    if not monitor.mimic_errors:
-        failures.append("the arms never mimicked the hands")
-    elif mimic95 > MIMIC_LIMIT_M:
-        failures.append(f"mimic error p95 {mimic95 * 100:.1f} cm > {MIMIC_LIMIT_M * 100:.0f} cm")
-    if not reacquired:
-        failures.append("the person spoke while lost but was not seen again")
-    elif max(reacquired) > REACQUIRE_LIMIT_S:
-        failures.append(f"reacquisition took {max(reacquired):.2f} s > {REACQUIRE_LIMIT_S} s")
-    failures += _bearing_failures(referee)
-    for name in ("out_of_range", "centred", "lost_tracking", "heard", "reacquired"):
-        if name not in names:
-            failures.append(f"transition '{name}' never fired (firings: {names})")
-    return verdict(SCENARIO, outcome, metrics, failures)
-
-
-def _bearing_metrics(referee: BearingMonitor) -> dict:
-    """p95 bearing errors over the cycles where both senses have the person, and coverage."""
-    both = referee.both
-    return {
-        **{f"bearing_error_{sense}_deg": round(percentile(errors, 95), 3)
-           for sense, errors in both.items()},
-        "bearing_samples": len(both["fused"]),
-        **{f"bearing_error_{sense}_sound_only_deg": round(percentile(errors, 95), 3)
-           for sense, errors in referee.sound_only.items()},
-        "sound_only_samples": len(referee.sound_only["fused"]),
-        "bearing_error_acoustic_all_deg": round(percentile(referee.acoustic_all, 95), 3),
-        "acoustic_frames": len(referee.acoustic_all),
-        "acoustic_unresolved_frames": referee.unresolved,
-        "fused_cycles": referee.fused_cycles,
-        "cycles": referee.cycles,
-    }
-
-
-def _bearing_failures(referee: BearingMonitor) -> list[str]:
-    both = referee.both
-    if len(both["fused"]) < MIN_BOTH_SAMPLES:
-        return [f"only {len(both['fused'])} cycles had the person both seen and heard "
-                f"(< {MIN_BOTH_SAMPLES}): the fusion cannot be judged"]
-    failures = []
-    vision, acoustic, fused = (percentile(both[s], 95) for s in ("vision", "acoustic", "fused"))
-    better = min(vision, acoustic)
-    if fused > FUSION_LIMIT * better:
-        failures.append(f"fused bearing error p95 {fused:.3f} deg > {FUSION_LIMIT} x the better "
-                        f"sense's {better:.3f} deg (vision {vision:.3f}, sound {acoustic:.3f})")
-    if referee.fused_cycles < referee.cycles:
-        failures.append(f"no fused bearing in {referee.cycles - referee.fused_cycles} of "
-                        f"{referee.cycles} cycles")
-    return failures
+    return judge(outcome, parts)

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from mcaframe import Group
-from mcaframe.groups.scenario_fetch_task import FetchTask
+from mcaframe.groups.scenarios.fetch_and_place.task import FetchTask
 from mcaframe.modules.platform.navigator import NavStatus
 from mcaframe.modules.world import Box, WorldShapes
 

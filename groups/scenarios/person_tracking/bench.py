@@ -24,12 +24,12 @@ CHAIN = ("microphones", "localiser", "front_back", "bearing")
 
 
 def measure(seconds: float = 30.0) -> dict:
-    from mcaframe.groups import scenario_tracking
     from mcaframe.groups.armar.bench import REFERENCE_COPYTO_NS, reference_ns
     from mcaframe.groups.armar.sim import SimulatedRun
+    from mcaframe.groups.scenarios.person_tracking import scenario as tracking
 
     before = reference_ns()
-    root, parts = scenario_tracking.build(1)
+    root, parts = tracking.build(1)
     plan_log = logging.getLogger("mcaframe.plan")
     level = plan_log.level
     plan_log.setLevel(logging.ERROR)  # the scenario leaves some robot inputs unwritten

@@ -26,10 +26,10 @@ PERIOD = 0.01
 
 
 def _one_run(mapping: bool, unmapped_obstacle: bool, limit_s: float) -> dict:
-    from mcaframe.groups import scenario_fetch, scenario_fetch_faults
-    from mcaframe.groups.scenario_common import compile_group
+    from mcaframe.groups.scenarios.common.run import compile_group
+    from mcaframe.groups.scenarios.fetch_and_place import faults, scenario
 
-    root, parts = scenario_fetch.build()
+    root, parts = scenario.build()
     spent = {name: 0 for name in PLATFORM_MODULES}
     for name in PLATFORM_MODULES:
         _time_methods(parts["robot"].find(f"platform/{name}"), name, spent)
@@ -40,7 +40,7 @@ def _one_run(mapping: bool, unmapped_obstacle: bool, limit_s: float) -> dict:
     try:
         robot, task = parts["robot"], parts["task"]
         robot.find("platform/map").set_parameter("mapping", mapping)
-        placer = scenario_fetch_faults.CratePlacer(parts["world"], robot, task) \
+        placer = faults.CratePlacer(parts["world"], robot, task) \
             if unmapped_obstacle else None
         cpu_us = []
         module_us = {name: [] for name in PLATFORM_MODULES}

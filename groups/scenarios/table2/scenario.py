@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from mcaframe import Group
 from mcaframe.coordination import CoordinationModule
-from mcaframe.groups.scenario_common import compile_group, run_scenario, verdict
-from mcaframe.groups.scenario_tasks import ActivityMonitor, TaskExecutor, TaskPlanner
+from mcaframe.groups.scenarios.common.run import compile_group, run_scenario, verdict
+from mcaframe.groups.scenarios.table2.tasks import ActivityMonitor, TaskExecutor, TaskPlanner
 from mcaframe.nets import load_net
 from mcaframe.petri.pnml import write_pnml
 

@@ -1,0 +1,88 @@
+"""Old module paths of the scenarios, kept importable so that logs recorded before the scenarios
+moved into ``mcaframe.groups.scenarios`` still replay.
+
+A log stores each module's class path (``mcaframe.groups.scenario_fetch_task.FetchTask``) and
+the demo printed replay TARGETs (``mcaframe.groups.scenario_fetch:build_group``); `mcaframe
+replay` imports both. Importing an old path gives a stand-in module that looks each name up in
+the module(s) the code now lives in, with a DeprecationWarning naming the new location.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.abc
+import importlib.machinery
+import sys
+import types
+import warnings
+from typing import Any
+
+_OLD = "mcaframe.groups."
+_NEW = "mcaframe.groups.scenarios."
+
+# old module -> the modules its names now live in, searched in this order
+MOVED: dict[str, tuple[str, ...]] = {
+    _OLD + "scenario_common": (_NEW + "common.run",),
+    _OLD + "scenario_perception": (_NEW + "common.perception",),
+    _OLD + "scenario_tasks": (_NEW + "table2.tasks", _NEW + "common.trigger"),
+    _OLD + "scenario_table2": (_NEW + "table2.scenario",),
+    _OLD + "scenario_fetch": (_NEW + "fetch_and_place.scenario", _NEW + "fetch_and_place.verdict"),
+    _OLD + "scenario_fetch_task": (_NEW + "fetch_and_place.task",),
+    _OLD + "scenario_fetch_faults": (_NEW + "fetch_and_place.faults",),
+    _OLD + "scenario_fetch_bench": (_NEW + "fetch_and_place.bench",),
+    _OLD + "scenario_dual_arm": (_NEW + "dual_arm.scenario", _NEW + "dual_arm.task",
+                                 _NEW + "dual_arm.verdict"),
+    _OLD + "scenario_tracking": (_NEW + "person_tracking.scenario",
+                                 _NEW + "person_tracking.verdict"),
+    _OLD + "scenario_tracking_task": (_NEW + "person_tracking.task",),
+    _OLD + "scenario_tracking_bearing": (_NEW + "person_tracking.bearing",),
+    _OLD + "scenario_tracking_bench": (_NEW + "person_tracking.bench",),
+}
+
+
+class MovedModule(types.ModuleType):
+    """Stands for an old module path: every attribute comes from the new module(s)."""
+
+    def __init__(self, name: str, targets: tuple[str, ...]):
+        super().__init__(name, f"moved to {', '.join(targets)}")
+        self.__moved_to__ = targets
+
+    def __getattr__(self, attribute: str) -> Any:
+        if attribute.startswith("__"):
+            raise AttributeError(attribute)
+        for target in self.__moved_to__:
+            module = importlib.import_module(target)
+            if hasattr(module, attribute):
+                return getattr(module, attribute)
+        raise AttributeError(f"module '{self.__name__}' (moved to "
+                             f"{', '.join(self.__moved_to__)}) has no attribute '{attribute}'")
+
+    def __dir__(self) -> list[str]:
+        names: set[str] = set()
+        for target in self.__moved_to__:
+            names.update(dir(importlib.import_module(target)))
+        return sorted(names)
+
+
+class _MovedFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    """Finds only the old paths in `MOVED`; asked after the ordinary finders found nothing."""
+
+    def find_spec(self, fullname, path=None, target=None):
+        if fullname not in MOVED:
+            return None
+        return importlib.machinery.ModuleSpec(fullname, self)
+
+    def create_module(self, spec):
+        targets = MOVED[spec.name]
+        warnings.warn(f"{spec.name} moved to {', '.join(targets)}; import it from there",
+                      DeprecationWarning, stacklevel=2)
+        return MovedModule(spec.name, targets)
+
+    def exec_module(self, module) -> None:
+        """Nothing to run: the names are looked up in the new modules on access."""
+
+
+def install() -> None:
+    """Make the old paths importable (once per process)."""
+    if not any(isinstance(finder, _MovedFinder) for finder in sys.meta_path):
+        sys.meta_path.append(_MovedFinder())

@@ -1,0 +1,77 @@
+"""The scenarios live in one package each under mcaframe.groups.scenarios; logs recorded under the
+old flat module paths (mcaframe.groups.scenario_*) still replay."""
+
+from __future__ import annotations
+
+import copy
+import importlib
+import sys
+from pathlib import Path
+
+import pytest
+
+import mcaframe.groups
+import mcaframe.log as mlog
+from mcaframe.groups.moved_modules import MOVED
+from mcaframe.groups.scenarios.table2 import scenario as table2
+from mcaframe.log.rebuild import build_graph, rebuild_from_structure
+from mcaframe.log.replay import check
+
+GROUPS = Path(mcaframe.groups.__file__).parent
+OLD_TABLE2 = {  # where the Table 2 scenario's classes were recorded from before the move
+    "mcaframe.groups.scenarios.table2.tasks.": "mcaframe.groups.scenario_tasks.",
+}
+
+
+@pytest.fixture
+def fresh_old_paths(monkeypatch):
+    """Each test imports the old paths itself (and sees their warning), none leaks out."""
+    for name in MOVED:
+        monkeypatch.delitem(sys.modules, name, raising=False)
+
+
+def test_groups_has_no_flat_scenario_files():
+    assert sorted(p.name for p in GROUPS.glob("scenario_*.py")) == []
+    packages = {p.parent.name for p in (GROUPS / "scenarios").glob("*/__init__.py")}
+    assert packages == {"common", "table2", "fetch_and_place", "dual_arm", "person_tracking"}
+
+
+@pytest.mark.parametrize("old", sorted(MOVED))
+def test_an_old_path_names_its_new_location_and_serves_its_names(old, fresh_old_paths):
+    with pytest.warns(DeprecationWarning, match=MOVED[old][0].replace(".", r"\.")):
+        module = importlib.import_module(old)
+    served: set[str] = set()
+    for target in MOVED[old]:  # each name from the first new module that has it
+        new = importlib.import_module(target)
+        public = {n for n in vars(new) if not n.startswith("_")} - served
+        assert public, target
+        for name in public:
+            assert getattr(module, name) is getattr(new, name)
+        served |= public
+    with pytest.raises(AttributeError, match="moved to"):
+        module.no_such_name  # noqa: B018
+
+
+def test_an_unknown_old_looking_path_is_still_an_import_error(fresh_old_paths):
+    with pytest.raises(ModuleNotFoundError):
+        importlib.import_module("mcaframe.groups.scenario_nonexistent")
+
+
+def test_a_log_with_old_class_paths_and_target_replays(tmp_path, fresh_old_paths):
+    path = tmp_path / "table2.mcap"
+    table2.run(sim=True, seed=1, duration=1.0, quiet=True, record=str(path))
+    with mlog.open(str(path)) as log:
+        old = copy.deepcopy(log.structure)
+        for info in old["modules"]:
+            for new_prefix, old_prefix in OLD_TABLE2.items():
+                info["class"] = info["class"].replace(new_prefix, old_prefix)
+        assert any(m["class"].startswith("mcaframe.groups.scenario_tasks.")
+                   for m in old["modules"])
+        with pytest.warns(DeprecationWarning, match="table2"):
+            rebuilt = rebuild_from_structure(old, live={"table2/a", "table2/a/task"})
+        result = check(log, rebuilt, "a")
+        assert result.passed and result.steps > 0
+        assert max(result.errors.values()) == 0.0
+        with pytest.warns(DeprecationWarning, match=r"scenarios\.table2\.scenario"):
+            group = build_graph(old, target="mcaframe.groups.scenario_table2:build_group")
+        assert [m.path for m in group.walk()] == [m.path for m in table2.build_group().walk()]
