@@ -28,7 +28,8 @@ def segment_place(segment: str, group: str | None = None) -> str:
 
 
 def build(*, sync: bool = True) -> Net:
-    """The net as Python (with `sync`, the same as dual_arm.pnml; a test keeps them equal)."""
+    """The net as Python: the source of dual_arm.pnml (with `sync=False`, of
+    dual_arm_no_sync.pnml)."""
     places = [Place("at_start", initial=1, doc="dumbbell on its stand, arms at home")]
     if sync:
         places += [Place(segment_place(s), doc=f"segment '{s}' of the object trajectory")

@@ -50,7 +50,7 @@ TRANSITIONS = (
 
 
 def build() -> Net:
-    """The net as Python (the same as person_tracking.pnml; a test keeps them equal)."""
+    """The net as Python (the source of person_tracking.pnml)."""
     places = [Place(pid, initial=initial, group=group, doc=doc)
               for pid, initial, group, doc in PLACES]
     transitions = [Transition(f"t{k + 1}", pre, post, name=name, event=event, doc=doc)

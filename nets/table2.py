@@ -5,9 +5,9 @@ Transitions 1-3 end a subsystem's task, 4-10 start new tasks for one, two or all
 subsystems together (the synchronisation points 7-10). Under the side-condition firing rule this
 gives the intended 8-state, live, safe, reversible net.
 
-`table2_net()` is the same net as ``table2.pnml`` (a test keeps them equal). The generalisation
-to n subsystems (2n places, n "done" transitions and one "start" transition per non-empty subset,
-n + 2^n - 1 in all) is what `mcaframe bench net` analyses for n = 8, 10, 12.
+`table2_net()` is the source of ``table2.pnml`` (``python -m mcaframe.nets.regenerate``). The
+generalisation to n subsystems (2n places, n "done" transitions and one "start" transition per
+non-empty subset, n + 2^n - 1 in all) is what `mcaframe bench net` analyses for n = 8, 10, 12.
 """
 
 from __future__ import annotations
@@ -93,5 +93,5 @@ def generalised_table2(n: int, *, events: bool = False) -> Net:
 
 
 def build() -> Net:
-    """Registry entry point (`mcaframe.nets.load_net("table2")` prefers table2.pnml)."""
+    """Registry entry point: `mcaframe.nets.load_net("table2")`."""
     return table2_net()

@@ -54,6 +54,7 @@ def test_shipped_table2_pnml_is_the_python_net():
     assert "table2" in available_nets()
     assert bindings(load_net("table2")) == bindings(table2_net())
     text = (resources.files("mcaframe.nets") / "table2.pnml").read_text()
+    assert bindings(read_pnml(text)) == bindings(table2_net())
     assert "<toolspecific tool=\"mcaframe\"" in text and "<page" in text
 
 

@@ -1,13 +1,15 @@
-"""The scenario nets: shipped as PNML and Python, the same net, deadlock-free, safe, live."""
+"""The scenario nets: built in Python, shipped as PNML too; deadlock-free, safe, live."""
 
 from __future__ import annotations
 
 import importlib
+from importlib import resources
 
 import pytest
 
 from mcaframe.nets import available_nets, load_net
 from mcaframe.petri import analyse
+from mcaframe.petri.pnml import read_pnml
 
 SCENARIO_NETS = ("fetch_and_place", "dual_arm", "person_tracking")
 
@@ -22,7 +24,7 @@ def _shape(net):
 @pytest.mark.parametrize("name", SCENARIO_NETS)
 def test_pnml_file_and_python_are_the_same_net(name):
     assert name in available_nets()
-    from_file = load_net(name)  # the registry prefers the .pnml file
+    from_file = read_pnml((resources.files("mcaframe.nets") / f"{name}.pnml").read_bytes())
     from_python = importlib.import_module(f"mcaframe.nets.{name}").build()
     assert _shape(from_file) == _shape(from_python)
 
