@@ -57,6 +57,13 @@ class MovedModule(types.ModuleType):
         raise AttributeError(f"module '{self.__name__}' (moved to "
                              f"{', '.join(self.__moved_to__)}) has no attribute '{attribute}'")
 
+    def __setattr__(self, attribute: str, value: Any) -> None:
+        # a name set here would not reach the code that reads it in the new module
+        if not attribute.startswith("__"):
+            raise AttributeError(f"cannot set '{attribute}' on '{self.__name__}': it moved to "
+                                 f"{', '.join(self.__moved_to__)}; set it there")
+        super().__setattr__(attribute, value)
+
     def __dir__(self) -> list[str]:
         names: set[str] = set()
         for target in self.__moved_to__:

@@ -193,7 +193,7 @@ def test_a_scenario_refuses_an_existing_log_before_it_runs(existing, capsys):
 
 def test_the_demo_replaces_its_own_log(tmp_path, monkeypatch):
     """The demo owns its folder: a second demo run replaces the first one's log."""
-    from mcaframe.groups import scenario_fetch
+    from mcaframe.groups.scenarios.fetch_and_place import scenario as fetch
 
     def short_run(**kwargs):
         plan = build().compile()
@@ -202,12 +202,12 @@ def test_the_demo_replaces_its_own_log(tmp_path, monkeypatch):
         return {"scenario": "fetch-and-place", "success": True, "duration_s": 0.005,
                 "metrics": {}, "firings": [], "reason": ""}
 
-    monkeypatch.setattr(scenario_fetch, "run", short_run)
-    monkeypatch.setattr(scenario_fetch, "_draw", lambda path: None)
+    monkeypatch.setattr(fetch, "run", short_run)
+    monkeypatch.setattr(fetch, "_draw", lambda path: None)
     log = tmp_path / "fetch_and_place.mcap"
-    assert scenario_fetch.demo(tmp_path, sim=True) == 0
+    assert fetch.demo(tmp_path, sim=True) == 0
     first = _digest(log)
-    assert scenario_fetch.demo(tmp_path, sim=True) == 0
+    assert fetch.demo(tmp_path, sim=True) == 0
     assert _digest(log) != first  # a new log (another start time), complete
     with mlog.open(str(log)) as opened:
         assert len(opened.read("/robot/arm")) == 5

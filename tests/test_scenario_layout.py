@@ -50,6 +50,8 @@ def test_an_old_path_names_its_new_location_and_serves_its_names(old, fresh_old_
         served |= public
     with pytest.raises(AttributeError, match="moved to"):
         module.no_such_name  # noqa: B018
+    with pytest.raises(AttributeError, match=r"set it there"):
+        module.run = None  # it would not reach the moved code
 
 
 def test_an_unknown_old_looking_path_is_still_an_import_error(fresh_old_paths):
