@@ -3,7 +3,6 @@ old flat module paths (mcaframe.groups.scenario_*) still replay."""
 
 from __future__ import annotations
 
-import copy
 import importlib
 import sys
 from pathlib import Path
@@ -16,6 +15,7 @@ from mcaframe.groups.moved_modules import MOVED
 from mcaframe.groups.scenarios.table2 import scenario as table2
 from mcaframe.log.rebuild import build_graph, rebuild_from_structure
 from mcaframe.log.replay import check
+from mcaframe.structure import Structure
 
 GROUPS = Path(mcaframe.groups.__file__).parent
 OLD_TABLE2 = {  # where the Table 2 scenario's classes were recorded from before the move
@@ -63,12 +63,13 @@ def test_a_log_with_old_class_paths_and_target_replays(tmp_path, fresh_old_paths
     path = tmp_path / "table2.mcap"
     table2.run(sim=True, seed=1, duration=1.0, quiet=True, record=str(path))
     with mlog.open(str(path)) as log:
-        old = copy.deepcopy(log.structure)
-        for info in old["modules"]:
+        recorded = log.structure.to_dict()
+        for info in recorded["modules"]:
             for new_prefix, old_prefix in OLD_TABLE2.items():
                 info["class"] = info["class"].replace(new_prefix, old_prefix)
-        assert any(m["class"].startswith("mcaframe.groups.scenario_tasks.")
-                   for m in old["modules"])
+        old = Structure.from_dict(recorded)
+        assert any(m.class_path.startswith("mcaframe.groups.scenario_tasks.")
+                   for m in old.modules)
         with pytest.warns(DeprecationWarning, match="table2"):
             rebuilt = rebuild_from_structure(old, live={"table2/a", "table2/a/task"})
         result = check(log, rebuilt, "a")
