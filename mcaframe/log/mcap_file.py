@@ -86,6 +86,34 @@ def _lattices(positions: np.ndarray, word: int) -> list[tuple[int, np.ndarray, n
     return out
 
 
+class ChunkIndexRecords:
+    """The summary's chunk index records, kept serialised, exactly as `finish` writes them.
+
+    An MCAP summary holds one chunk index per chunk, so this grows with the recording by
+    design. As `ChunkIndex` objects (a dict of message index offsets, a dozen ints) each chunk
+    cost about 700 bytes of Python heap; serialised it costs the record's own 76 bytes plus 10
+    per channel, the bytes the file's summary ends up holding anyway (the 1 kHz example, 14
+    chunks a second of 5 channels: 1.8 KB/s, 6.5 MB an hour, against 10 KB/s before).
+    """
+
+    def __init__(self) -> None:
+        self._records = bytearray()
+        self._count = 0
+
+    def append(self, index: ChunkIndex) -> None:
+        builder = RecordBuilder()
+        index.write(builder)
+        self._records += builder.end()
+        self._count += 1
+
+    def __len__(self) -> int:
+        return self._count
+
+    def write(self, builder: RecordBuilder) -> None:
+        """All records, in chunk order, into the summary being built."""
+        builder.write(self._records)
+
+
 @dataclass
 class BlockLayout:
     """Record layout of one cycle's messages for a fixed list of channels (one partition)."""
@@ -179,7 +207,7 @@ class McapFileWriter:
         self._offset = 0
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
-        self._chunk_indexes: list[ChunkIndex] = []
+        self._chunk_indexes = ChunkIndexRecords()
         self._attachment_indexes: list[AttachmentIndex] = []
         self._metadata_indexes: list[MetadataIndex] = []
         self._message_counts: dict[int, int] = defaultdict(int)
@@ -371,7 +399,7 @@ class McapFileWriter:
             chunk_count=len(self._chunk_indexes),
             message_start_time=self._start_time or 0, message_end_time=self._end_time,
             channel_message_counts=dict(self._message_counts))])
-        group(Opcode.CHUNK_INDEX, self._chunk_indexes)
+        group(Opcode.CHUNK_INDEX, [self._chunk_indexes])  # one pre-serialised block
         group(Opcode.ATTACHMENT_INDEX, self._attachment_indexes)
         group(Opcode.METADATA_INDEX, self._metadata_indexes)
         summary_offset_start = summary_start + builder.count
