@@ -5,6 +5,13 @@ percentiles are computed when someone asks (`summary()`, `Executor.stats()`, the
 never inside the loop. Rings keep the most recent `capacity` samples for percentiles; counts
 and maxima cover the whole run.
 
+Memory stays flat from the first cycle: the rings are written through once when built (no page
+faults inside the loop while they fill), and a summary sorts its copy in a scratch array of
+full ring size kept for it. Temporary copies the size of the filled part would grow for the first
+capacity/rate seconds (262 s at 1 kHz), and the allocator keeps its high-water mark resident:
+with a recorder asking every second, RSS crept up by 16 KB/s for four minutes. One scratch
+array, the size of the largest ring, serves all three rings of a container.
+
 Per-module execution times come from `Partition.cycle_timed(ns_out)` on every k-th cycle only,
 so timing every module costs nothing on the other cycles.
 
@@ -14,6 +21,8 @@ vector.
 """
 
 from __future__ import annotations
+
+import threading
 
 import numpy as np
 
@@ -31,17 +40,27 @@ V = {name: i for i, name in enumerate(VECTOR_FIELDS)}
 PERCENTILES = (50.0, 99.0, 99.9)
 
 
-def percentiles(samples: np.ndarray, ps: tuple[float, ...], axis: int = 0) -> np.ndarray:
+def percentiles(samples: np.ndarray, ps: tuple[float, ...], axis: int = 0, *,
+                in_place: bool = False) -> np.ndarray:
     """numpy's default (linear) percentiles through one np.partition: several times cheaper
     than np.percentile, which matters because the caller may hold the GIL against a
-    container while this runs."""
+    container while this runs. `in_place`: reorder `samples` itself instead of a copy."""
     n = samples.shape[axis]
     positions = [p / 100.0 * (n - 1) for p in ps]
     below = [int(np.floor(x)) for x in positions]
     above = [min(b + 1, n - 1) for b in below]
-    ordered = np.partition(samples, sorted(set(below + above)), axis=axis)
-    low = np.take(ordered, below, axis=axis).astype(np.float64)
-    high = np.take(ordered, above, axis=axis).astype(np.float64)
+    kth = sorted(set(below + above))
+    if in_place:
+        samples.partition(kth, axis=axis)
+        ordered = samples
+    else:
+        ordered = np.partition(samples, kth, axis=axis)
+    # indexing, not np.take: take copies a non-contiguous array (a scratch slice) whole first
+    pick = [slice(None)] * samples.ndim
+    pick[axis] = below
+    low = ordered[tuple(pick)].astype(np.float64)
+    pick[axis] = above
+    high = ordered[tuple(pick)].astype(np.float64)
     fraction = np.array([x - b for x, b in zip(positions, below, strict=True)])
     if samples.ndim > 1 and axis == 0:
         fraction = fraction[:, None]
@@ -49,22 +68,41 @@ def percentiles(samples: np.ndarray, ps: tuple[float, ...], axis: int = 0) -> np
 
 
 def _percentiles_us(samples_ns: np.ndarray) -> dict[str, float]:
+    """From a scratch copy, which this reorders."""
     if samples_ns.size == 0:
         return {"p50_us": float("nan"), "p99_us": float("nan"), "p999_us": float("nan"),
                 "max_us": float("nan")}
-    p50, p99, p999 = percentiles(samples_ns, PERCENTILES) / 1000.0
+    p50, p99, p999 = percentiles(samples_ns, PERCENTILES, in_place=True) / 1000.0
     return {"p50_us": float(p50), "p99_us": float(p99), "p999_us": float(p999),
             "max_us": float(samples_ns.max()) / 1000.0}
 
 
-class _Ring:
-    """Fixed-size int64 sample ring: no allocation while running."""
+class _Scratch:
+    """One int64 work array shared by a container's rings: their summaries take turns (a
+    recorder's writer thread and the end-of-run table may ask at the same time)."""
 
-    def __init__(self, capacity: int, width: int | None = None):
+    def __init__(self, size: int):
+        self.size = size
+        self.lock = threading.Lock()
+        self._flat: np.ndarray | None = None
+
+    def array(self, shape: tuple[int, ...]) -> np.ndarray:
+        """Call with `lock` held. Allocated on first use, written through (resident)."""
+        if self._flat is None:
+            self._flat = np.full(self.size, 0, dtype=np.int64)
+        return self._flat[:int(np.prod(shape))].reshape(shape)
+
+
+class _Ring:
+    """Fixed-size int64 sample ring: no allocation and no page fault while running."""
+
+    def __init__(self, capacity: int, width: int | None = None,
+                 scratch: _Scratch | None = None):
         shape = (capacity,) if width is None else (capacity, width)
-        self.data = np.zeros(shape, dtype=np.int64)
+        self.data = np.full(shape, 0, dtype=np.int64)  # every page written: resident now
         self.capacity = capacity
         self.count = 0
+        self._scratch = scratch if scratch is not None else _Scratch(self.data.size)
 
     def slot(self) -> int:
         i = self.count % self.capacity
@@ -73,6 +111,23 @@ class _Ring:
 
     def valid(self) -> np.ndarray:
         return self.data[: min(self.count, self.capacity)]
+
+    def reduce(self, function):
+        """`function(copy)` of the valid samples, the copy in a full-size scratch array kept
+        for this (allocated once, reordered freely by `function`); callers on several threads
+        (a recorder's writer, the end-of-run table) take turns. A ring of rows is handed over
+        transposed, one contiguous row per column, so that numpy sorts each in place (along
+        a strided axis it would allocate a buffer of the column's length)."""
+        with self._scratch.lock:
+            work = self._scratch.array(self.data.shape[::-1])
+            n = min(self.count, self.capacity)
+            if self.data.ndim == 1:
+                copy = work[:n]
+                np.copyto(copy, self.data[:n])
+            else:
+                copy = work[:, :n]
+                np.copyto(copy, self.data[:n].T)
+            return function(copy)
 
 
 class ContainerStats:
@@ -85,9 +140,11 @@ class ContainerStats:
         self.rate_hz = rate_hz
         self.module_paths = tuple(module_paths)
         self.module_sample_every = max(1, int(module_sample_every))
-        self.latency = _Ring(capacity)
-        self.exec = _Ring(capacity)
-        self.module_ns = _Ring(module_capacity, max(1, len(self.module_paths)))
+        width = max(1, len(self.module_paths))
+        scratch = _Scratch(max(capacity, module_capacity * width))
+        self.latency = _Ring(capacity, scratch=scratch)
+        self.exec = _Ring(capacity, scratch=scratch)
+        self.module_ns = _Ring(module_capacity, width, scratch=scratch)
         self.module_scratch = np.zeros(max(1, len(self.module_paths)), dtype=np.int64)
         self.module_max_ns = np.zeros(max(1, len(self.module_paths)), dtype=np.int64)
         self.cycles = 0
@@ -166,9 +223,9 @@ class ContainerStats:
 
     def summary(self) -> dict:
         """Percentiles over the ring window, counts over the run (JSON-able)."""
-        latency = _percentiles_us(self.latency.valid().copy())
+        latency = self.latency.reduce(_percentiles_us)
         latency["max_us"] = self.latency_max_ns / 1000.0 if self.cycles else float("nan")
-        execution = _percentiles_us(self.exec.valid().copy())
+        execution = self.exec.reduce(_percentiles_us)
         return {
             "rate_hz": self.rate_hz,
             "achieved_rate_hz": self.achieved_rate_hz(),
@@ -189,19 +246,23 @@ class ContainerStats:
 
         One vectorised percentile over all modules: this runs on whatever thread asks (a
         recorder's writer thread, say) and holds the GIL against the containers meanwhile."""
-        samples = self.module_ns.valid().copy()
+        def p50_p99_us(per_module: np.ndarray) -> tuple[int, np.ndarray | None]:
+            if not per_module.shape[1]:
+                return 0, None
+            return per_module.shape[1], percentiles(per_module, (50.0, 99.0), axis=1,
+                                                    in_place=True) / 1000.0
+
+        count, table = self.module_ns.reduce(p50_p99_us)
         result = {}
-        if samples.shape[0]:
-            p50, p99 = percentiles(samples, (50.0, 99.0), axis=0) / 1000.0
         for i, path in enumerate(self.module_paths):
-            if samples.shape[0] == 0:
+            if table is None:
                 stats = {"p50_us": float("nan"), "p99_us": float("nan"),
                          "max_us": float("nan")}
             else:
-                stats = {"p50_us": float(p50[i]), "p99_us": float(p99[i]),
+                stats = {"p50_us": float(table[i, 0]), "p99_us": float(table[i, 1]),
                          "max_us": float(self.module_max_ns[i]) / 1000.0}
             stats["container"] = self.name
-            stats["samples"] = int(samples.shape[0])
+            stats["samples"] = int(count)
             result[path] = stats
         return result
 
