@@ -151,6 +151,7 @@ class Recorder:
         self.granularity = granularity
         self.structure = plan.structure()
         self._closed = False
+        self._stopping = False  # the writer thread is asked to end (before _closed is set)
         self._halted = False  # closed or failed: on_cycle takes the slow path
         self._failure: LogWriteError | None = None
         self._surfaced = False
@@ -479,10 +480,10 @@ class Recorder:
     def _writer_loop(self) -> None:
         clock = time.thread_time
         try:
-            while not self._closed:
+            while not self._stopping:
                 self._wake.wait(self.flush_period_s / 4)
                 self._wake.clear()
-                if self._closed:
+                if self._stopping:
                     break
                 started = clock()
                 now = time.monotonic()
@@ -551,12 +552,15 @@ class Recorder:
 
     # ---- end ---------------------------------------------------------------------------------
     def _stop_writer(self) -> None:
-        self._closed = True
-        self._halted = True
-        atexit.unregister(self._atexit)
+        # the thread ends before the recorder counts as closed: statistics it is logging at
+        # this moment still land, instead of failing the recording as written after close
+        self._stopping = True
         if self._thread is not None:
             self._wake.set()
             self._thread.join()
+        self._closed = True
+        self._halted = True
+        atexit.unregister(self._atexit)
 
     def close(self) -> None:
         """Flush, write the summary and footer, rename the file into place; safe to call twice.
