@@ -19,8 +19,9 @@ def test_run_example_in_simulated_time_reports_json(capsys):
 def test_bad_arguments_are_refused_with_a_message(capsys):
     assert main(["run", "example", "--sim", "--duration", "1", "--rate", "fast"]) == 1
     assert "'fast' is not a number of Hz" in capsys.readouterr().err
-    assert main(["run", "example", "--sim", "--duration", "-1"]) == 2
-    assert "--duration must be > 0" in capsys.readouterr().err
+    for bad in ("-1", "nan", "inf"):
+        assert main(["run", "example", "--sim", "--duration", bad]) == 2
+        assert "--duration must be a finite number of seconds > 0" in capsys.readouterr().err
     assert main(["run", "nothing_here", "--sim", "--duration", "1"]) == 1
     assert "unknown TARGET 'nothing_here'" in capsys.readouterr().err
     assert main(["run", "armar", "--scenario", "juggling", "--sim"]) == 1
@@ -33,3 +34,17 @@ def test_python_dash_m_is_the_same_command():
     assert done.returncode == 0
     for command in ("run", "graph", "net", "log", "replay", "bench", "demo"):
         assert command in done.stdout
+
+
+def test_the_python_api_refuses_a_duration_that_is_not_finite():
+    import pytest
+
+    from mcaframe.executor import Executor, ExecutorError
+    from mcaframe.groups.example import build_example
+
+    plan = build_example().compile()
+    for duration in (float("nan"), float("inf"), 0.0):
+        with pytest.raises(ExecutorError, match="finite number of seconds"):
+            Executor(plan, 100.0, "sim", print_table=False).run(duration=duration)
+    with pytest.raises(ExecutorError, match="whole number"):
+        Executor(plan, 100.0, "sim", print_table=False).run(cycles=2.5)

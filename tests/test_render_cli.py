@@ -125,3 +125,13 @@ def test_a_group_that_does_not_compile_is_drawn_as_declared(capsys):
     assert "does not compile" in captured.err and "ring/a" in captured.err
     graph = parse_dot(captured.out)
     assert sorted(e.flow for e in graph.edges) == [("ring/a", "ring/b"), ("ring/b", "ring/a")]
+
+
+def test_a_graph_or_net_drawing_that_cannot_be_written_is_one_line(capsys):
+    from mcaframe.cli import main
+
+    assert main(["graph", "example", "-o", "/proc/mcaframe-no/x.svg"]) == 1
+    assert main(["net", "show", "table2", "-o", "/proc/mcaframe-no/t.svg"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("mcaframe: error: cannot write /proc/mcaframe-no/") == 2
+    assert "Traceback" not in err

@@ -123,24 +123,13 @@ def parse_seconds(text: str) -> float | None:
 
 def show(args) -> int:
     from mcaframe.petri.render import draw_net
+    from mcaframe.render.writer import write_graph
+
     net = _prepare(args)
     marking = net.marking(args.marked.split(",")) if args.marked else None
     graph = draw_net(net, marking)
     out = Path(args.out) if args.out else Path(f"{net.name}.svg")
-    if out.suffix == ".dot":
-        out.write_text(graph.source)
-        print(f"wrote {out}")
-        return 0
-    try:
-        written = graph.render(out.with_suffix(""), format=out.suffix.lstrip(".") or "svg",
-                               cleanup=True)
-    except Exception as error:  # graphviz.ExecutableNotFound and friends
-        dot = out.with_suffix(".dot")
-        dot.write_text(graph.source)
-        print(f"could not run graphviz 'dot' ({error}); wrote {dot} instead "
-              "(install graphviz: apt-get install graphviz)")
-        return 0
-    print(f"wrote {written}")
+    print(f"wrote {write_graph(graph, out)}")  # without `dot`: the .dot file, and a note why
     return 0
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import signal
 import sys
 from importlib.metadata import entry_points
@@ -209,8 +210,9 @@ def _checked(args) -> int:
     if args.duration is None and args.cycles is None and not args.scenario:
         print("mcaframe run: give --duration S or --cycles N", file=sys.stderr)
         return 2
-    if args.duration is not None and args.duration <= 0:
-        print(f"mcaframe run: --duration must be > 0 s (got {args.duration:g})", file=sys.stderr)
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        print(f"mcaframe run: --duration must be a finite number of seconds > 0 "
+              f"(got {args.duration:g})", file=sys.stderr)
         return 2
     if args.extra_arguments and not args.scenario:
         print(f"mcaframe run: unrecognized arguments: {' '.join(args.extra_arguments)}",

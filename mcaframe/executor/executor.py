@@ -17,6 +17,7 @@ the container's own timeline.
 
 from __future__ import annotations
 
+import math
 import sys
 import threading
 import time
@@ -277,6 +278,11 @@ class Executor:
         the stop hooks, close the observers and print the statistics table."""
         if self._ran:
             raise ExecutorError("an Executor runs once; make a new one for another run")
+        if duration is not None and not (math.isfinite(duration) and duration > 0):
+            raise ExecutorError(f"run(duration={duration!r}): give a finite number of seconds "
+                                "> 0, or None to run until stop() or a signal")
+        if cycles is not None and not (isinstance(cycles, int) and cycles > 0):
+            raise ExecutorError(f"run(cycles={cycles!r}): give a whole number > 0, or None")
         self._ran = True
         process = ProcessSetup(self.realtime)
         self._running = True

@@ -56,9 +56,17 @@ def write_graph(
     except DotFailedError as error:
         kept = _write_source(graph, out.with_suffix(".dot"))
         raise DotFailedError(f"{error}; the graph was written to {kept}") from error
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_bytes(data)
+    _write(out, data)
     return out
+
+
+def _write(out: Path, data: bytes) -> None:
+    """Write a rendered file; a path that cannot take it is one RenderError naming it."""
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_bytes(data)
+    except OSError as error:
+        raise RenderError(f"cannot write {out}: {error.strerror or error}") from None
 
 
 def run_dot(source: str, fmt: str, *, dot: str | None = None) -> bytes:
@@ -82,6 +90,5 @@ def run_dot(source: str, fmt: str, *, dot: str | None = None) -> bytes:
 
 
 def _write_source(graph: graphviz.Digraph, out: Path) -> Path:
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(graph.source, encoding="utf-8")
+    _write(out, graph.source.encode("utf-8"))
     return out
