@@ -279,9 +279,10 @@ def test_a_chunk_bomb_is_refused_without_inflating_it(tmp_path, gigabyte_of_zero
     if not summary:
         return  # the command line is the same for both (below)
     # the command line, in a process of its own: one line, and no gigabyte allocated
-    probe = ("import resource, sys\nfrom mcaframe.cli import main\ncode = main(sys.argv[1:])\n"
-             "print('maxrss_kb', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "
-             "file=sys.stderr)\nsys.exit(code)\n")
+    # VmHWM is this process's own peak (ru_maxrss would keep the forking pytest's across exec)
+    probe = ("import sys\nfrom mcaframe.cli import main\ncode = main(sys.argv[1:])\n"
+             "peak = [l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM')]\n"
+             "print('peak_kb', peak[0], file=sys.stderr)\nsys.exit(code)\n")
     for extra, code in ((["--limit", "3"], 0), (["--strict"], 1)):
         done = subprocess.run([sys.executable, "-c", probe, "log", "echo", str(bomb), "--topic",
                                "/bomb", *extra], capture_output=True, text=True, timeout=120)
