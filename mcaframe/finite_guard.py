@@ -81,7 +81,7 @@ class _InputGuard:
         self.step = self._make_step()
 
     def _make_step(self) -> Callable[[], None]:
-        view = memoryview(self.values)
+        view = self.values.data  # a memoryview of the buffer slice
         last_view = self.last
         hold = self._hold
 

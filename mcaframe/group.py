@@ -7,8 +7,8 @@ caught when the edge is made, with both ends named by full path and element.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
-from typing import TYPE_CHECKING, TypeAlias
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, TypeAlias, TypeVar
 
 from mcaframe.edges import INPUT_VECTORS, OUTPUT_VECTORS, Edge, resolve_pairs
 from mcaframe.errors import StructureError
@@ -21,6 +21,8 @@ if TYPE_CHECKING:
 
 ElementMapping: TypeAlias = Mapping[str, str] | Sequence[str | tuple[str, str]] | None
 """Which elements an edge connects: None (all common names), {src: dst}, or a list of names."""
+
+M = TypeVar("M", bound=Module)
 
 # The allowed (source vector, destination vector) for edges between two children.
 _CHILD_EDGE_VECTORS = {
@@ -59,7 +61,7 @@ class Group(Module):
         return True
 
     # -- composition -------------------------------------------------------------------------
-    def add(self, module: Module, *, container: str | None = None) -> Module:
+    def add(self, module: M, *, container: str | None = None) -> M:
         """Add a module (or group) as a child; returns it so calls can be chained."""
         if not isinstance(module, Module):
             raise StructureError(f"{self.path}: can only add Module instances, got {module!r}")
@@ -97,7 +99,7 @@ class Group(Module):
             parts = parts[1:]
         node: Module = self
         for part in parts:
-            if not node.is_group:
+            if not isinstance(node, Group):
                 raise StructureError(f"'{node.path}' is a module, it has no child '{part}'")
             node = node.child(part)
         return node
@@ -105,11 +107,11 @@ class Group(Module):
     def _has_child(self, name: str) -> bool:
         return any(child.name == name for child in self.children)
 
-    def walk(self):
+    def walk(self) -> Iterator[Module]:
         """Yield this group and everything below it, depth first, parents before children."""
         yield self
         for child in self.children:
-            if child.is_group:
+            if isinstance(child, Group):
                 yield from child.walk()
             else:
                 yield child
@@ -284,7 +286,7 @@ class Group(Module):
 
 
 def _contains(group: Module, module: Module) -> bool:
-    node = module
+    node: Module | None = module
     while node is not None:
         if node is group:
             return True

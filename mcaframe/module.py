@@ -39,6 +39,7 @@ _store_attribute = object.__setattr__
 
 if TYPE_CHECKING:
     from mcaframe.batch import Batch
+    from mcaframe.group import Group
 
 
 class CycleTime:
@@ -88,6 +89,17 @@ class Module:
     controller_inputs: Iterable[str] = ()
     controller_outputs: Iterable[str] = ()
 
+    # The four vectors and their name -> index maps, bound per instance by `_set_vector`
+    # (annotations only: a class attribute would cost every read of `self.so`).
+    si: np.ndarray
+    so: np.ndarray
+    ci: np.ndarray
+    co: np.ndarray
+    SI: ElementIndex
+    SO: ElementIndex
+    CI: ElementIndex
+    CO: ElementIndex
+
     def __init__(
         self,
         name: str,
@@ -103,7 +115,7 @@ class Module:
                 f"module name {name!r} must be a non-empty identifier (no '/'; paths use it)"
             )
         self.name = name
-        self.parent = None
+        self.parent: Group | None = None
         self.time = CycleTime()
         self.container: str | None = None
         self.lifecycle = Lifecycle.UNCONFIGURED  # changed only by mcaframe.lifecycle

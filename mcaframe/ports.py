@@ -55,6 +55,10 @@ class ElementIndex:
     """
 
     __slots__ = ("names", "_index", "_module", "_vector")
+    names: tuple[str, ...]
+    _index: dict[str, int]
+    _module: object
+    _vector: str
 
     def __init__(self, names: tuple[str, ...], module: object, vector: str):
         object.__setattr__(self, "names", names)
@@ -81,7 +85,7 @@ class ElementIndex:
                 f"{self._owner} has no element {name!r} (known: {', '.join(self.names) or 'none'})"
             ) from None
 
-    def __setattr__(self, name, value):
+    def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError("element indices are fixed at declaration")
 
     def __contains__(self, name: object) -> bool:

@@ -183,7 +183,7 @@ def _arm(name: str, size: int) -> Group:
     """One arm group of `size` (<= 10) modules, wired as described in the module docstring."""
     arm = Group(name)
     drv = arm.add(SimDriver("driver"))
-    parts = [drv]
+    parts: list[Module] = [drv]
     makers = [
         lambda: LowPass("filter", _names("q"), _names("qf")),
         lambda: Differentiator("velocity"),

@@ -91,7 +91,7 @@ def analyse(net: Net, *, max_states: int | None = DEFAULT_MAX_STATES,
         bounds = {p.name: "omega" if t >= OMEGA_COUNT else int(t)
                   for p, t in zip(net.places, top.tolist(), strict=True)}
         omega = any(b == "omega" for b in bounds.values())
-        over = any(b == "omega" or b > 1 for b in bounds.values())
+        over = omega or any(b > 1 for b in bounds.values() if isinstance(b, int))
         safe = False if over else (True if graph.complete else None)
         bounded = False if omega else (True if graph.complete else None)
     unbounded = [name for name, b in bounds.items() if b == "omega"]

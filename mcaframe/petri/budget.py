@@ -91,7 +91,10 @@ class Budget:
              max_memory: int | str | None = "auto",
              timeout: float | None = DEFAULT_TIMEOUT) -> Budget:
         """A budget; ``max_memory="auto"`` is 2 GiB, or half the available memory if less."""
-        if max_memory == "auto":
+        if isinstance(max_memory, str):
+            if max_memory != "auto":
+                raise BudgetError(f"max_memory must be a positive int, 'auto' or None, "
+                                  f"got {max_memory!r}")
             max_memory = default_max_memory()
         return cls(max_states, max_memory, timeout)
 
@@ -100,7 +103,8 @@ class Budget:
         if which == STATES:
             return f"state budget ({self.max_states:,} markings)"
         if which == MEMORY:
-            return f"memory budget ({format_bytes(self.max_memory)})"
+            limit = "none" if self.max_memory is None else format_bytes(self.max_memory)
+            return f"memory budget ({limit})"
         return f"time budget ({self.timeout:g} s)"
 
     def as_dict(self) -> dict:

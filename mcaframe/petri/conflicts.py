@@ -57,7 +57,7 @@ def behavioural_conflicts(graph: ReachabilityGraph) -> list[dict]:
     src, label = graph.src[order], graph.label[order]
     bounds = np.searchsorted(src, np.arange(graph.n_states + 1))
     seen: set = set()
-    found = []
+    found: list[dict] = []
     if net.bitmask:
         touch_masks = [p | s for p, s in zip(net.pre_masks, net.side_masks, strict=True)]
     else:
@@ -94,7 +94,7 @@ def behavioural_conflicts(graph: ReachabilityGraph) -> list[dict]:
                 if q.size >= 2:
                     gains = np.sort(post[q, i] - pre[q, i])[::-1]
                     capacity = 1 if net.mode == "ce" else net.capacities[i]
-                    if tokens[i] + int(gains[0] + gains[1]) > capacity:
+                    if capacity is not None and tokens[i] + int(gains[0] + gains[1]) > capacity:
                         _record(found, seen, cause, net.places[i].name, q, names, graph, s)
     return found
 

@@ -40,7 +40,9 @@ def explore_bits(net: Net, meter: Meter) -> ReachabilityGraph:
     index = {m0: 0}
     states = [m0]
     parent, parent_label = [-1], [-1]
-    srcs, labels, dsts = [], [], []
+    srcs: list[np.ndarray] = []
+    labels: list[np.ndarray] = []
+    dsts: list[np.ndarray] = []
     n_edges = 0
     contacts: list[Contact] = []
     contact_places: set[int] = set()
@@ -120,10 +122,10 @@ def explore_bits(net: Net, meter: Meter) -> ReachabilityGraph:
                         next_states.append(value)
                         next_ids.append(found)
                     unique_ids[u] = found
-                unique_ids = np.array(unique_ids, dtype=np.int64)
+                unique_id_array = np.array(unique_ids, dtype=np.int64)
                 srcs.append(ids[rows])
                 labels.append(cols.astype(np.int64))
-                dsts.append(unique_ids[inverse.ravel()])
+                dsts.append(unique_id_array[inverse.ravel()])
                 n_edges += rows.size
             frontier = np.array(next_states, dtype=np.uint64)
             frontier_ids = np.array(next_ids, dtype=np.int64)

@@ -75,7 +75,8 @@ def explore_tokens(net: Net, meter: Meter) -> ReachabilityGraph:
                     if new[i] >= OMEGA_COUNT:
                         continue
                     new[i] += d
-                    if capacity[i] is not None and new[i] > capacity[i]:
+                    cap = capacity[i]
+                    if cap is not None and new[i] > cap:
                         ok = False
                         break
                 if not ok:

@@ -41,7 +41,7 @@ def integer_nullspace(matrix: np.ndarray, *, method: str = "auto") -> list[dict[
         pivot_of_col = {c: r for r, c in pivots}
         free_cols = [c for c in range(n_cols) if c not in pivot_of_col]
         pivot_values = [rows[r][c] for r, c in pivots]
-        wanted = {c: [] for c in free_cols}
+        wanted: dict[int, list[tuple[int, int]]] = {c: [] for c in free_cols}
         for k, (r, _) in enumerate(pivots):
             for c, v in rows[r].items():
                 if c in wanted:

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from mcaframe.petri.errors import NetStructureError
-from mcaframe.petri.guards import Guard
+from mcaframe.petri.guards import Guard, GuardFunction
 
 if TYPE_CHECKING:
     from mcaframe.petri.marking import Marking
@@ -53,7 +53,7 @@ def _normalise_arcs(arcs: Arcs | None, owner: str) -> tuple[tuple[str, int], ...
     items = arcs.items() if isinstance(arcs, Mapping) else arcs
     merged: dict[str, int] = {}
     for item in items:
-        if item.__class__ is str:
+        if isinstance(item, str):
             merged[item] = merged.get(item, 0) + 1
             continue
         place, weight = item
@@ -80,7 +80,7 @@ class Place:
     group: str | None = None
     doc: str = ""
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not isinstance(self.id, str) or not self.id:
             raise NetStructureError(f"place id must be a non-empty string, got {self.id!r}")
         if not self.name:
@@ -109,15 +109,21 @@ class Transition:
     that event arrives; without an event it is controllable and chosen by the policy."""
 
     id: str
-    inputs: Any = ()
-    outputs: Any = ()
+    inputs: tuple[tuple[str, int], ...] = ()
+    outputs: tuple[tuple[str, int], ...] = ()
     name: str = ""
     event: str | None = None
-    guard: Guard | str | Callable | None = None
+    guard: Guard | None = None
     priority: int = 0
     doc: str = ""
 
-    def __post_init__(self):
+    if TYPE_CHECKING:
+        # What the constructor accepts; __post_init__ normalises it to the field types above.
+        def __init__(self, id: str, inputs: Arcs = (), outputs: Arcs = (), name: str = "",
+                     event: str | None = None, guard: Guard | str | GuardFunction | None = None,
+                     priority: int = 0, doc: str = "") -> None: ...
+
+    def __post_init__(self) -> None:
         if not isinstance(self.id, str) or not self.id:
             raise NetStructureError(f"transition id must be a non-empty string, got {self.id!r}")
         if not self.name:
@@ -156,7 +162,25 @@ class Net:
     doc: str = ""
     _index: dict = field(init=False, repr=False)
 
-    def __post_init__(self):
+    if TYPE_CHECKING:
+        # What the constructor accepts (any iterables, kept as tuples) ...
+        def __init__(self, name: str, places: Iterable[Place], transitions: Iterable[Transition],
+                     mode: str = "ce", rule: str = "side-condition", doc: str = "") -> None: ...
+
+        # ... and what `_precompute` derives once (at run time not dataclass fields).
+        pre_matrix: np.ndarray = field(init=False, repr=False)
+        post_matrix: np.ndarray = field(init=False, repr=False)
+        incidence: np.ndarray = field(init=False, repr=False)
+        capacities: tuple[int | None, ...] = field(init=False, repr=False)
+        bitmask: bool = field(init=False, repr=False)
+        # only when `bitmask` is true:
+        pre_masks: tuple[int, ...] = field(init=False, repr=False)
+        post_masks: tuple[int, ...] = field(init=False, repr=False)
+        side_masks: tuple[int, ...] = field(init=False, repr=False)
+        block_masks: tuple[int, ...] = field(init=False, repr=False)
+        initial_bits: int = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
         object.__setattr__(self, "places", tuple(self.places))
         object.__setattr__(self, "transitions", tuple(self.transitions))
         if self.mode not in MODES:
@@ -338,7 +362,7 @@ class Net:
         """The same C/E net under the other enabling rule ("side-condition" or "literal")."""
         return Net(self.name, self.places, self.transitions, self.mode, rule, self.doc)
 
-    def new_state(self, **options) -> NetState:
+    def new_state(self, **options: Any) -> NetState:
         """A fresh mutable run state (marking at m0); options go to `NetState`."""
         from mcaframe.petri.state import NetState
         return NetState(self, **options)
@@ -367,7 +391,7 @@ class NetBuilder:
         return self
 
     def transition(self, id: str, inputs: Arcs = (), outputs: Arcs = (), *, name: str = "",
-                   event: str | None = None, guard: Guard | str | Callable | None = None,
+                   event: str | None = None, guard: Guard | str | GuardFunction | None = None,
                    priority: int = 0, doc: str = "") -> NetBuilder:
         self._transitions.append(
             Transition(id, inputs, outputs, name, event, guard, priority, doc))

@@ -327,7 +327,7 @@ def _add_label(parent: ET.Element, tag: str, value: str) -> None:
     ET.SubElement(ET.SubElement(parent, tag), "text").text = value
 
 
-def _add_tool(parent: ET.Element, values: dict[str, str | None]) -> None:
+def _add_tool(parent: ET.Element, values: dict[str, object]) -> None:
     present = {k: v for k, v in values.items() if v not in (None, "")}
     if not present:
         return

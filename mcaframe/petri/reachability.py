@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 from array import array
-from collections.abc import Callable
+from collections.abc import Callable, MutableSequence, Sequence
 from functools import partial
 
 import numpy as np
@@ -62,18 +62,27 @@ def strongly_connected_components(n: int, src: np.ndarray, dst: np.ndarray) -> l
     which index faster."""
     order = np.argsort(src, kind="stable")
     indptr_np = np.searchsorted(src[order], np.arange(n + 1)).astype(np.int64)
+    targets: Sequence[int]
+    indptr: Sequence[int]
+    index: MutableSequence[int]
+    low: MutableSequence[int]
+    comp: MutableSequence[int]
+    on_stack: MutableSequence[int]
+    new_stack: Callable[[], MutableSequence[int]]
     if src.size <= _LIST_EDGES:
         targets, indptr = dst[order].tolist(), indptr_np.tolist()
         index, low, comp = [-1] * n, [0] * n, [-1] * n
-        on_stack = [False] * n
+        on_stack = [0] * n
         new_stack = list
     else:
-        targets = memoryview(np.ascontiguousarray(dst[order], dtype=np.int64))
-        indptr = memoryview(indptr_np)
+        targets = np.ascontiguousarray(dst[order], dtype=np.int64).data
+        indptr = indptr_np.data
         index, low, comp = array("q", [-1]) * n, array("q", [0]) * n, array("q", [-1]) * n
         on_stack = bytearray(n)
         new_stack = partial(array, "q")
-    stack, work_v, work_p = new_stack(), new_stack(), new_stack()
+    stack: MutableSequence[int] = new_stack()
+    work_v: MutableSequence[int] = new_stack()
+    work_p: MutableSequence[int] = new_stack()
     counter = 0
     n_comp = 0
     for root in range(n):

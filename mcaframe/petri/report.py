@@ -78,10 +78,11 @@ class NetReport:
 
     def stop_text(self) -> str:
         """"stopped at the memory budget (2.0 GiB) after 1.2 s" (empty when complete)."""
-        if self.complete:
+        budget, which = self.graph.budget, self.stopped_by
+        if which is None:  # complete
             return ""
-        budget = self.graph.budget
-        return (f"stopped at the {budget.describe(self.stopped_by)} after "
+        assert budget is not None, "an exploration stopped by a budget records it"
+        return (f"stopped at the {budget.describe(which)} after "
                 f"{self.seconds:.1f} s, {self.states:,} markings, "
                 f"~{format_bytes(self.graph.memory_bytes)}")
 
@@ -170,8 +171,9 @@ class NetReport:
         if self.failures:
             text = f"FAILED: {', '.join(self.failures)}"
             return text if self.complete else f"{text} (exploration incomplete)"
-        if not self.complete:
-            option = BUDGET_OPTIONS.get(self.stopped_by, "--timeout")
+        which = self.stopped_by
+        if which is not None:  # incomplete
+            option = BUDGET_OPTIONS.get(which, "--timeout")
             return (f"INCOMPLETE: {self.stop_text()}; raise it ({option}) or reduce the net")
         return OK
 

@@ -28,7 +28,7 @@ class Firing(NamedTuple):
     """What a firing listener receives: the n-th firing, the transition, its event, the marking."""
 
     number: int
-    index: int
+    index: int  # type: ignore[assignment]  # the field shadows tuple.index, as it always did
     transition: str
     name: str
     event: str | None
