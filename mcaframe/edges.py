@@ -74,8 +74,8 @@ def resolve_pairs(
                 f"{src.path}.{src_vector} ({len(src_names)} elements) to index {dst_start} of "
                 f"{dst.path}.{dst_vector} ({len(dst_names)} elements)"
             )
-        pairs = tuple((src_start + k, dst_start + k) for k in range(count))
-        return pairs, (src_start, count, dst_start)
+        ranged_pairs = tuple((src_start + k, dst_start + k) for k in range(count))
+        return ranged_pairs, (src_start, count, dst_start)
     if mapping is None:
         common = [name for name in src_names if name in set(dst_names)]
         if not common:
@@ -88,8 +88,14 @@ def resolve_pairs(
     elif isinstance(mapping, dict):
         named = list(mapping.items())
     else:
-        named = [(item, item) if isinstance(item, str) else tuple(item) for item in mapping]
-    pairs = []
+        named = []
+        for item in mapping:
+            pair = (item, item) if isinstance(item, str) else tuple(item)
+            if len(pair) != 2:
+                raise StructureError(f"edge {ends}: mapping entry {item!r} is neither an element "
+                                     "name nor a (source, destination) pair")
+            named.append((pair[0], pair[1]))
+    pairs: list[tuple[int, int]] = []
     for src_name, dst_name in named:
         if src_name not in src_names:
             raise StructureError(

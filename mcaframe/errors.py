@@ -35,6 +35,9 @@ class StructureFormatError(MCAFrameError):
 class PassError(MCAFrameError):
     """A module wrote an output vector in a method its `output_passes` does not name for it."""
 
+    batch_row: int | None = None
+    """The failing member's row when a batched call wrote it (only that member fails)."""
+
 
 class ParameterError(MCAFrameError):
     """A parameter value is refused (wrong type, out of range, unknown name)."""

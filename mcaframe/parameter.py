@@ -68,6 +68,7 @@ class Parameter(property):
         """Return value converted to the declared type, or raise ParameterError."""
         kind = self.type
         ok = True
+        converted: Any  # the declared type's value, or None when refused
         if kind is bool:
             ok = isinstance(value, bool | int) and value in (0, 1)
             converted = bool(value) if ok else None

@@ -685,7 +685,7 @@ class _Object:
     def array(self, name: str, *, nullable: bool = False, required: bool = True) -> list | None:
         value = self.get(name, required=required)
         if type(value) is list or (value is None and (nullable or not required)):
-            return value  # type: ignore[no-any-return]
+            return value
         raise StructureFormatError(f"is {_kind(value)}, not a list", key=self.at(name))
 
     def names(self, name: str) -> tuple[str, ...]:

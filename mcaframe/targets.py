@@ -11,7 +11,7 @@ import importlib
 import os
 import sys
 from collections.abc import Callable
-from importlib.metadata import entry_points
+from importlib.metadata import EntryPoint, entry_points
 from typing import Any
 
 from mcaframe.errors import TargetError
@@ -20,8 +20,8 @@ from mcaframe.group import Group
 ENTRY_POINT_GROUP = "mcaframe.targets"
 
 
-def registered_targets() -> dict[str, Callable[..., Any]]:
-    """Name -> factory for every registered target (loaded lazily by `resolve_target`)."""
+def registered_targets() -> dict[str, EntryPoint]:
+    """Name -> entry point of every registered target (loaded lazily by `resolve_target`)."""
     return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
 
 

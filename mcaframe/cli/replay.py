@@ -97,7 +97,7 @@ def _replay(args, output, options) -> int:
                     print(f"  comparing ended at the recorded failure of '{failure['path']}' "
                           f"in {failure['phase']}() at cycle {failure['cycle']}: from there on "
                           f"the log holds NaN marks for '{failure['unit']}', not values")
-                for key, error in sorted(result.errors.items()):
+                for key, error in sorted((result.errors or {}).items()):  # always set by check
                     flag = "" if error <= args.tolerance else "   EXCEEDS TOLERANCE"
                     print(f"  {key:<50} max |error| = {error:.3g}{flag}")
                 print(_verdict(result, args))

@@ -69,7 +69,7 @@ def run_target(args) -> int:
     errors = [str(error) for error in result.errors]
     exit_code = result.exit_code
     if report is not None and not report.complete:
-        errors.append(report.error)
+        errors.append(report.error or "the log is incomplete")
         exit_code = exit_code or 1  # data was lost: never a success
     if args.json:
         document = {

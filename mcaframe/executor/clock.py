@@ -17,6 +17,7 @@ import os
 import threading
 import time
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from fractions import Fraction
 
 from mcaframe.executor.errors import ExecutorError
@@ -71,6 +72,10 @@ class Clock(ABC):
     @abstractmethod
     def sleep(self, seconds: float) -> None:
         """Spend `seconds` inside the current cycle (real sleep, or virtual time advance)."""
+
+    def describe(self) -> str:
+        """One line for the executor's report; clocks say how they keep time."""
+        return type(self).__name__
 
 
 class _LibcSleeper:
@@ -172,7 +177,8 @@ class SimClock(Clock):
 
     simulated = True
 
-    def __init__(self, cost_ns=None, wake_jitter_ns=None):
+    def __init__(self, cost_ns: Callable[[str, int], float] | None = None,
+                 wake_jitter_ns: Callable[[str, int], float] | None = None):
         self._timelines: dict[str, int] = {}
         self._wakes: dict[str, int] = {}
         self._current: str | None = None

@@ -498,20 +498,21 @@ class Executor:
             stats = container.stats
             if not stats.cycles or stats.overruns <= self.overload_fraction * stats.cycles:
                 continue
-            entry = {"container": container.name, "rate_hz": stats.rate_hz,
-                     "achieved_rate_hz": stats.achieved_rate_hz(), "cycles": stats.cycles,
-                     "overruns": stats.overruns, "missed": stats.missed,
-                     "overrun_fraction": stats.overruns / stats.cycles,
-                     "policy": container.policy.describe()}
-            self._overloaded.append(entry)
-            achieved = entry["achieved_rate_hz"]
+            achieved = stats.achieved_rate_hz()
+            fraction = stats.overruns / stats.cycles
+            policy = container.policy.describe()
+            self._overloaded.append({
+                "container": container.name, "rate_hz": stats.rate_hz,
+                "achieved_rate_hz": achieved, "cycles": stats.cycles,
+                "overruns": stats.overruns, "missed": stats.missed,
+                "overrun_fraction": fraction, "policy": policy})
             self._emit(
                 f"warning: container '{container.name}' overloaded: {stats.overruns} of "
                 f"{stats.cycles} cycles ended after their deadline "
-                f"({100 * entry['overrun_fraction']:.0f} %), "
+                f"({100 * fraction:.0f} %), "
                 f"{stats.missed} slots missed, "
                 + (f"{achieved:.1f} Hz achieved of " if achieved == achieved else "")
-                + f"{stats.rate_hz:g} Hz ({entry['policy']}; an escalating policy fails such "
+                + f"{stats.rate_hz:g} Hz ({policy}; an escalating policy fails such "
                 "a run)")
 
     # -- simulated ---------------------------------------------------------------------------
@@ -528,12 +529,13 @@ class Executor:
         observers = {c.name: list(self.observers) for c in active}
         cost = clock.cost_ns
         while active and not self._stop.is_set():
-            best = None
+            best: Container | None = None
             best_wake = 0
             for container in active:
                 wake = max(container.intended_ns(), clock.timeline_ns(container.name))
                 if best is None or wake < best_wake:
                     best, best_wake = container, wake
+            assert best is not None  # `active` is not empty
             if end_ns is not None and best.intended_ns() >= end_ns:
                 active.remove(best)
                 continue

@@ -84,7 +84,9 @@ def _libc():
     return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
 
 
-def _os_error_text(err: int) -> str:
+def _os_error_text(err: int | None) -> str:
+    if err is None:  # an OSError raised without an errno
+        return "unknown error"
     return f"{os.strerror(err)} (errno {err})"
 
 

@@ -25,9 +25,13 @@ import sys
 import threading
 import traceback
 from collections.abc import Callable
+from types import FrameType
+from typing import Any, TypeAlias
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 DEFAULT_GRACE_S = 5.0
+SignalHandler: TypeAlias = Callable[[int, FrameType | None], Any] | int | None
+"""What `signal.signal` takes and returns (SIG_DFL and SIG_IGN are ints)."""
 _STACK_FRAMES = 4  # innermost frames of the main thread shown when the grace period expires
 
 
@@ -55,7 +59,7 @@ class ShutdownSignals:
         self.grace_s = float(grace_s)
         self.received: int | None = None  # the first signal
         self.count = 0
-        self._previous: dict[int, object] = {}
+        self._previous: dict[int, SignalHandler] = {}
         self._timer: threading.Timer | None = None
         self._main_ident = threading.main_thread().ident
 
@@ -84,7 +88,8 @@ class ShutdownSignals:
                    + self._main_thread_position())
 
     def _main_thread_position(self) -> str:
-        frame = sys._current_frames().get(self._main_ident)
+        ident = self._main_ident
+        frame = None if ident is None else sys._current_frames().get(ident)
         if frame is None:
             return ""
         lines = traceback.format_stack(frame)[-_STACK_FRAMES:]

@@ -217,9 +217,10 @@ class ContainerStats:
 
     def achieved_rate_hz(self) -> float:
         """Executed cycles per second between the first and the last wake-up."""
-        if self.wakes < 2 or self.last_wake_ns == self.first_wake_ns:
+        first, last = self.first_wake_ns, self.last_wake_ns
+        if self.wakes < 2 or first is None or last is None or last == first:
             return float("nan")
-        return (self.wakes - 1) * 1e9 / (self.last_wake_ns - self.first_wake_ns)
+        return (self.wakes - 1) * 1e9 / (last - first)
 
     def summary(self) -> dict:
         """Percentiles over the ring window, counts over the run (JSON-able)."""
@@ -256,8 +257,8 @@ class ContainerStats:
         result = {}
         for i, path in enumerate(self.module_paths):
             if table is None:
-                stats = {"p50_us": float("nan"), "p99_us": float("nan"),
-                         "max_us": float("nan")}
+                stats: dict[str, float | int | str] = {
+                    "p50_us": float("nan"), "p99_us": float("nan"), "max_us": float("nan")}
             else:
                 stats = {"p50_us": float(table[i, 0]), "p99_us": float(table[i, 1]),
                          "max_us": float(self.module_max_ns[i]) / 1000.0}

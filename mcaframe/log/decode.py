@@ -102,7 +102,9 @@ def row_layout(records: bytes) -> RowLayout | None:
 def _first_row(records: bytes) -> _RowShape | None:
     """Walk the first row's record headers, up to the first channel's next message."""
     n = len(records)
-    pos, found, seen = 0, [], set()
+    pos = 0
+    found: list[tuple[int, int, int]] = []
+    seen: set[int] = set()
     while pos < n:
         if pos + PAYLOAD > n:
             return None
@@ -207,11 +209,11 @@ def decode_ports(records: bytes, wanted: dict, start_ns, end_ns,
             if data is not None:
                 out[info.topic] = data
         return out
-    for cid, positions in messages(records).items():
+    for cid, starts in messages(records).items():
         info = wanted.get(cid)
         if info is None:
             continue
-        offsets = np.asarray(positions, dtype=np.int64)
+        offsets = np.asarray(starts, dtype=np.int64)
         lengths = _gather(raw, offsets + 1, 8).view("<u8").ravel()
         for length in np.unique(lengths).tolist():
             _expected_length(info, path, length)

@@ -214,13 +214,13 @@ class Indexer:
                             f"{error}; it is left out")
                 continue
             index.metadata[name] = data
-        for entry in self._attachment_indexes:
+        for attachment in self._attachment_indexes:
             try:
-                name, media_type, data = self._attachment_at(entry.offset, entry.length,
-                                                             entry.name)
+                name, media_type, data = self._attachment_at(attachment.offset, attachment.length,
+                                                             attachment.name)
             except Corrupt as error:
-                self.damage(f"'{self.path}': attachment '{entry.name}' at byte {entry.offset} "
-                            f"{error}; it is left out")
+                self.damage(f"'{self.path}': attachment '{attachment.name}' at byte "
+                            f"{attachment.offset} {error}; it is left out")
                 continue
             index.attachments[name] = (media_type, data)
 
@@ -338,8 +338,8 @@ class Indexer:
                 channel = parse(Channel, body, what)
                 index.channels.setdefault(channel.id, channel)
             elif opcode == Opcode.METADATA:
-                name, data = self.metadata_record(body)
-                index.metadata.setdefault(name, data)
+                name, metadata = self.metadata_record(body)
+                index.metadata.setdefault(name, metadata)
             else:
                 name, media_type, data = self.attachment_record(body)
                 index.attachments.setdefault(name, (media_type, data))

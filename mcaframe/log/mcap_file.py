@@ -191,7 +191,7 @@ class BlockBuffer:
         column = sequences[:, None]
         for view, words, _ in self.sequences:
             view[:k, words] = column
-        return memoryview(self.raw[:k * self.layout.row_bytes])
+        return self.raw[:k * self.layout.row_bytes].data
 
 
 class McapFileWriter:
@@ -297,7 +297,8 @@ class McapFileWriter:
         if not messages:
             return
         messages = sorted(messages, key=lambda m: m[1])
-        parts, per_channel = [], defaultdict(list)
+        parts: list[bytes] = []
+        per_channel: defaultdict[int, list[tuple[int, int]]] = defaultdict(list)
         pos = 0
         for cid, t, seq, data in messages:
             head = struct.pack("<BQHIQQ", Opcode.MESSAGE, 22 + len(data), cid, seq, t, t)
@@ -310,8 +311,8 @@ class McapFileWriter:
         self._write_chunk(records, messages[0][1], max(m[1] for m in messages), None, None, None,
                           ragged={cid: per_channel[cid] for cid in ids})
 
-    def _write_chunk(self, records: bytes, t0: int, t1: int, channel_ids, times, offsets,
-                     ragged=None) -> None:
+    def _write_chunk(self, records: bytes | memoryview, t0: int, t1: int, channel_ids, times,
+                     offsets, ragged=None) -> None:
         compressed = self._compress(records)
         crc = zlib.crc32(records)
         usize = records.nbytes if isinstance(records, memoryview) else len(records)
@@ -348,7 +349,9 @@ class McapFileWriter:
     @staticmethod
     def _message_indexes(start: int, channel_ids, times, offsets, ragged):
         if ragged is not None:
-            parts, index_offsets, pos = [], {}, start
+            parts: list[bytes] = []
+            index_offsets: dict[int, int] = {}
+            pos = start
             for cid, entries in ragged.items():
                 body = np.asarray(entries, dtype="<u8").tobytes()
                 part = struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 6 + len(body), cid, len(body))

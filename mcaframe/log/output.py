@@ -219,13 +219,13 @@ class LogOutput:
 
     def commit(self) -> None:
         """The log is complete: sync it and rename it to the target (atomically)."""
-        self._require_open()
+        fd = self._open_fd()
         try:
-            os.fsync(self._fd)
+            os.fsync(fd)
         except OSError as error:
             raise LogWriteError(f"'{self.partial}' could not be synced to disk: "
                                 f"{error.strerror}") from error
-        self.bytes = os.fstat(self._fd).st_size
+        self.bytes = os.fstat(fd).st_size
         if self.overwrite:
             try:
                 os.replace(self.partial, self.target)
@@ -290,9 +290,11 @@ class LogOutput:
         if self.state in ("new", "open"):
             self.state = "discarded"
 
-    def _require_open(self) -> None:
-        if self.state != "open":
+    def _open_fd(self) -> int:
+        fd = self._fd
+        if self.state != "open" or fd is None:
             raise self._error(f"this output is {self.state}, not open")
+        return fd
 
     def _close(self) -> None:
         if self._stream is not None:

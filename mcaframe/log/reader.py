@@ -147,7 +147,8 @@ class LogFile:
         too_much = self.limits.check_total(declared, self.size)
         if too_much:
             raise CorruptLogError(f"'{self.path}': refusing to read it: {too_much}")
-        self._topics_pending = [ref for ref in self.chunks if ref.damaged is not None]
+        self._topics_pending = [(ref, why) for ref in self.chunks
+                                if (why := ref.damaged) is not None]
 
     # ---- opening -----------------------------------------------------------------------------
     def _read_at(self, offset: int, length: int) -> bytes:
@@ -182,8 +183,8 @@ class LogFile:
                              schema.name if schema else "", kind, names, counts.get(cid, 0), nodes)
             self.topics[channel.topic] = info
             self._by_channel[cid] = info
-        for ref in self._topics_pending:  # damaged before the topics were known
-            self._chunk_damaged(ref, ref.damaged)
+        for ref, why in self._topics_pending:  # damaged before the topics were known
+            self._chunk_damaged(ref, why)
         if self.statistics is None or self.truncated:
             self._count_messages()
 
@@ -291,8 +292,8 @@ class LogFile:
                 span = spans.setdefault(cid, [ref.start_ns, ref.end_ns])
                 span[0] = min(span[0], ref.start_ns)
                 span[1] = max(span[1], ref.end_ns)
-        return {info.topic: tuple(spans[cid]) for cid, info in self._by_channel.items()
-                if cid in spans}
+        return {info.topic: (spans[cid][0], spans[cid][1])
+                for cid, info in self._by_channel.items() if cid in spans}
 
     # ---- chunk access --------------------------------------------------------------------------
     def _load(self, ref: ChunkRef) -> bytes | Corrupt:
@@ -498,17 +499,18 @@ def _text(data: bytes, path: str, name: str) -> str:
 
 
 def _concat(info: TopicInfo, parts: list[TopicData]) -> TopicData:
-    n = len(info.names)
+    names = info.names
+    assert names is not None, "read() refuses topics that are not port topics"
     if not parts:
         return TopicData(info.topic, np.zeros(0), np.zeros(0, dtype=np.uint64),
-                         np.zeros((0, n)), info.names, np.zeros(0, dtype=np.uint32))
+                         np.zeros((0, len(names))), names, np.zeros(0, dtype=np.uint32))
     ns = np.concatenate([p.log_time_ns for p in parts])
     values = np.concatenate([p.values for p in parts])
     seq = np.concatenate([p.sequences for p in parts])
     if len(ns) > 1 and np.any(np.diff(ns.astype(np.int64)) < 0):
         order = np.argsort(ns, kind="stable")
         ns, values, seq = ns[order], values[order], seq[order]
-    return TopicData(info.topic, ns / 1e9, ns, values, info.names, seq)
+    return TopicData(info.topic, ns / 1e9, ns, values, names, seq)
 
 
 def open_log(path: str, *, warn: bool = True, strict: bool = False, verify_crc: bool = True,

@@ -155,7 +155,7 @@ class Recorder:
         self._halted = False  # closed or failed: on_cycle takes the slow path
         self._failure: LogWriteError | None = None
         self._surfaced = False
-        self._thread = None
+        self._thread: threading.Thread | None = None
         stream = output.open()
         try:
             self._file = McapFileWriter(stream, output.partial, compression=compression)
@@ -204,9 +204,10 @@ class Recorder:
         self.add_json_topic(FAILURES_TOPIC, FAILURE_SCHEMA_NAME, FAILURE_SCHEMA)
         self._wake = threading.Event()
         if writer_thread:
-            self._thread = threading.Thread(target=self._writer_loop, name="mcaframe-recorder",
-                                            daemon=True)
-            self._thread.start()
+            thread = threading.Thread(target=self._writer_loop, name="mcaframe-recorder",
+                                      daemon=True)
+            self._thread = thread
+            thread.start()
         self_ref = weakref.ref(self)
         self._atexit = partial(_close_at_exit, self_ref)
         atexit.register(self._atexit)
@@ -373,7 +374,7 @@ class Recorder:
                    marking: dict | list | None = None) -> None:
         """One transition firing of a coordination net, with the event that caused it."""
         self.firings += 1
-        obj = {"transition": transition, "event": event}
+        obj: dict[str, str | dict | list | None] = {"transition": transition, "event": event}
         if marking is not None:
             obj["marking"] = marking
         self.log_json(f"/{net_path.strip('/')}/firings", t, obj)

@@ -19,7 +19,7 @@ marking, counters, listeners) lives in a `NetState`. Two firing modes:
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from itertools import repeat
