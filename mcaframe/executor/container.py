@@ -14,18 +14,24 @@ this cycle, `cycle` the partition's cycle count (the number ModuleError reports)
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from mcaframe.errors import ModuleError
 from mcaframe.executor.clock import NS_PER_S, Clock, Grid
+from mcaframe.executor.observer import CycleObserver
 from mcaframe.executor.overrun import Decision, OverrunPolicy
 from mcaframe.executor.stats import ContainerStats
+
+if TYPE_CHECKING:
+    from mcaframe.partition import Partition
 
 
 class Container:
     """Loop state of one partition; written only by the thread (or sim loop) that steps it."""
 
-    def __init__(self, name: str, index: int, partition, grid: Grid, policy: OverrunPolicy,
-                 stats: ContainerStats, clock: Clock, emit: Callable[[str], None]):
+    def __init__(self, name: str, index: int, partition: Partition, grid: Grid,
+                 policy: OverrunPolicy, stats: ContainerStats, clock: Clock,
+                 emit: Callable[[str], None]):
         self.name = name
         self.index = index  # declaration order: breaks ties in the simulated loop
         self.partition = partition
@@ -49,7 +55,7 @@ class Container:
     def intended_ns(self) -> int:
         return self.grid.time(self.slot)
 
-    def step(self, wake_ns: int, observers: list) -> Decision:
+    def step(self, wake_ns: int, observers: list[CycleObserver]) -> Decision:
         """Run the cycle of the current slot (woken at wake_ns) and move to the next slot."""
         grid, stats, partition = self.grid, self.stats, self.partition
         intended = grid.time(self.slot)
@@ -89,7 +95,8 @@ class Container:
             self._warn_overrun(end, decision)
         return decision
 
-    def _drop_observer(self, observers: list, observer, error: Exception) -> None:
+    def _drop_observer(self, observers: list[CycleObserver], observer: CycleObserver,
+                       error: Exception) -> None:
         if observer in observers:
             observers.remove(observer)
         self.emit(

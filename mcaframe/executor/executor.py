@@ -22,8 +22,9 @@ import sys
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -32,6 +33,7 @@ from mcaframe.executor.clock import NS_PER_S, Clock, Grid, SimClock, make_clock
 from mcaframe.executor.container import Container
 from mcaframe.executor.errors import ExecutorError, OverrunEscalation
 from mcaframe.executor.monitor import TimingMonitor
+from mcaframe.executor.observer import CycleObserver
 from mcaframe.executor.overrun import Decision, OverrunPolicy, SkipToNextSlot
 from mcaframe.executor.realtime import (
     ProcessSetup,
@@ -42,6 +44,11 @@ from mcaframe.executor.realtime import (
 )
 from mcaframe.executor.shutdown import DEFAULT_GRACE_S, ShutdownSignals, signal_name
 from mcaframe.executor.stats import VECTOR_FIELDS, ContainerStats, format_table
+
+if TYPE_CHECKING:
+    from mcaframe.finite_guard import HeldValue
+    from mcaframe.partition import Partition
+    from mcaframe.plan import Plan
 
 SLEEP_CHUNK_NS = 50_000_000  # a sleeping container looks at stop requests at least this often
 START_DELAY_NS = 5_000_000  # t0 lies this far after set-up, so every first wake-up is on time
@@ -122,15 +129,16 @@ class Executor:
       reported at the end (`RunResult.overloaded`, a warning line).
     """
 
-    def __init__(self, plan, rates: dict[str, float] | float, clock: str | Clock = "sim", *,
-                 overrun: OverrunPolicy | dict[str, OverrunPolicy] | None = None,
-                 realtime: RealtimeConfig | None = None, observers: Iterable = (),
+    def __init__(self, plan: Plan, rates: dict[str, float] | float, clock: str | Clock = "sim",
+                 *, overrun: OverrunPolicy | dict[str, OverrunPolicy] | None = None,
+                 realtime: RealtimeConfig | None = None,
+                 observers: Iterable[CycleObserver] = (),
                  log: Callable[[str], None] | None = None, handle_signals: bool = True,
                  print_table: bool = True, stats_capacity: int = 1 << 18,
                  module_sample_every: int | None = None,
                  phases: dict[str, float] | str | None = None, keep_going: bool = False,
                  shutdown_grace_s: float = DEFAULT_GRACE_S,
-                 overload_fraction: float = OVERLOAD_FRACTION):
+                 overload_fraction: float = OVERLOAD_FRACTION) -> None:
         partitions = getattr(plan, "partitions", None)
         if not partitions:
             raise ExecutorError(f"{plan!r} has no partitions: pass a compiled Plan")
@@ -138,7 +146,7 @@ class Executor:
         self.clock = make_clock(clock)
         self.realtime = realtime if realtime is not None else (
             RealtimeConfig.off() if self.clock.simulated else RealtimeConfig())
-        self.observers = list(observers)
+        self.observers: list[CycleObserver] = list(observers)
         self.log = log or _stderr_line
         self.handle_signals = handle_signals
         if not shutdown_grace_s > 0.0:
@@ -187,7 +195,8 @@ class Executor:
 
     # -- configuration -------------------------------------------------------------------------
     @staticmethod
-    def _rates(partitions, rates) -> dict[str, float]:
+    def _rates(partitions: Mapping[str, Partition],
+               rates: dict[str, float] | float) -> dict[str, float]:
         if isinstance(rates, int | float):
             return dict.fromkeys(partitions, float(rates))
         unknown = sorted(set(rates) - set(partitions))
@@ -201,7 +210,8 @@ class Executor:
         return {name: float(rates[name]) for name in partitions}
 
     @staticmethod
-    def _phases(rate_of: dict[str, float], phases) -> dict[str, int]:
+    def _phases(rate_of: dict[str, float], phases: dict[str, float] | str | None
+                ) -> dict[str, int]:
         if phases is None:
             return dict.fromkeys(rate_of, 0)
         if phases == "auto":
@@ -224,7 +234,9 @@ class Executor:
         return result
 
     @staticmethod
-    def _policies(partitions, overrun) -> dict[str, OverrunPolicy]:
+    def _policies(partitions: Mapping[str, Partition],
+                  overrun: OverrunPolicy | dict[str, OverrunPolicy] | None
+                  ) -> dict[str, OverrunPolicy]:
         if overrun is None or not isinstance(overrun, dict):
             policy = overrun or SkipToNextSlot()
             return dict.fromkeys(partitions, policy)
@@ -316,6 +328,12 @@ class Executor:
                          [dict(row) for row in self._held.values()])
 
     # -- shared ----------------------------------------------------------------------------
+    def _container_of(self, error: ModuleError) -> Container:
+        """The container of a failure the plan recorded (the plan names it on each)."""
+        name = error.container
+        assert name is not None, f"the plan recorded a failure without its container: {error}"
+        return self.containers[name]
+
     def _container(self, name: str) -> Container:
         try:
             return self.containers[name]
@@ -342,7 +360,7 @@ class Executor:
             self._emit(f"{name} while the run was already ending "
                        f"({self._stop_reason or 'end'}): finishing the stop hooks and the log")
 
-    def _on_held(self, event) -> None:
+    def _on_held(self, event: HeldValue) -> None:
         """Finite guard listener (container threads): one row per guarded element."""
         key = (event.module, event.element)
         with self._held_lock:
@@ -447,7 +465,7 @@ class Executor:
             self.plan.start()
         except LifecycleError:
             for error in self.plan.errors[before:]:
-                container = self.containers[error.container]
+                container = self._container_of(error)
                 container.errors.append(error)
                 container.stats.errors += 1
                 self._report_module_error(container, error)
@@ -469,7 +487,7 @@ class Executor:
         except LifecycleError:  # every stop hook ran; a failing one fails the run
             self._failed = True
             for error in self.plan.errors[before:]:
-                self.containers[error.container].errors.append(error)
+                self._container_of(error).errors.append(error)
                 self._emit(f"error: {error}")
         except Exception as error:  # noqa: BLE001 - observers must still close
             self._emit(f"error: stop hooks failed: {type(error).__name__}: {error}")

@@ -118,7 +118,7 @@ class CatchUp:
     max_late: int = 3
     warn_interval_s: float = 1.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.max_late < 0:
             raise ExecutorError(f"CatchUp.max_late must be >= 0, got {self.max_late}")
 
@@ -139,7 +139,7 @@ class Escalate:
     action: str = "stop"
     warn_interval_s: float = 1.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.action not in ("stop", "safe_state"):
             raise ExecutorError(
                 f"Escalate.action must be 'stop' or 'safe_state', got {self.action!r}")

@@ -63,7 +63,7 @@ class ShutdownSignals:
         self._timer: threading.Timer | None = None
         self._main_ident = threading.main_thread().ident
 
-    def _handle(self, signum, frame) -> None:
+    def _handle(self, signum: int, frame: FrameType | None) -> None:
         self.count += 1
         name = signal_name(signum)
         if self.count == 1:
@@ -107,7 +107,7 @@ class ShutdownSignals:
                 self._previous[signum] = signal.signal(signum, self._handle)
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         if self._timer is not None:
             self._timer.cancel()  # the stop hooks finished within the grace period
             self._timer = None

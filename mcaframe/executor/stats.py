@@ -23,8 +23,12 @@ vector.
 from __future__ import annotations
 
 import threading
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from mcaframe.partition import Partition
 
 VECTOR_FIELDS = (
     "cycle",            # cycles executed before the one being observed (+1 once it ended)
@@ -169,7 +173,7 @@ class ContainerStats:
         self.module_ns.data[self.module_ns.slot()] = ns
         np.maximum(self.module_max_ns, ns, out=self.module_max_ns)
 
-    def scratch_for(self, partition) -> np.ndarray:
+    def scratch_for(self, partition: Partition) -> np.ndarray:
         """ns_out for cycle_timed: one int64 per module of the partition, in
         `partition.modules` order (the kernel's positions; fixed for a compiled plan)."""
         return self.module_scratch

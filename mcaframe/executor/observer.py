@@ -1,0 +1,19 @@
+"""What the executor calls on the objects in `Executor(observers=...)` (a Recorder is one).
+
+`on_cycle` is the one required method. `on_start(executor)`, before the first cycle, and
+`close()`, after the stop hooks, are called when an observer has them.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Protocol
+
+if TYPE_CHECKING:
+    from mcaframe.partition import Partition
+
+
+class CycleObserver(Protocol):
+    """Called after every cycle of every container, from that container's thread (or the
+    simulated loop); `t_intended` is the cycle's grid time in s since the run's t0."""
+
+    def on_cycle(self, partition: Partition, t_intended: float) -> None: ...
