@@ -32,8 +32,9 @@ import sys
 import threading
 import time
 import weakref
+from collections.abc import Callable, Iterable
 from functools import partial
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -43,6 +44,13 @@ from mcaframe.log.failures import FAILURE_SCHEMA, FAILURE_SCHEMA_NAME, FAILURES_
 from mcaframe.log.mcap_file import BlockBuffer, BlockLayout, McapFileWriter
 from mcaframe.log.output import LogOutput, OutputReport
 from mcaframe.log.schema import GRANULARITIES, TopicLayout, topic_layouts
+
+if TYPE_CHECKING:
+    from mcaframe.coordination import CoordinationModule
+    from mcaframe.executor import Executor
+    from mcaframe.partition import Partition
+    from mcaframe.petri.state import Firing
+    from mcaframe.plan import Plan
 
 log = logging.getLogger("mcaframe.log")
 
@@ -78,7 +86,7 @@ def _row_copiers(buffer: np.ndarray, index: np.ndarray, values: np.ndarray) -> l
     return copiers
 
 
-def _copy_pairs(pairs) -> None:
+def _copy_pairs(pairs: Iterable[tuple[np.ndarray, np.ndarray]]) -> None:
     for dst, src in pairs:
         np.copyto(dst, src)
 
@@ -130,11 +138,12 @@ class Recorder:
     "stop" (default) or "continue" the run when a write fails (see the module docstring).
     """
 
-    def __init__(self, path: str | LogOutput, plan, *, flush_period_s: float = 0.1,
+    def __init__(self, path: str | LogOutput, plan: Plan, *, flush_period_s: float = 0.1,
                  config: dict | None = None, net_pnml: str | None = None,
                  granularity: str = DEFAULT_GRANULARITY, writer_thread: bool = True,
                  compression: str = DEFAULT_COMPRESSION, stats_period_s: float = 1.0,
-                 watch_nets: bool = True, overwrite: bool = False, on_error: str | None = None):
+                 watch_nets: bool = True, overwrite: bool = False,
+                 on_error: str | None = None) -> None:
         if granularity not in GRANULARITIES:
             raise LogError(f"unknown granularity '{granularity}' (choose from {GRANULARITIES})")
         if not flush_period_s > 0:
@@ -164,8 +173,8 @@ class Recorder:
             output.discard()
             raise
 
-    def _set_up(self, plan, config, net_pnml, writer_thread, stats_period_s,
-                watch_nets) -> None:
+    def _set_up(self, plan: Plan, config: dict | None, net_pnml: str | None,
+                writer_thread: bool, stats_period_s: float, watch_nets: bool) -> None:
         self._lock = threading.Lock()
         self._json_channels: dict[str, int] = {}
         self._json_sequence: dict[str, int] = {}
@@ -173,7 +182,7 @@ class Recorder:
         self._pending_lock = threading.Lock()
         self.firings = 0
         self.stats_period_s = stats_period_s
-        self._executor = None
+        self._executor: Executor | None = None
         self._stats_logged = time.monotonic()
         self.writer_cpu_s = 0.0  # CPU time the writer thread spent (benchmarks report it)
         self._json_flushed = time.monotonic()
@@ -213,17 +222,18 @@ class Recorder:
         atexit.register(self._atexit)
 
     # ---- set-up ------------------------------------------------------------------------------
-    def _firing_listener(self, module):
+    def _firing_listener(self, module: CoordinationModule) -> Callable[[Firing], None]:
         """Every firing of a coordination module, at its cycle's time, with the new marking."""
         places = [place.name for place in module.net.places]
 
-        def on_firing(firing) -> None:
+        def on_firing(firing: Firing) -> None:
             marking = dict(zip(places, (int(n) for n in firing.marking.tokens), strict=True))
             self.log_firing(module.time.now, module.path, firing.name, firing.event, marking)
 
         return on_firing
 
-    def _describe(self, config, net_pnml, nets) -> None:
+    def _describe(self, config: dict | None, net_pnml: str | None,
+                  nets: list[CoordinationModule]) -> None:
         f = self._file
         f.add_attachment(meta.STRUCTURE_ATTACHMENT, "application/json",
                          self.structure.to_json().encode())
@@ -265,7 +275,7 @@ class Recorder:
             meta.KIND_KEY: "clock", meta.FIELDS_KEY: json.dumps(list(CLOCK_FIELDS))})
 
     # ---- hot path ----------------------------------------------------------------------------
-    def on_cycle(self, partition, t_intended: float) -> None:
+    def on_cycle(self, partition: Partition, t_intended: float) -> None:
         """Record the partition's vectors as they are after this cycle, at log_time t."""
         tap = self._by_partition_id.get(id(partition))
         if tap is None or self._halted:
@@ -301,7 +311,7 @@ class Recorder:
         elif time.monotonic() - tap.last_flush >= self.flush_period_s:
             self._flush_in_loop(tap, self._flush_due_locked)
 
-    def _tap_for(self, partition) -> _Tap | None:
+    def _tap_for(self, partition: Partition) -> _Tap | None:
         if self._failure is not None:
             self._surface()
             return None
@@ -314,7 +324,7 @@ class Recorder:
         self._by_partition_id[id(partition)] = tap
         return tap
 
-    def on_start(self, executor) -> None:
+    def on_start(self, executor: Executor) -> None:
         """Called by the executor before the first cycle: its timing statistics get recorded
         on `/mcaframe/stats` every `stats_period_s` (writer thread) and once at close."""
         self._executor = executor
@@ -386,7 +396,7 @@ class Recorder:
         """Executor timing statistics (whatever the executor reports, as JSON)."""
         self.log_json("/mcaframe/stats", t, stats)
 
-    def log_frames(self, t: float, frames, bus: str = "can0") -> None:
+    def log_frames(self, t: float, frames: Iterable[Any], bus: str = "can0") -> None:
         """Raw CAN frames: python-can Messages or (arbitration_id, data[, is_rx]) tuples."""
         out = []
         for frame in frames:
@@ -400,7 +410,7 @@ class Recorder:
         self.log_json(f"/can/{bus}", t, {"frames": out})
 
     # ---- writing -----------------------------------------------------------------------------
-    def _flush_in_loop(self, tap: _Tap, flush) -> bool:
+    def _flush_in_loop(self, tap: _Tap, flush: Callable[[_Tap], None]) -> bool:
         """A flush on the loop thread; a write error is reported right here (raises once)."""
         with self._lock:
             if self._failure is None:
@@ -609,11 +619,11 @@ class Recorder:
     def __enter__(self) -> Recorder:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
 
-def _close_at_exit(recorder_ref) -> None:
+def _close_at_exit(recorder_ref: weakref.ref[Recorder]) -> None:
     """Interpreter exit finishes an open recording; a failure is one line, not a traceback."""
     recorder = recorder_ref()
     if recorder is None:
@@ -624,7 +634,7 @@ def _close_at_exit(recorder_ref) -> None:
         print(f"mcaframe: error: {error}", file=sys.stderr)
 
 
-def _coordination_modules(plan) -> list:
+def _coordination_modules(plan: Plan) -> list[CoordinationModule]:
     from mcaframe.coordination import CoordinationModule
 
     return [leaf for leaf in plan.leaves if isinstance(leaf, CoordinationModule)]
