@@ -26,6 +26,7 @@ demo: $(STAMP) system-deps
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
+	$(PY) -m mypy
 
 test: lint system-deps
 	$(PY) -m pytest

@@ -14,10 +14,15 @@ import json
 import os
 import tempfile
 import time
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from mcaframe import Group, Module
+
+if TYPE_CHECKING:
+    from mcaframe.partition import Partition
+    from mcaframe.plan import Plan
 
 WIDTHS = (3, 7, 1, 7, 2, 6, 4)  # elements per vector, varied like real modules
 DT = 0.001
@@ -71,10 +76,16 @@ def _plan(n_modules: int):
     return plan
 
 
+class _ClosingObserver(Protocol):
+    def on_cycle(self, partition: Partition, t_intended: float) -> None: ...
+
+    def close(self) -> None: ...
+
+
 class _Runner:
     """Runs a plan's single partition block by block in simulated time (t = k * DT)."""
 
-    def __init__(self, plan, observer=None):
+    def __init__(self, plan: Plan, observer: _ClosingObserver | None = None) -> None:
         self.partition = next(iter(plan.partitions.values()))
         self.partition.time.dt = DT
         self.observer = observer
