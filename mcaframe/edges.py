@@ -7,6 +7,7 @@ controller input by accident is a classic integration bug that the type of the e
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -46,7 +47,7 @@ def resolve_pairs(
     src_vector: str,
     dst: Module,
     dst_vector: str,
-    mapping: dict[str, str] | list[tuple[str, str]] | list[str] | None,
+    mapping: Mapping[str, str] | Sequence[str | tuple[str, str]] | None,
     src_start: int | None,
     count: int | None,
     dst_start: int | None,
@@ -85,7 +86,7 @@ def resolve_pairs(
                 f"{', '.join(dst_names) or 'no elements'})"
             )
         named = [(name, name) for name in common]
-    elif isinstance(mapping, dict):
+    elif isinstance(mapping, Mapping):
         named = list(mapping.items())
     else:
         named = []

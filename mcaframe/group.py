@@ -204,8 +204,9 @@ class Group(Module):
         self.gates.append(gate)
         return gate
 
-    def _connect(self, kind, src, src_vector, dst, dst_vector, mapping, src_start, count,
-                 dst_start) -> Edge:
+    def _connect(self, kind: str, src: Module, src_vector: str, dst: Module, dst_vector: str,
+                 mapping: ElementMapping, src_start: int | None, count: int | None,
+                 dst_start: int | None) -> Edge:
         for module, what in ((src, "source"), (dst, "destination")):
             self._require_child(module, f"{kind} edge {what}")
         if src is dst and kind != "delay":
@@ -227,8 +228,10 @@ class Group(Module):
         return self._add_edge(kind, src, src_vector, dst, dst_vector, mapping, src_start, count,
                               dst_start)
 
-    def _add_edge(self, kind, src, src_vector, dst, dst_vector, mapping, src_start=None,
-                  count=None, dst_start=None, export=False) -> Edge:
+    def _add_edge(self, kind: str, src: Module, src_vector: str, dst: Module, dst_vector: str,
+                  mapping: ElementMapping, src_start: int | None = None,
+                  count: int | None = None, dst_start: int | None = None,
+                  export: bool = False) -> Edge:
         pairs, index_range = resolve_pairs(src, src_vector, dst, dst_vector, mapping, src_start,
                                            count, dst_start)
         edge = Edge(kind, self, src, src_vector, dst, dst_vector, pairs, index_range, export)

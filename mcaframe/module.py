@@ -40,6 +40,8 @@ _store_attribute = object.__setattr__
 if TYPE_CHECKING:
     from mcaframe.batch import Batch
     from mcaframe.group import Group
+    from mcaframe.log.recorder import Recorder
+    from mcaframe.plan import Plan
 
 
 class CycleTime:
@@ -99,6 +101,7 @@ class Module:
     SO: ElementIndex
     CI: ElementIndex
     CO: ElementIndex
+    _bound_plan: Plan  # set by compiling; read with getattr(..., None) before that
 
     def __init__(
         self,
@@ -138,9 +141,10 @@ class Module:
             self.set_parameter(key, value)
 
     # -- vectors -----------------------------------------------------------------------------
-    def __setattr__(self, name: str, value: Any, _store=_store_attribute,
-                    _vectors=_VECTOR_NAMES) -> None:
-        # defaults as locals: this runs for every attribute a module assigns
+    def __setattr__(self, name: str, value: Any, _store: Any = _store_attribute,
+                    _vectors: Any = _VECTOR_NAMES) -> None:
+        # defaults as locals: this runs for every attribute a module assigns (typed Any: mypy
+        # takes the last parameter's type as the type of every attribute assigned)
         if name in _vectors:
             if value is getattr(self, name, None):
                 return  # `self.so += x`: numpy worked in place, the name keeps its array
@@ -283,7 +287,7 @@ class Module:
     def safe_state(self) -> None:
         """Called when the executor escalates overruns: bring hardware to a safe state."""
 
-    def record_side_topics(self, recorder) -> SideRecording | None:
+    def record_side_topics(self, recorder: Recorder) -> SideRecording | None:
         """Called by a Recorder of this module's plan: traffic that is not port vectors (a
         driver's raw bus frames) goes into the same log through `recorder.log_json` and the
         like. Return what the recorder flushes after every cycle and closes with its file, or
