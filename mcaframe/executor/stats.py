@@ -23,7 +23,8 @@ vector.
 from __future__ import annotations
 
 import threading
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
@@ -41,6 +42,7 @@ VECTOR_FIELDS = (
     "rate_hz",          # achieved rate so far (executed cycles per second of run time)
 )
 V = {name: i for i, name in enumerate(VECTOR_FIELDS)}
+T = TypeVar("T")
 PERCENTILES = (50.0, 99.0, 99.9)
 
 
@@ -60,7 +62,7 @@ def percentiles(samples: np.ndarray, ps: tuple[float, ...], axis: int = 0, *,
     else:
         ordered = np.partition(samples, kth, axis=axis)
     # indexing, not np.take: take copies a non-contiguous array (a scratch slice) whole first
-    pick = [slice(None)] * samples.ndim
+    pick: list[slice | list[int]] = [slice(None)] * samples.ndim
     pick[axis] = below
     low = ordered[tuple(pick)].astype(np.float64)
     pick[axis] = above
@@ -116,7 +118,7 @@ class _Ring:
     def valid(self) -> np.ndarray:
         return self.data[: min(self.count, self.capacity)]
 
-    def reduce(self, function):
+    def reduce(self, function: Callable[[np.ndarray], T]) -> T:
         """`function(copy)` of the valid samples, the copy in a full-size scratch array kept
         for this (allocated once, reordered freely by `function`); callers on several threads
         (a recorder's writer, the end-of-run table) take turns. A ring of rows is handed over
