@@ -12,7 +12,9 @@ When it is sound (all decided by the plan, see `Partition`):
   the same container, at the same level of the pass (longest path from the pass's sources),
   so none depends on another and running the pass level by level is a topological order;
 - every vector of every member is equally spaced in the buffer (inputs read in place included);
-- no member has its method replaced on the instance (replay silences modules that way);
+- no member has its method replaced on the instance (the batched form would not call it);
+- no member is an overridden source (replay plays its outputs instead of running it: the
+  partition leaves such members out of the pass order it hands to `batch_groups`);
 - the class that defines `batch_method` is the one that defines the method, or a subclass of
   it (a subclass changing `control()` but inheriting the batched form runs alone);
 - for the control pass, every member's group is active and no member's unit has failed:
@@ -35,7 +37,7 @@ cannot take these members raises `BatchDeclined` or returns None.
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 from numpy.lib.stride_tricks import as_strided
@@ -192,11 +194,13 @@ class BatchGroup:
                 "modules": [m.path for m in self.modules]}
 
 
-def batch_groups(plan, phase: str, order: list[int], level: dict[int, int]) -> list[BatchGroup]:
-    """Same-class, same-level leaves of one pass whose vectors are equally spaced."""
+def batch_groups(nodes: Sequence[Module], buffer: np.ndarray, phase: str, order: list[int],
+                 level: Mapping[int, int]) -> list[BatchGroup]:
+    """Same-class, same-level leaves of one pass whose vectors are equally spaced (`order`:
+    node numbers into `nodes`, in pass order)."""
     candidates: dict[tuple[int, type], list[int]] = {}
     for index in order:
-        leaf = plan.nodes[index]
+        leaf = nodes[index]
         cls = type(leaf)
         offered = getattr(cls, "batch_method", None)
         if getattr(offered, "__self__", None) is not cls or offered.__func__ is _NO_BATCH:
@@ -204,17 +208,17 @@ def batch_groups(plan, phase: str, order: list[int], level: dict[int, int]) -> l
         method = getattr(cls, phase)
         if method is getattr(Module, phase) or getattr(
                 getattr(leaf, phase), "__func__", None) is not method:
-            continue  # nothing to run, or replaced on the instance (replay silences so)
+            continue  # nothing to run, or replaced on this instance: the batch would skip it
         if not issubclass(_definer(cls, "batch_method"), _definer(cls, phase)):
             continue  # a subclass changed the method but inherited the batched form
         # (never vars(leaf): materialising an instance dict slows all its attribute reads)
         candidates.setdefault((level[index], cls), []).append(index)
     groups = []
     for indices in candidates.values():
-        if len(indices) < max(2, plan.nodes[indices[0]].batch_min_members):
+        if len(indices) < max(2, nodes[indices[0]].batch_min_members):
             continue
-        modules = [plan.nodes[i] for i in indices]
-        views = strided_views(plan.buffer, modules)
+        modules = [nodes[i] for i in indices]
+        views = strided_views(buffer, modules)
         if views is None:
             continue
         group = BatchGroup(phase, indices, modules, views)

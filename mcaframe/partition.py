@@ -16,9 +16,9 @@ from mcaframe.failure_site import user_location
 from mcaframe.lifecycle import Lifecycle, stop_after_failure
 from mcaframe.module import CycleTime, Module, overrides
 from mcaframe.pass_check import checked_method, output_pass
-from mcaframe.ports import VECTORS
 
 if TYPE_CHECKING:
+    from mcaframe.layout import PlanLayout
     from mcaframe.plan import Plan
 
 log = logging.getLogger("mcaframe.plan")
@@ -34,38 +34,43 @@ class Partition:
         self.cycle_count = 0
         self.publishers: list = []
         self.fetchers: list = []
-        leaf_indices = [plan._index_of[id(leaf)] for leaf in plan.leaves
-                        if plan.container_of[id(leaf)] == name]
+        layout = plan.layout
+        self.layout = layout
+        self.run = plan.run
+        leaf_indices = [i for i in layout.leaves if layout.container[i] == name]
         self._leaf_indices = leaf_indices
-        self.modules: list[Module] = [plan.nodes[i] for i in leaf_indices]
+        self.modules: list[Module] = [layout.nodes[i] for i in leaf_indices]
         self._position = {i: k for k, i in enumerate(leaf_indices)}
         member = set(leaf_indices)
-        self._sense_order = [i for i in plan._order["sense"] if i in member]
-        self._control_order = [i for i in plan._order["control"] if i in member]
+        self._sense_order = [i for i in layout.order["sense"] if i in member]
+        self._control_order = [i for i in layout.order["control"] if i in member]
         if plan.bound:
-            for node in plan.nodes:
-                if plan.container_of[id(node)] == name:
+            for index, node in enumerate(layout.nodes):
+                if layout.container[index] == name:
                     node.time = self.time
         self._gates = [
-            (gate.group, plan.slot(gate.source, "co", gate.element))
-            for node in plan.nodes if node.is_group for gate in node.gates
-            if any(plan.container_of[id(leaf)] == name for leaf in _leaves(gate.group))
+            (layout.index(gate.group), plan.slot(gate.source, "co", gate.element))
+            for node in layout.nodes if node.is_group for gate in node.gates
+            if any(layout.container[i] == name
+                   for i in layout.leaves_under(layout.index(gate.group)))
         ]
-        starts = [plan.offsets[id(m)]["si"] for m in self.modules]
         self.buffer_ranges = merge_ranges(
-            (start, start + _width(m)) for start, m in zip(starts, self.modules, strict=True))
-        self._ancestors = {i: [id(g) for g in _ancestors(plan.nodes[i])] for i in leaf_indices}
-        self._unit = {i: id(plan.unit_of(plan.nodes[i])) for i in leaf_indices}
+            (layout.offsets[i]["si"], layout.offsets[i]["si"] + layout.width(i))
+            for i in leaf_indices)
+        self._ancestors = {i: layout.ancestors(i) for i in leaf_indices}
+        self._unit = {i: layout.unit[i] for i in leaf_indices}
         # leaves whose controller inputs the finite-value guard checks (mcaframe.finite_guard)
         self._guard_steps = {i: step for i in leaf_indices
                              if (step := plan.finite_guard.step_for(i)) is not None}
         self._built_version = -1
+        self._blocks_overridden: frozenset[int] = frozenset()
         self._inactive: set[int] = set()
         self._steps: tuple = ()
         self._owners: tuple = ()
         self._blocks: list | None = None
         self.batches: list[BatchGroup] = []
         self._batch_timing: list[tuple[int, list[int]]] = []
+        self._batched: frozenset[int] = frozenset()
 
     @property
     def step_paths(self) -> list[str]:
@@ -75,40 +80,56 @@ class Partition:
         """The batches this partition runs as one call each: phase, class, member paths."""
         return [b.describe() for b in self.batches]
 
+    def is_batched(self, index: int) -> bool:
+        """Whether leaf `index` (node number) runs as part of a batch."""
+        return index in self._batched
+
+    def restart(self) -> None:
+        """Back to cycle 0 with this cycle's calls selected afresh (after `Plan.reset()`)."""
+        self.cycle_count = 0
+        self.rebuild()
+
     def _build_blocks(self) -> None:
-        """The copies and calls of every leaf, computed once; rebuilds only select among them."""
+        """The copies and calls of every leaf, computed once (again only when the overridden
+        sources change); rebuilds only select among them."""
         plan = self.plan
+        layout = self.layout
+        buffer = self.run.buffer
+        overridden = self.run.overridden
         by_dst: dict[tuple[int, str], list[Link]] = defaultdict(list)
         views: dict[str, list[Link]] = defaultdict(list)
         ends: dict[int, list[Link]] = defaultdict(list)
         shared: dict[int, list[Link]] = defaultdict(list)  # consumer index -> its shared links
-        for link in plan.links:
-            dst_node = plan._node_of_slot(link.dst)
-            if _runner(plan, link, dst_node) != self.name:
+        shared_links = plan.sharing.shared
+        for link in layout.links:
+            dst = layout.node_of_slot(link.dst)
+            if self._runner(link, dst) != self.name:
                 continue
-            if id(link) in plan._shared_ids:
-                shared[plan._index_of[id(dst_node)]].append(link)
+            if link in shared_links:
+                shared[dst].append(link)
                 continue
             if link.phase == "view":
-                vector = plan._slot_owner[link.dst][1]
-                views[_view_pass(plan, link, vector)].append(link)
+                views[_view_pass(layout, link)].append(link)
             elif link.phase == "end":
-                ends[plan._index_of[id(dst_node)]].append(link)
+                ends[dst].append(link)
             elif link.phase in ("sense", "control"):
-                by_dst[(plan._index_of[id(dst_node)], link.phase)].append(link)
+                by_dst[(dst, link.phase)].append(link)
         blocks: list = []  # (phase, leaf index or -1, copy ops, method or None), or batches
         for phase, order in (("sense", self._sense_order), ("control", self._control_order)):
-            level = getattr(plan, f"_{phase}_level")
-            groups = batch_groups(plan, phase, order, level) if plan.batching else []
+            level = layout.levels[phase]
+            runnable = [i for i in order if i not in overridden]
+            groups = batch_groups(layout.nodes, buffer, phase, runnable, level) \
+                if plan.batching else []
             if groups:
                 order = sorted(order, key=lambda i: level[i])  # stable: pass order per level
             batched = {index: group for group in groups for index in group.indices}
             for index in order:
-                leaf = plan.nodes[index]
-                method = getattr(leaf, phase) if overrides(leaf, phase) else None
+                leaf = layout.nodes[index]
+                method = getattr(leaf, phase) if overrides(leaf, phase) \
+                    and index not in overridden else None
                 if method is not None and plan.check_passes:
                     method = checked_method(leaf, phase, method)
-                block = (phase, index, copy_ops(plan.buffer, by_dst.get((index, phase), [])),
+                block = (phase, index, copy_ops(buffer, by_dst.get((index, phase), [])),
                          method)
                 group = batched.get(index)
                 if group is None:
@@ -117,39 +138,41 @@ class Partition:
                 if not group.blocks:
                     blocks.append(group)  # the batch runs where its first member would
                 group.blocks.append(block)
-            blocks.append((phase, -1, copy_ops(plan.buffer, views[phase]), None))
+            blocks.append((phase, -1, copy_ops(buffer, views[phase]), None))
         self._end_links = ends
         self._shared_by_leaf = shared
         self._blocks = blocks
         self.batches = [b for b in blocks if isinstance(b, BatchGroup)]
-        plan._batched.update(index for b in self.batches for index in b.indices)
+        self._batched = frozenset(index for b in self.batches for index in b.indices)
+        self._blocks_overridden = overridden
 
     def rebuild(self) -> None:
         """Select this cycle's calls after an activation change or a failure (cheap: no copies
         are recomputed, so a gate switching on a real-time thread costs little)."""
         plan = self.plan
+        state = self.run
         if not plan.bound:
             raise StructureError(
                 f"the plan of '{plan.root.path}' was compiled with bind=False (a description); "
                 "compile() it to run it")
-        if plan._superseded_by is not None:
+        if state.superseded_by is not None:
             raise StructureError(
                 f"this plan of '{plan.root.path}' no longer owns its modules: a later compile() "
-                f"of '{plan._superseded_by}' rebound their vectors; run the newest plan")
-        if self._blocks is None:
+                f"of '{state.superseded_by}' rebound their vectors; run the newest plan")
+        if self._blocks is None or self._blocks_overridden != state.overridden:
             self._build_blocks()
-        requested = plan._requested_active
-        failed_units = plan._failed_units
         inactive = {i for i in self._leaf_indices
-                    if any(requested.get(g, True) is False for g in self._ancestors[i])}
-        failed = {i for i in self._leaf_indices if self._unit[i] in failed_units}
-        for index in sorted(inactive - self._inactive - failed):
-            leaf = plan.nodes[index]
+                    if any(not state.is_active(g) for g in self._ancestors[i])}
+        failed = {i for i in self._leaf_indices if self._unit[i] in state.failed_units}
+        for index in sorted(inactive - self._inactive - failed - state.overridden):
+            leaf = self.layout.nodes[index]
             for element, value in leaf.safe_controller_outputs.items():
                 leaf.co[leaf.CO[element]] = value
             leaf.on_deactivate()
         self._inactive = inactive
-        steps: list = [(-1, f) for f in self.fetchers]
+        playback = state.playback.get(self.name)
+        steps: list = [(-1, playback)] if playback is not None else []
+        steps.extend((-1, f) for f in self.fetchers)
         batch_timing: list[tuple[int, list[int]]] = []
         for block in self._blocks:
             if isinstance(block, BatchGroup):
@@ -173,16 +196,17 @@ class Partition:
                     continue
                 position = self._position.get(index, -1)
                 steps.extend((position, op) for op in copies)
-                if phase == "control" and index in self._guard_steps:
+                if phase == "control" and index in self._guard_steps \
+                        and index not in state.overridden:
                     steps.append((position, self._guard_steps[index]))
                 if method is not None and not (phase == "control" and index in inactive):
                     steps.append((position, method))
         self._batch_timing = batch_timing
         live_ends = [lk for index, links in self._end_links.items() if index not in failed
                      for lk in links]
-        steps.extend((-1, op) for op in copy_ops(plan.buffer, live_ends))
+        steps.extend((-1, op) for op in copy_ops(state.buffer, live_ends))
         # a failed module's input slots stop following its producers, as copies would
-        steps.extend((-1, op) for op in copy_ops(plan.buffer, [
+        steps.extend((-1, op) for op in copy_ops(state.buffer, [
             lk for index, links in self._shared_by_leaf.items() if index not in failed
             for lk in links]))
         steps.extend((-1, f) for f in self.publishers)
@@ -191,22 +215,19 @@ class Partition:
         self._timing_owners = np.array([len(self.modules) if p < 0 else p for p in self._owners],
                                        dtype=np.intp)
         self._stamps = [0] * len(self._steps)
-        self._built_version = plan._version
+        self._built_version = state.version
 
     def _apply_gates(self) -> None:
-        plan = self.plan
-        buffer = plan.buffer
+        run = self.run
+        buffer = run.buffer
         for group, slot in self._gates:
-            wanted = bool(buffer[slot] > 0.5)
-            if plan._requested_active.get(id(group), True) is not wanted:
-                plan._requested_active[id(group)] = wanted
-                plan._version += 1
+            run.set_active(group, bool(buffer[slot] > 0.5))
 
     def cycle(self) -> None:
         """Run one cycle: `mcaframe.plan` documents the order of its steps and why."""
         if self._gates:
             self._apply_gates()
-        if self._built_version != self.plan._version:
+        if self._built_version != self.run.version:
             self.rebuild()
         try:
             for step in self._steps:
@@ -223,7 +244,7 @@ class Partition:
         """
         if self._gates:
             self._apply_gates()
-        if self._built_version != self.plan._version:
+        if self._built_version != self.run.version:
             self.rebuild()
         stamps = self._stamps
         clock = perf_counter_ns
@@ -264,7 +285,7 @@ class Partition:
                     raise exc
                 errors.extend(self._fail(module, phase, exc, stopping) for module in failing)
                 skip = {self._position[i] for i in self._leaf_indices
-                        if self._unit[i] in plan._failed_units}
+                        if self._unit[i] in plan.run.failed_units}
                 # a batch that named its failing row changed nothing: run the others alone now
                 again_from = index if isinstance(exc, MemberError) and isinstance(
                     steps[index], BatchStep) else index + 1
@@ -292,7 +313,7 @@ class Partition:
         if not isinstance(step, BatchStep):
             step()
             return
-        positions = [self._position[self.plan._index_of[id(m)]] for m in step.members]
+        positions = [self._position[self.layout.index(m)] for m in step.members]
         if not skip.intersection(positions):
             step()
             return
@@ -311,9 +332,7 @@ class Partition:
                             unit=unit.path, location=user_location(exc, module),
                             container=self.name)
         module.error = exc
-        plan._failed_units.add(id(unit))
-        plan._version += 1
-        plan.errors.append(error)
+        plan.run.fail_unit(self.layout.index(unit), error)
         log.error("%s; stopping '%s'", error, unit.path)
         for leaf in _leaves(unit) if unit.is_group else [unit]:
             if leaf.lifecycle == "running" and all(leaf is not m for m in stopping):
@@ -322,32 +341,24 @@ class Partition:
         return error
 
 
-def _runner(plan: Plan, link: Link, dst_node: Module) -> str:
-    """The container that copies a link: its destination's; for a group's port view whose
-    group has no container of its own running (none of its leaves runs there), the first,
-    which is also where the recorder records that group."""
-    name = plan.container_of[id(dst_node)]
-    if link.phase != "view" or name in plan.partitions:
-        return name
-    return next(iter(plan.partitions))
+    def _runner(self, link: Link, dst: int) -> str:
+        """The container that copies a link: its destination's; for a group's port view whose
+        group has no container of its own running (none of its leaves runs there), the first,
+        which is also where the recorder records that group."""
+        name = self.layout.container[dst]
+        if link.phase != "view" or name in self.layout.container_names:
+            return name
+        return self.layout.container_names[0]
 
 
-def _view_pass(plan: Plan, link: Link, vector: str) -> str:
+def _view_pass(layout: PlanLayout, link: Link) -> str:
     """The pass after which a group port view is copied: the one its leaf writes it in."""
-    src_node = plan._node_of_slot(link.src)
-    src_vector = plan._slot_owner[link.src][1]
+    vector = layout.vector_of_slot(link.dst)
+    src_node = layout.nodes[layout.node_of_slot(link.src)]
+    src_vector = layout.vector_of_slot(link.src)
     if not src_node.is_group and src_vector in ("so", "co"):
         return output_pass(src_node, src_vector)
     return "sense" if vector in ("si", "so") else "control"
-
-
-def _ancestors(module: Module) -> list[Module]:
-    chain = []
-    node = module.parent
-    while node is not None:
-        chain.append(node)
-        node = node.parent
-    return chain
 
 
 def _failing_modules(exc: BaseException, modules: list[Module], step) -> tuple[list[Module], str]:
@@ -371,7 +382,3 @@ def _failing_modules(exc: BaseException, modules: list[Module], step) -> tuple[l
 
 def _leaves(group: Module):
     return [n for n in group.walk() if not n.is_group] if group.is_group else [group]
-
-
-def _width(module: Module) -> int:
-    return sum(len(module.element_names(v)) for v in VECTORS)

@@ -23,48 +23,39 @@ batches the pass runs level by level.
 
 from __future__ import annotations
 
-import heapq
 import logging
 import os
 from collections import defaultdict
-from typing import Any
+from collections.abc import Callable, Iterable
+from functools import cached_property
 
 import numpy as np
 
 from mcaframe.copies import Link
 from mcaframe.describe import declared_edges, module_info
-from mcaframe.errors import (
-    AlgebraicLoopError,
-    LifecycleError,
-    ModuleError,
-    StructureError,
-    TransitionError,
-)
+from mcaframe.errors import LifecycleError, ModuleError, StructureError, TransitionError
 from mcaframe.finite_guard import FiniteGuard
 from mcaframe.handover import Handover
-from mcaframe.lifecycle import (
-    TRANSITIONS,
-    Lifecycle,
-    allowed,
-    stop_after_failure,
-    transition,
-)
+from mcaframe.layout import DEFAULT_CONTAINER, PlanLayout, compile_layout
+from mcaframe.lifecycle import TRANSITIONS, Lifecycle, allowed, stop_after_failure, transition
 from mcaframe.module import Module
 from mcaframe.partition import Partition
-from mcaframe.pass_check import check_declaration, output_pass
+from mcaframe.pass_check import check_declaration
 from mcaframe.ports import VECTORS
+from mcaframe.run_state import RunState
 from mcaframe.sharing import share_inputs as share_inputs_of
 from mcaframe.structure import ContainerInfo, ElementRef, ExecutionOrder, Levels, Structure
 
 log = logging.getLogger("mcaframe.plan")
 
-DEFAULT_CONTAINER = "main"
+__all__ = ["DEFAULT_CONTAINER", "Plan"]
+
 CHECK_PASSES_VARIABLE = "MCAFRAME_CHECK_PASSES"  # "1": every compile() checks output passes
 _WARN_LISTED = 6  # unconnected inputs named in the warning; Plan.unconnected has all
 
 
 class Plan:
-    """Immutable description of how a group runs, plus the buffer it runs in."""
+    """A compiled group: its frozen `layout`, the `run` state it runs in, and its partitions."""
 
     def __init__(self, root: Module, *, strict: bool = False, bind: bool = True,
                  share_inputs: bool = True, check_passes: bool | None = None,
@@ -79,156 +70,51 @@ class Plan:
             check_passes = os.environ.get(CHECK_PASSES_VARIABLE, "") not in ("", "0")
         self.check_passes = check_passes
         self.batching = batch
-        self._batched: set[int] = set()  # node indices of batch members (see mcaframe.batch)
-        self._superseded_by: str | None = None
-        self.nodes: list[Module] = list(root.walk())
-        self.leaves: list[Module] = [n for n in self.nodes if not n.is_group]
-        for leaf in self.leaves:
-            check_declaration(leaf)
-        self._index_of = {id(n): i for i, n in enumerate(self.nodes)}
-        self._assign_containers()
-        self._layout()
-        self._resolve_links()
+        for leaf in root.walk():
+            if not leaf.is_group:
+                check_declaration(leaf)
+        self.layout: PlanLayout = compile_layout(root)
+        layout = self.layout
+        self.nodes: list[Module] = list(layout.nodes)
+        self.leaves: list[Module] = [layout.nodes[i] for i in layout.leaves]
+        self.container_names = list(layout.container_names)
         self._check_unconnected(strict)
-        self._order = {"sense": self._topological("sense"), "control": self._topological("control")}
-        self.shared_links = share_inputs_of(self, share_inputs)  # see mcaframe.sharing
-        self._shared_ids = {id(lk) for lk in self.shared_links}
-        self.errors: list[ModuleError] = []
-        self._version = 0
-        self._requested_active: dict[int, bool] = {}
-        self._failed_units: set[int] = set()
+        self.sharing = share_inputs_of(layout, share_inputs)  # see mcaframe.sharing
+        self.shared_links = list(self.sharing.links)
+        self.run = RunState(layout.buffer_size)
         self.finite_guard = FiniteGuard(self)  # see mcaframe.finite_guard
         self.partitions: dict[str, Partition] = {}
         for name in self.container_names:
             self.partitions[name] = Partition(self, name)
         self._wire_handover()
         if self.bound:
+            self._bind()
             for partition in self.partitions.values():
                 partition.rebuild()
 
     # -- construction ------------------------------------------------------------------------
-    def _assign_containers(self) -> None:
-        self.container_of: dict[int, str] = {}
-        names: list[str] = []
-        for node in self.nodes:
-            if node.container is not None:
-                name = node.container
-            elif node.parent is not None and node is not self.root:
-                name = self.container_of[id(node.parent)]
-            else:
-                name = DEFAULT_CONTAINER
-            self.container_of[id(node)] = name
-            if not node.is_group and name not in names:
-                names.append(name)
-        self.container_names = names or [DEFAULT_CONTAINER]
-
-    def _layout(self) -> None:
-        self.offsets: dict[int, dict[str, int]] = {}
-        slot_owner: list[tuple[int, str, int]] = []
-        offset = 0
-        for node_index, node in enumerate(self.nodes):
-            starts = {}
-            for vector in VECTORS:
-                starts[vector] = offset
-                count = len(node.element_names(vector))
-                slot_owner.extend((node_index, vector, k) for k in range(count))
-                offset += count
-            self.offsets[id(node)] = starts
-        self.buffer = np.zeros(offset)
-        self._slot_owner = slot_owner
-        if not self.bound:
-            return
-        for previous in {id(p): p for n in self.nodes
-                         if (p := getattr(n, "_bound_plan", None)) is not None}.values():
-            previous._superseded_by = self.root.path
-            previous._version += 1  # its partitions notice at their next cycle boundary
-        for node in self.nodes:
+    def _bind(self) -> None:
+        """Point every module's vectors into the buffer (the previous plan of these modules
+        notices at its next cycle boundary that it no longer owns them)."""
+        layout = self.layout
+        previous_plans = {id(p): p for n in self.nodes
+                          if (p := getattr(n, "_bound_plan", None)) is not None}
+        for previous in previous_plans.values():
+            previous.run.superseded_by = self.root.path
+            previous.run.changed()
+        buffer = self.run.buffer
+        for index, node in enumerate(self.nodes):
             node._bound_plan = self
             for vector in VECTORS:
-                start = self.offsets[id(node)][vector]
-                view = self.buffer[start:start + len(node.element_names(vector))]
-                node._bind_vector(vector, view)
+                start = layout.offsets[index][vector]
+                node._bind_vector(vector, buffer[start:start + layout.width(index, vector)])
             node._changed_snapshots = {}
-
-    def slot(self, module: Module, vector: str, element: int | str) -> int:
-        """Buffer index of one element."""
-        if isinstance(element, str):
-            element = getattr(module, vector.upper())[element]
-        return self.offsets[id(module)][vector] + element
-
-    def describe_slot(self, index: int) -> str:
-        node_index, vector, element = self._slot_owner[index]
-        node = self.nodes[node_index]
-        return f"{node.path}.{vector}.{node.element_names(vector)[element]}"
-
-    def _node_of_slot(self, index: int) -> Module:
-        return self.nodes[self._slot_owner[index][0]]
-
-    def _resolve_links(self) -> None:
-        driver: dict[int, tuple[int, Any]] = {}
-        for node in self.nodes:
-            if not node.is_group:
-                continue
-            for edge in node.edges:
-                for s, d in edge.pairs:
-                    driver[self.slot(edge.dst, edge.dst_vector, d)] = (
-                        self.slot(edge.src, edge.src_vector, s), edge)
-        self.links: list[Link] = []
-        self.unconnected: list[str] = []
-        self._open_group_inputs: set[int] = set()
-        for node in self.nodes:
-            for vector in VECTORS:
-                for k in range(len(node.element_names(vector))):
-                    dst = self.slot(node, vector, k)
-                    is_leaf_input = not node.is_group and vector in ("si", "ci")
-                    is_group_view = node.is_group and not (node is self.root
-                                                           and vector in ("si", "ci"))
-                    if not (is_leaf_input or is_group_view):
-                        continue
-                    resolved = self._follow(dst, driver)
-                    if resolved is None:
-                        if is_leaf_input:
-                            self.unconnected.append(self.describe_slot(dst))
-                        continue
-                    src, through = resolved
-                    self.links.append(Link(src, dst, self._phase(src, dst, through), through))
-        self.unconnected.extend(self.describe_slot(s) for s in sorted(self._open_group_inputs))
-
-    def _follow(self, dst: int, driver) -> tuple[int, list] | None:
-        through = []
-        current = dst
-        for _ in range(len(self._slot_owner) + 1):
-            if current not in driver:
-                node = self._node_of_slot(current)
-                vector = self._slot_owner[current][1]
-                if current != dst and node.is_group and vector in ("si", "ci"):
-                    if node is not self.root:
-                        self._open_group_inputs.add(current)
-                    return current, through  # an input of the plan, written from outside
-                return None
-            current, edge = driver[current]
-            through.append(edge)
-            node = self._node_of_slot(current)
-            if not node.is_group:
-                return current, through
-        raise StructureError(f"edge chain into {self.describe_slot(dst)} does not end")
-
-    def _phase(self, src: int, dst: int, through: list) -> str:
-        src_node = self._node_of_slot(src)
-        dst_node = self._node_of_slot(dst)
-        src_vector = self._slot_owner[src][1]
-        dst_vector = self._slot_owner[dst][1]
-        if dst_node.is_group:
-            return "view"
-        if not src_node.is_group and (
-            self.container_of[id(src_node)] != self.container_of[id(dst_node)]
-        ):
-            return "handover"
-        if any(edge.kind == "delay" for edge in through):
-            return "end"
-        if src_vector == "co" and dst_vector == "si":
-            return "end"
-        return "sense" if dst_vector == "si" else "control"
+        for binding in self.sharing.bindings:
+            node = self.nodes[binding.node]
+            if binding.shared_from is not None:
+                start = binding.shared_from
+                node._bind_vector(binding.vector, buffer[start:start + binding.width])
+            getattr(node, binding.vector).flags.writeable = False
 
     def _check_unconnected(self, strict: bool) -> None:
         if not self.unconnected:
@@ -243,118 +129,112 @@ class Plan:
                     "outside: %s%s; Plan.unconnected lists them, compile(strict=True) refuses "
                     "them", self.root.path, len(self.unconnected), shown, more)
 
-    def _dependencies(self, phase: str) -> dict[int, list[Link]]:
-        """Leaf -> links that must be produced before it runs in this pass: links copied in
-        this pass from an output its producer writes in this pass (`Module.output_passes`;
-        by default sensor outputs in the sense pass, controller outputs in the control pass)."""
-        deps: dict[int, list[Link]] = defaultdict(list)
-        for link in self.links:
-            if link.phase != phase:
-                continue
-            src_node = self._node_of_slot(link.src)
-            if src_node.is_group:
-                continue
-            if output_pass(src_node, self._slot_owner[link.src][1]) == phase:
-                deps[self._index_of[id(self._node_of_slot(link.dst))]].append(link)
-        return deps
-
-    def _topological(self, phase: str) -> list[int]:
-        deps = self._dependencies(phase)
-        successors: dict[int, set[int]] = defaultdict(set)
-        indegree = {self._index_of[id(leaf)]: 0 for leaf in self.leaves}
-        for dst, links in deps.items():
-            for source in {self._index_of[id(self._node_of_slot(lk.src))] for lk in links}:
-                if dst not in successors[source]:
-                    successors[source].add(dst)
-                    indegree[dst] += 1
-        ready = [i for i, d in indegree.items() if d == 0]
-        heapq.heapify(ready)
-        order: list[int] = []
-        level = dict.fromkeys(indegree, 0)
-        while ready:
-            current = heapq.heappop(ready)
-            order.append(current)
-            for nxt in successors[current]:
-                level[nxt] = max(level[nxt], level[current] + 1)
-                indegree[nxt] -= 1
-                if indegree[nxt] == 0:
-                    heapq.heappush(ready, nxt)
-        if len(order) != len(indegree):
-            stuck = [i for i in indegree if i not in set(order)]
-            raise AlgebraicLoopError(self._describe_loop(phase, stuck, deps))
-        setattr(self, f"_{phase}_level", level)
-        return order
-
-    def _describe_loop(self, phase: str, stuck: list[int], deps) -> str:
-        """Find one concrete loop among the stuck leaves and print it element by element."""
-        stuck_set = set(stuck)
-        incoming: dict[int, list[Link]] = {
-            dst: [lk for lk in links
-                  if self._index_of[id(self._node_of_slot(lk.src))] in stuck_set]
-            for dst, links in deps.items() if dst in stuck_set
-        }
-        # Walk backwards from any stuck node until a node repeats: that is a loop.
-        start = min(i for i in stuck if incoming.get(i))
-        seen: dict[int, int] = {}
-        trail: list[Link] = []
-        current = start
-        while current not in seen:
-            seen[current] = len(trail)
-            link = incoming[current][0]
-            trail.append(link)
-            current = self._index_of[id(self._node_of_slot(link.src))]
-        loop = list(reversed(trail[seen[current]:]))
-        hops = []
-        for link in loop:
-            hops.append(f"{self.describe_slot(link.src)} -> {self.describe_slot(link.dst)}")
-        return (
-            f"algebraic loop in the {phase} pass of '{self.root.path}': "
-            + "; then ".join(hops)
-            + ". Each module's outputs depend on its inputs within one pass, so this cannot be "
-            "ordered; break it with Group.delay_edge(...) where a one-cycle delay is acceptable"
-        )
-
     def _wire_handover(self) -> None:
+        layout = self.layout
         by_pair: dict[tuple[str, str], list[Link]] = defaultdict(list)
-        for link in self.links:
+        for link in layout.links:
             if link.phase == "handover":
-                src_part = self.container_of[id(self._node_of_slot(link.src))]
-                dst_part = self.container_of[id(self._node_of_slot(link.dst))]
+                src_part = layout.container[layout.node_of_slot(link.src)]
+                dst_part = layout.container[layout.node_of_slot(link.dst)]
                 by_pair[(src_part, dst_part)].append(link)
         self.handovers: list[Handover] = []
         for (src_part, dst_part), links in by_pair.items():
-            handover = Handover(self.buffer, src_part, dst_part, links)
+            handover = Handover(self.run.buffer, src_part, dst_part, links)
             self.handovers.append(handover)
             self.partitions[src_part].publishers.append(handover.publish)
             self.partitions[dst_part].fetchers.append(handover.fetch)
 
-    # -- public ------------------------------------------------------------------------------
+    # -- layout, read-only ---------------------------------------------------------------------
+    @property
+    def buffer(self) -> np.ndarray:
+        return self.run.buffer
+
+    @property
+    def errors(self) -> list[ModuleError]:
+        return self.run.errors
+
+    @property
+    def links(self) -> list[Link]:
+        return list(self.layout.links)
+
+    @property
+    def unconnected(self) -> list[str]:
+        return list(self.layout.unconnected)
+
+    @cached_property
+    def container_of(self) -> dict[int, str]:
+        """Container name by `id(node)` (kept for callers holding modules; the layout has it
+        by node number: `layout.container[layout.index(node)]`)."""
+        return {id(n): self.layout.container[i] for i, n in enumerate(self.nodes)}
+
+    @cached_property
+    def offsets(self) -> dict[int, dict[str, int]]:
+        """First slot of each vector by `id(node)` (see `layout.offsets`, by node number)."""
+        return {id(n): dict(self.layout.offsets[i]) for i, n in enumerate(self.nodes)}
+
+    def slot(self, module: Module, vector: str, element: int | str) -> int:
+        """Buffer index of one element."""
+        if isinstance(element, str):
+            element = getattr(module, vector.upper())[element]
+        return self.layout.slot(self.layout.index(module), vector, element)
+
+    def describe_slot(self, index: int) -> str:
+        return self.layout.describe_slot(index)
+
     def unit_of(self, module: Module) -> Module:
         """The top-level child of the root containing `module`: what a failure stops."""
-        node = module
-        while node.parent is not None and node.parent is not self.root:
-            node = node.parent
-        return node
+        return self.nodes[self.layout.unit[self.layout.index(module)]]
 
     def find(self, path: str) -> Module:
         return self.root.find(path)
 
+    # -- run -------------------------------------------------------------------------------------
     def parameter_changed(self, module: Module) -> None:
         """A batch member's parameter changed: rebuild its batch at the next cycle boundary."""
-        if self._index_of.get(id(module)) in self._batched:
-            self._version += 1
+        if not self.layout.contains(module):
+            return
+        index = self.layout.index(module)
+        if any(p.is_batched(index) for p in self.partitions.values()):
+            self.run.changed()
 
     def set_active(self, path: str, active: bool) -> None:
         """Gate a group's control pass on or off, from the next cycle boundary on."""
         group = self.find(path)
         if not group.is_group:
             raise StructureError(f"set_active: '{path}' is a module, not a group")
-        self._requested_active[id(group)] = bool(active)
-        self._version += 1
+        self.run.requested_active[self.layout.index(group)] = bool(active)
+        self.run.changed()
 
     def is_active(self, path: str) -> bool:
-        group = self.find(path)
-        return self._requested_active.get(id(group), True)
+        return self.run.is_active(self.layout.index(self.find(path)))
+
+    def override_sources(self, modules: Iterable[Module],
+                         playback: dict[str, Callable[[], None]]) -> None:
+        """Play `modules` instead of running them (log replay): from the next cycle boundary
+        their sense()/control(), start/stop/reset and deactivation hooks are not called, and
+        each partition named in `playback` calls its step first in every cycle (after the
+        gates, before the hand-over fetches) to write their values into the buffer. A played
+        module's outputs are fixed for the whole cycle, so writing them before the passes is
+        what every reader of this cycle would have seen at the module's own place."""
+        leaves = []
+        for module in modules:
+            if module.is_group:
+                raise StructureError(f"override_sources: '{module.path}' is a group; "
+                                     "name its modules")
+            leaves.append(self.layout.index(module))
+        unknown = sorted(set(playback) - set(self.partitions))
+        if unknown:
+            raise StructureError(f"override_sources: no partition {', '.join(unknown)} "
+                                 f"(partitions: {', '.join(self.partitions)})")
+        self.run.override_sources(leaves, playback)
+
+    @property
+    def overridden_sources(self) -> list[str]:
+        """Paths of the modules played instead of run (see `override_sources`)."""
+        return [self.nodes[i].path for i in sorted(self.run.overridden)]
+
+    def _unit_failed(self, leaf: Module) -> bool:
+        return self.layout.unit[self.layout.index(leaf)] in self.run.failed_units
 
     # -- lifecycle (mcaframe.lifecycle has the state diagram) -----------------------------
     def configure(self) -> None:
@@ -371,7 +251,7 @@ class Plan:
         that raises closes what it opened itself) and the other groups start; the first
         LifecycleError is raised, every one is in `errors`."""
         for leaf in self.leaves:
-            failed = id(self.unit_of(leaf)) in self._failed_units
+            failed = self._unit_failed(leaf)
             if leaf.lifecycle in (Lifecycle.RUNNING, Lifecycle.ERROR) or failed:
                 raise TransitionError(leaf.path, "start",
                                       Lifecycle.ERROR if failed else leaf.lifecycle,
@@ -399,12 +279,10 @@ class Plan:
         Failed modules go to `stopped`; while the plan runs (a module is running) every
         module not running is started, so the failed groups run again from their initial
         state."""
-        self.buffer[:] = 0.0
-        self.errors.clear()
-        self._failed_units.clear()
-        self._requested_active.clear()
+        self.run.clear()
+        for handover in self.handovers:
+            handover.clear()
         self.finite_guard.reset()
-        self._version += 1
         running = any(leaf.lifecycle == Lifecycle.RUNNING for leaf in self.leaves)
         for leaf in self.leaves:
             leaf.error = None
@@ -417,8 +295,7 @@ class Plan:
                 raise first
         finally:
             for partition in self.partitions.values():
-                partition.cycle_count = 0
-                partition.rebuild()
+                partition.restart()
 
     def _run_hooks(self, hook: str, leaves: list[Module], *, skip_failed: bool = True,
                    raise_first: bool = True,
@@ -426,20 +303,26 @@ class Plan:
         """Run `hook` on `leaves` (those of failed groups skipped unless `skip_failed` is
         False). A failing hook fails its top-level group like a failing cycle: the error is in
         `errors`, the group is left out of the cycles, and its running modules are stopped.
-        Raises the first error (`first`, from an earlier call, wins) once all have run."""
+        Raises the first error (`first`, from an earlier call, wins) once all have run.
+        An overridden source (played, see `override_sources`) changes state without its hook
+        being called."""
+        layout = self.layout
         for leaf in leaves:
-            unit = self.unit_of(leaf)
-            if skip_failed and id(unit) in self._failed_units or not allowed(leaf, hook):
+            index = layout.index(leaf)
+            unit = self.nodes[layout.unit[index]]
+            if skip_failed and layout.unit[index] in self.run.failed_units \
+                    or not allowed(leaf, hook):
                 continue  # a failure earlier in this loop stopped its group already
-            partition = self.partitions[self.container_of[id(leaf)]]
+            if index in self.run.overridden:
+                leaf.lifecycle = TRANSITIONS[hook][Lifecycle(leaf.lifecycle)]
+                continue
+            partition = self.partitions[layout.container[index]]
             try:
                 transition(leaf, hook, cycle=partition.cycle_count, time=partition.time.now,
                            unit=unit.path, container=partition.name)
             except LifecycleError as error:
                 first = first or error
-                self.errors.append(error)
-                self._failed_units.add(id(unit))
-                self._version += 1
+                self.run.fail_unit(layout.unit[index], error)
                 log.error("%s; stopping '%s'", error, unit.path)
                 for other in reversed(self.leaves):
                     if other is not leaf and other.lifecycle == Lifecycle.RUNNING \
@@ -456,15 +339,16 @@ class Plan:
 
     def structure(self) -> Structure:
         """The typed description the renderer, the recorder and the CLI use (mcaframe.structure)."""
-        sense_level = getattr(self, "_sense_level", {})
-        control_level = getattr(self, "_control_level", {})
+        layout = self.layout
+        sense_level = layout.levels["sense"]
+        control_level = layout.levels["control"]
         modules = tuple(
             module_info(
                 node,
                 parent=node.parent.path if node.parent is not None and node is not self.root
                 else None,
-                container=self.container_of[id(node)],
-                offsets=self.offsets[id(node)],
+                container=layout.container[index],
+                offsets=dict(layout.offsets[index]),
                 levels=None if node.is_group else Levels(
                     sense=sense_level.get(index, 0), control=control_level.get(index, 0)),
             )
@@ -476,7 +360,7 @@ class Plan:
             edges=edges,
             gates=gates,
             buffer_size=int(self.buffer.size),
-            order=ExecutionOrder(**{phase: tuple(self.nodes[i].path for i in self._order[phase])
+            order=ExecutionOrder(**{phase: tuple(self.nodes[i].path for i in layout.order[phase])
                                     for phase in ("sense", "control")}),
             containers=tuple(ContainerInfo(name, tuple(m.path for m in part.modules))
                              for name, part in self.partitions.items()),

@@ -26,43 +26,58 @@ cycle boundary.
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, field
 
 from mcaframe.copies import Link
+from mcaframe.layout import PlanLayout
 from mcaframe.pass_check import output_pass
 
-if TYPE_CHECKING:
-    from mcaframe.plan import Plan
+
+@dataclass(frozen=True)
+class InputBinding:
+    """A fully driven input vector: read-only, and read in place from `shared_from` (the first
+    producing slot) when it is shared."""
+
+    node: int
+    vector: str
+    width: int
+    shared_from: int | None
 
 
-def share_inputs(plan: Plan, enabled: bool) -> list[Link]:
-    """Bind the shareable sensor inputs to their producers' slots; returns the shared links."""
+@dataclass(frozen=True)
+class InputSharing:
+    links: tuple[Link, ...]  # the links whose destination reads its producer in place
+    bindings: tuple[InputBinding, ...]
+    shared: frozenset[Link] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "shared", frozenset(self.links))
+
+
+def share_inputs(layout: PlanLayout, enabled: bool) -> InputSharing:
+    """Decide which sensor inputs are read in place (and which inputs become read-only)."""
     driven: dict[tuple[int, str], list[Link]] = defaultdict(list)
-    for link in plan.links:
-        node = plan._node_of_slot(link.dst)
-        if not node.is_group:
-            driven[(plan._index_of[id(node)], plan._slot_owner[link.dst][1])].append(link)
-    shared: list[Link] = []
+    for link in layout.links:
+        owner = layout.slot_owners[link.dst]
+        if not layout.nodes[owner.node].is_group:
+            driven[(owner.node, owner.vector)].append(link)
     if not enabled:
-        return shared
+        return InputSharing((), ())
+    shared: list[Link] = []
+    bindings: list[InputBinding] = []
     for (index, vector), links in driven.items():
-        node = plan.nodes[index]
-        width = len(node.element_names(vector))
+        width = layout.width(index, vector)
         if len(links) != width:
             continue  # partly driven: the module may write the rest itself
         links.sort(key=lambda lk: lk.dst)
         start = links[0].src
         shareable = vector == "si" and all(
             lk.phase == "sense" and lk.src == start + k
-            and not (producer := plan._node_of_slot(lk.src)).is_group
-            and plan._slot_owner[lk.src][1] == "so"
+            and not (producer := layout.nodes[layout.node_of_slot(lk.src)]).is_group
+            and layout.vector_of_slot(lk.src) == "so"
             and output_pass(producer, "so") == "sense"
             for k, lk in enumerate(links))
         if shareable:
             shared.extend(links)
-        if not plan.bound:
-            continue
-        if shareable:
-            node._bind_vector(vector, plan.buffer[start:start + width])
-        getattr(node, vector).flags.writeable = False
-    return shared
+        bindings.append(InputBinding(index, vector, width, start if shareable else None))
+    return InputSharing(tuple(shared), tuple(bindings))
