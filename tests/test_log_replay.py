@@ -190,3 +190,38 @@ def test_check_reproduces_the_recorded_clock(tmp_path):
         assert clock["dt"].tolist() == jitter.tolist()
         result = check(log, rebuild_from_structure(log.structure), "robot/integrator")
     assert result.passed and result.errors["robot/integrator.so"] == 0.0
+
+
+def test_replay_overrides_sources_without_touching_the_modules(tmp_path):
+    path = tmp_path / "run.mcap"
+    plan = build().compile()
+    with mlog.Recorder(str(path), plan, granularity="module") as recorder:
+        run(plan, recorder, 50)
+    group = build()
+    wave = group.find("robot/arm/wave")
+    calls = {"sense": 0, "start": 0}
+    original_sense, original_start = type(wave).sense, type(wave).start
+
+    class Counted(type(wave)):
+        def sense(self) -> None:
+            calls["sense"] += 1
+            original_sense(self)
+
+        def start(self) -> None:
+            calls["start"] += 1
+            original_start(self)
+
+    wave.__class__ = Counted  # the module under watch, no instance attribute involved
+    with mlog.open(str(path)) as log:
+        replayer = Replayer(log, group, topics=["/robot/arm/wave"])
+        assert replayer.plan.overridden_sources == ["robot/arm/wave"]
+        result = replayer.run(rate=0.0)
+    assert result.played == ["robot/arm/wave"] and result.steps == 50
+    assert calls == {"sense": 0, "start": 0}  # played: neither run nor started
+    for module in group.walk():
+        assert not {"sense", "control", "start", "stop", "reset"} & set(vars(module))
+    live = group.compile()  # the same modules run live again afterwards
+    live.reset()
+    live.start()
+    live.cycle()
+    assert calls == {"sense": 1, "start": 1} and live.overridden_sources == []

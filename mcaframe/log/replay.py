@@ -3,8 +3,9 @@
 Vocabulary from `ros2 bag play` (rate, start offset, duration, topic filter, loop). The graph is
 built from a TARGET or from the log's own structure (see rebuild.py). Each recorded module is
 either *played* or *live*:
-- played: its recorded vectors are written into the plan buffer before each cycle and its
-  sense()/control()/hooks are not called, so everything downstream sees the recorded values;
+- played: an overridden source of the plan (`Plan.override_sources`): its recorded vectors
+  are written into the plan buffer at the start of each cycle and its sense()/control()/hooks
+  are not called, so everything downstream sees the recorded values;
 - live: it runs as in the original run, fed by the played modules through the plan's own edges
   (so delay edges, co -> si cross edges and hand-overs act with their real timing).
 Plain replay plays the selected topics (default all) and runs the rest live. `check(path)`
@@ -12,9 +13,9 @@ plays everything outside the module/group at `path`, runs that subtree live in s
 and compares every one of its vectors with the recording: a re-simulation of a changed
 controller against an old run.
 
-Played values are written by a step the replayer puts first into each partition's cycle (after
-the kernel's gate evaluation), so gates driven by played modules switch at the same cycle as in
-the original run.
+Played values are written by the playback step the plan runs first in each partition's cycle
+(after the kernel's gate evaluation), so gates driven by played modules switch at the same cycle
+as in the original run. No module is changed: the same modules can be run live afterwards.
 """
 
 from __future__ import annotations
@@ -34,10 +35,6 @@ from mcaframe.log.reader import LogFile, TopicData
 from mcaframe.log.recorder import CLOCK_TOPIC_PREFIX
 from mcaframe.log.schema import topic_layouts
 from mcaframe.structure import Structure
-
-
-def _noop(*_args, **_kwargs) -> None:
-    """Stands in for a played module's cyclic methods and hooks."""
 
 
 @dataclass
@@ -133,11 +130,6 @@ class Replayer:
             live = leaves - covered
         self.live = sorted(live & leaves)
         self.played = sorted((leaves & covered) - set(self.live))
-        # silenced before compiling: the plan takes each leaf's methods when it is built
-        for path in self.played:
-            for hook in ("sense", "control", "start", "stop", "reset", "on_deactivate",
-                         "safe_state"):
-                setattr(by_path[path], hook, _noop)
         self.plan = group.compile()
         self._write, self._compare = self._index_maps(compare_under)
         self._errors = None
@@ -150,18 +142,13 @@ class Replayer:
             if failures:
                 t, self._ending_failure = failures[0]
                 self._compare_before_ns = int(round(t * 1e9))
+        # Played values are written by the playback step at the very start of the cycle, after
+        # the cycle boundary's gate evaluation (kernel order: gates, playback, hand-over
+        # fetchers): a gate then sees its played source's previous-cycle output, as in the
+        # original run.
+        self._feeds = {name: _Feed(self) for name in self.plan.partitions}
+        self.plan.override_sources([by_path[p] for p in self.played], dict(self._feeds))
         self.plan.reset()
-        # Played values are written by a step at the very start of the cycle, after the cycle
-        # boundary's gate evaluation (kernel order: gates, then hand-over fetchers): a gate then
-        # sees its played source's previous-cycle output, as in the original run.
-        self._feeds: dict[str, _Feed] = {}
-        for name, partition in self.plan.partitions.items():
-            feed = _Feed(self)
-            fetchers = getattr(partition, "fetchers", None)
-            if isinstance(fetchers, list):
-                fetchers.insert(0, feed)
-                self._feeds[name] = feed
-            partition.rebuild()
         self.plan.start()
 
     # ---- set-up ------------------------------------------------------------------------------
@@ -285,11 +272,7 @@ class Replayer:
                         if delay > 0:
                             time.sleep(delay)
                     partition = partitions.get(name, default)
-                    feed = self._feeds.get(partition.name)
-                    if feed is not None:
-                        feed.rows = rows
-                    else:
-                        self._apply(rows)
+                    self._feeds[partition.name].rows = rows
                     clock = partition.time
                     recorded = next((v for topic, v in rows if topic.startswith(
                         CLOCK_TOPIC_PREFIX)), None)
