@@ -27,6 +27,12 @@ class Handover:
         self._lock = threading.Lock()
         self.publications = 0
 
+    def clear(self) -> None:
+        """Forget what was published (a reset plan starts from zeros, as a fresh one)."""
+        with self._lock:
+            self._staging[:] = 0.0
+            self.publications = 0
+
     def publish(self) -> None:
         with self._lock:
             self._staging[:] = self._buffer[self._src]

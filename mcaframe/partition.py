@@ -85,8 +85,11 @@ class Partition:
         return index in self._batched
 
     def restart(self) -> None:
-        """Back to cycle 0 with this cycle's calls selected afresh (after `Plan.reset()`)."""
+        """Back to cycle 0 at time 0 (the period stays), calls selected afresh: what
+        `Plan.reset()` does to each partition."""
         self.cycle_count = 0
+        time = self.time
+        time.now, time.dt, time.missed, time.cycle = 0.0, time.period, 0, 0
         self.rebuild()
 
     def _build_blocks(self) -> None:
