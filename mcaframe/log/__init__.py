@@ -16,10 +16,10 @@ _WHERE = {
     "TruncatedLogWarning": "errors",
     "LogOutput": "output",
     "ReadLimits": "integrity",
-    "read_structure": "metadata",
     "LogFile": "reader",
     "TopicData": "reader",
     "open_log": "reader",
+    "read_structure": "reader",
     "Recorder": "recorder",
 }
 

@@ -60,11 +60,3 @@ def decode_config(data: dict[str, str]) -> dict:
         except ValueError:
             out[key] = value
     return out
-
-
-def read_structure(path: str) -> Structure:
-    """The structure stored in a recording (what `mcaframe graph FILE.mcap` draws)."""
-    from mcaframe.log.reader import open_log
-
-    with open_log(path, warn=False) as log:
-        return log.structure

@@ -518,3 +518,9 @@ def open_log(path: str, *, warn: bool = True, strict: bool = False, verify_crc: 
     """Open a recording for reading (a truncated file warns and reads what is complete; a
     damaged chunk warns and is skipped, or raises CorruptLogError with `strict=True`)."""
     return LogFile(path, warn=warn, strict=strict, verify_crc=verify_crc, limits=limits)
+
+
+def read_structure(path: str) -> Structure:
+    """The structure stored in a recording (what `mcaframe graph FILE.mcap` draws)."""
+    with open_log(path, warn=False) as log:
+        return log.structure
