@@ -9,11 +9,12 @@ from __future__ import annotations
 from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
+from mcaframe.petri.tokens import OMEGA
+
 if TYPE_CHECKING:
     from mcaframe.petri.net import Net
 
-OMEGA = -1
-"""Token count standing for "unbounded" (ω) in coverability markings."""
+__all__ = ["OMEGA", "Marking"]
 
 
 class Marking:

@@ -30,15 +30,13 @@ import numpy as np
 
 from mcaframe.petri.errors import NetStructureError
 from mcaframe.petri.guards import Guard, GuardFunction
+from mcaframe.petri.tokens import MAX_TOKENS  # a leaf module; still importable from here
 
 if TYPE_CHECKING:
     from mcaframe.petri.marking import Marking
     from mcaframe.petri.state import NetState
 
 MODES = ("ce", "pt")
-MAX_TOKENS = (1 << 31) - 1
-"""Largest initial marking, capacity or arc weight: counts stay exact in int64 matrices and far
-below the analysis's internal ω."""
 RULES = ("side-condition", "literal")
 
 Arcs = Mapping[str, int] | Iterable[str] | Iterable[tuple[str, int]]

@@ -7,10 +7,15 @@ at once what can happen next; event names and guards are written under the bar.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import graphviz
 
-from mcaframe.petri.marking import OMEGA, Marking
-from mcaframe.petri.net import Net
+from mcaframe.petri.tokens import OMEGA
+
+if TYPE_CHECKING:  # drawing needs no engine module at run time: they import this one
+    from mcaframe.petri.marking import Marking
+    from mcaframe.petri.net import Net
 
 _DOT = "\u25cf"
 
@@ -75,9 +80,8 @@ def svg_or_none(net: Net, marking: Marking | None = None) -> str | None:
 def _enabled_in(net: Net, marking: Marking) -> set[int]:
     if any(n == OMEGA for n in marking.tokens):
         return set()
-    from mcaframe.petri.state import NetState
     try:
-        state = NetState(net, marking=marking)
+        state = net.new_state(marking=marking)
     except Exception:  # a marking the engine refuses is still drawable
         return set()
     return {j for j in range(len(net.transitions)) if state.is_enabled(j, check_guard=False)}

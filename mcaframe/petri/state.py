@@ -11,12 +11,15 @@ from __future__ import annotations
 import logging
 from collections import Counter
 from collections.abc import Callable, Mapping
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 from mcaframe.petri.errors import GuardError, NotEnabledError, PetriError
 from mcaframe.petri.marking import Marking
-from mcaframe.petri.net import MAX_TOKENS, Net
 from mcaframe.petri.policy import Policy, PriorityPolicy, RandomPolicy
+from mcaframe.petri.tokens import MAX_TOKENS
+
+if TYPE_CHECKING:
+    from mcaframe.petri.net import Net
 
 logger = logging.getLogger("mcaframe.petri")
 
