@@ -24,6 +24,7 @@ import heapq
 import json
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -146,7 +147,7 @@ class Replayer:
         # the cycle boundary's gate evaluation (kernel order: gates, playback, hand-over
         # fetchers): a gate then sees its played source's previous-cycle output, as in the
         # original run.
-        self._feeds = {name: _Feed(self) for name in self.plan.partitions}
+        self._feeds = {name: _Feed(self._apply) for name in self.plan.partitions}
         self.plan.override_sources([by_path[p] for p in self.played], dict(self._feeds))
         self.plan.reset()
         self.plan.start()
@@ -344,14 +345,15 @@ class Replayer:
 
 
 class _Feed:
-    """First step of a replayed partition cycle: writes the played modules' recorded rows."""
+    """The playback step of a replayed partition (`Plan.override_sources`): writes the played
+    modules' recorded rows of this cycle, set by the replayer just before the cycle."""
 
-    def __init__(self, replayer: Replayer):
-        self.replayer = replayer
+    def __init__(self, apply: Callable[[list], None]):
+        self.apply = apply
         self.rows: list = []
 
     def __call__(self) -> None:
-        self.replayer._apply(self.rows)
+        self.apply(self.rows)
         self.rows = []
 
 
