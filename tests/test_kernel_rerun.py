@@ -44,7 +44,8 @@ def record(plan, path) -> None:
     with mlog.Recorder(str(path), plan) as recorder:
         Executor(plan, rates={"main": 1000.0, "coord": 250.0}, clock="sim",
                  observers=[recorder], print_table=False, handle_signals=False,
-                 keep_going=True, log=lambda line: None).run(duration=0.4)
+                 keep_going=True, log=lambda line: None,
+                 stats_capacity=1024).run(duration=0.4)  # 400 cycles: a small ring will do
 
 
 def contents(path) -> dict[str, object]:
