@@ -41,8 +41,8 @@ def test_layout_is_frozen_and_indexed_by_node_number():
     slot = plan.slot(triple, "so", "x")
     assert layout.describe_slot(slot) == "root/triple.so.x"
     assert layout.nodes[layout.unit[numbers["root/arm/double"]]].path == "root/arm"
-    assert plan.structure()["modules"][numbers["root/triple"]]["levels"] == {
-        "sense": 2, "control": 0}
+    levels = plan.structure().modules[numbers["root/triple"]].levels
+    assert (levels.sense, levels.control) == (2, 0)
     with pytest.raises(StructureError, match="not part of the plan"):
         layout.index(Scale("stranger"))
 
