@@ -18,7 +18,7 @@ from collections import defaultdict
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, NamedTuple
 
 from mcaframe.copies import Link
 from mcaframe.errors import AlgebraicLoopError, StructureError
@@ -30,9 +30,9 @@ DEFAULT_CONTAINER = "main"
 PHASES = ("sense", "control")
 
 
-@dataclass(frozen=True)
-class SlotOwner:
-    """Who owns one buffer slot: node number, vector and element position."""
+class SlotOwner(NamedTuple):
+    """Who owns one buffer slot: node number, vector and element position (a tuple: one per
+    slot, so plain tuples the garbage collector does not have to track)."""
 
     node: int
     vector: str
