@@ -175,9 +175,9 @@ class _Builder:
         return offsets, owners
 
     def slot(self, module: Module, vector: str, element: int | str) -> int:
-        if isinstance(element, str):
-            element = getattr(module, vector.upper())[element]
-        return self.offsets[self.number[id(module)]][vector] + element
+        position = getattr(module, vector.upper())[element] if isinstance(element, str) \
+            else element
+        return self.offsets[self.number[id(module)]][vector] + int(position)
 
     def node_of(self, slot: int) -> Module:
         return self.nodes[self.owners[slot].node]
@@ -219,7 +219,7 @@ class _Builder:
         return links, unconnected
 
     def _follow(self, dst: int, driver, open_group_inputs: set[int]) -> tuple[int, list] | None:
-        through = []
+        through: list = []
         current = dst
         for _ in range(len(self.owners) + 1):
             if current not in driver:

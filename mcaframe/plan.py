@@ -174,9 +174,9 @@ class Plan:
 
     def slot(self, module: Module, vector: str, element: int | str) -> int:
         """Buffer index of one element."""
-        if isinstance(element, str):
-            element = getattr(module, vector.upper())[element]
-        return self.layout.slot(self.layout.index(module), vector, element)
+        position = getattr(module, vector.upper())[element] if isinstance(element, str) \
+            else element
+        return self.layout.slot(self.layout.index(module), vector, int(position))
 
     def describe_slot(self, index: int) -> str:
         return self.layout.describe_slot(index)
