@@ -48,7 +48,7 @@ from mcaframe.ports import VECTORS
 
 log = logging.getLogger("mcaframe.plan")
 _ITEM = 8  # float64
-_NO_BATCH = Module.batch_method.__func__
+_NO_BATCH = vars(Module)["batch_method"].__func__  # the classmethod's function
 
 
 class BatchDeclined(MCAFrameError):
@@ -203,7 +203,8 @@ def batch_groups(nodes: Sequence[Module], buffer: np.ndarray, phase: str, order:
         leaf = nodes[index]
         cls = type(leaf)
         offered = getattr(cls, "batch_method", None)
-        if getattr(offered, "__self__", None) is not cls or offered.__func__ is _NO_BATCH:
+        if offered is None or getattr(offered, "__self__", None) is not cls \
+                or offered.__func__ is _NO_BATCH:
             continue  # the class has no batched form (or uses the name for something else)
         method = getattr(cls, phase)
         if method is getattr(Module, phase) or getattr(

@@ -56,9 +56,9 @@ def copy_ops(buffer: np.ndarray, links: list[Link]) -> list:
         else:
             runs.append([dst, src, 1])
     if len(runs) <= _MAX_SLICE_RUNS:
-        memory = memoryview(buffer)
+        memory = buffer.data  # the buffer's memoryview
         return [partial(memory[d:d + n].__setitem__, slice(None), memory[s:s + n])
                 for d, s, n in runs]
-    dst = np.array([d for d, _ in pairs], dtype=np.intp)
-    src = np.array([s for _, s in pairs], dtype=np.intp)
-    return [partial(_scatter, buffer, dst, src)]
+    destinations = np.array([d for d, _ in pairs], dtype=np.intp)
+    sources = np.array([s for _, s in pairs], dtype=np.intp)
+    return [partial(_scatter, buffer, destinations, sources)]

@@ -18,13 +18,16 @@ from collections import defaultdict
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, cast
 
 from mcaframe.copies import Link
 from mcaframe.errors import AlgebraicLoopError, StructureError
 from mcaframe.module import Module
 from mcaframe.pass_check import output_pass
 from mcaframe.ports import VECTORS
+
+if TYPE_CHECKING:
+    from mcaframe.group import Group
 
 DEFAULT_CONTAINER = "main"
 PHASES = ("sense", "control")
@@ -106,16 +109,16 @@ class PlanLayout:
         module = self.nodes[node]
         if not module.is_group:
             return (node,)
-        return tuple(self.index(n) for n in module.walk() if not n.is_group)
+        return tuple(self.index(n) for n in cast("Group", module).walk() if not n.is_group)
 
 
-def compile_layout(root: Module) -> PlanLayout:
+def compile_layout(root: Group) -> PlanLayout:
     """Derive the layout of `root` (a group); raises StructureError / AlgebraicLoopError."""
     return _Builder(root).build()
 
 
 class _Builder:
-    def __init__(self, root: Module):
+    def __init__(self, root: Group):
         self.root = root
         self.nodes: list[Module] = list(root.walk())
         self.number = {id(n): i for i, n in enumerate(self.nodes)}
@@ -192,7 +195,7 @@ class _Builder:
         for node in self.nodes:
             if not node.is_group:
                 continue
-            for edge in node.edges:
+            for edge in cast("Group", node).edges:
                 for s, d in edge.pairs:
                     driver[self.slot(edge.dst, edge.dst_vector, d)] = (
                         self.slot(edge.src, edge.src_vector, s), edge)

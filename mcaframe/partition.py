@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 from collections import defaultdict
 from time import perf_counter_ns
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -18,6 +18,7 @@ from mcaframe.module import CycleTime, Module, overrides
 from mcaframe.pass_check import checked_method, output_pass
 
 if TYPE_CHECKING:
+    from mcaframe.group import Group
     from mcaframe.layout import PlanLayout
     from mcaframe.plan import Plan
 
@@ -50,7 +51,7 @@ class Partition:
                     node.time = self.time
         self._gates = [
             (layout.index(gate.group), plan.slot(gate.source, "co", gate.element))
-            for node in layout.nodes if node.is_group for gate in node.gates
+            for node in layout.nodes if node.is_group for gate in cast("Group", node).gates
             if any(layout.container[i] == name
                    for i in layout.leaves_under(layout.index(gate.group)))
         ]
@@ -177,7 +178,7 @@ class Partition:
         steps: list = [(-1, playback)] if playback is not None else []
         steps.extend((-1, f) for f in self.fetchers)
         batch_timing: list[tuple[int, list[int]]] = []
-        for block in self._blocks:
+        for block in self._blocks or ():
             if isinstance(block, BatchGroup):
                 members = [b for b in block.blocks if b[1] not in failed]
                 run = None
@@ -292,17 +293,18 @@ class Partition:
                 # a batch that named its failing row changed nothing: run the others alone now
                 again_from = index if isinstance(exc, MemberError) and isinstance(
                     steps[index], BatchStep) else index + 1
-                exc = None
+                next_failure: Exception | None = None
                 for k in range(again_from, len(steps)):
                     if owners[k] in skip:
                         continue
                     try:
                         self._run_around(steps[k], skip)
                     except Exception as again:  # noqa: BLE001
-                        exc, index = again, k
+                        next_failure, index = again, k
                         break
-                if exc is None:
+                if next_failure is None:
                     break
+                exc = next_failure
             self.cycle_count += 1  # the cycle did complete, minus the failed unit
         finally:
             for leaf in stopping:
@@ -383,5 +385,7 @@ def _failing_modules(exc: BaseException, modules: list[Module], step) -> tuple[l
     return [], ""
 
 
-def _leaves(group: Module):
-    return [n for n in group.walk() if not n.is_group] if group.is_group else [group]
+def _leaves(group: Module) -> list[Module]:
+    if not group.is_group:
+        return [group]
+    return [n for n in cast("Group", group).walk() if not n.is_group]

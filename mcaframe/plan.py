@@ -28,6 +28,7 @@ import os
 from collections import defaultdict
 from collections.abc import Callable, Iterable
 from functools import cached_property
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -45,6 +46,9 @@ from mcaframe.ports import VECTORS
 from mcaframe.run_state import RunState
 from mcaframe.sharing import share_inputs as share_inputs_of
 from mcaframe.structure import ContainerInfo, ElementRef, ExecutionOrder, Levels, Structure
+
+if TYPE_CHECKING:
+    from mcaframe.group import Group
 
 log = logging.getLogger("mcaframe.plan")
 
@@ -64,16 +68,16 @@ class Plan:
         a description (for drawing, logging) that cannot disturb a plan already running."""
         if not root.is_group:
             raise StructureError(f"'{root.path}' is a module; compile a Group")
-        self.root = root
+        self.root: Group = cast("Group", root)
         self.bound = bind
         if check_passes is None:
             check_passes = os.environ.get(CHECK_PASSES_VARIABLE, "") not in ("", "0")
         self.check_passes = check_passes
         self.batching = batch
-        for leaf in root.walk():
+        for leaf in self.root.walk():
             if not leaf.is_group:
                 check_declaration(leaf)
-        self.layout: PlanLayout = compile_layout(root)
+        self.layout: PlanLayout = compile_layout(self.root)
         layout = self.layout
         self.nodes: list[Module] = list(layout.nodes)
         self.leaves: list[Module] = [layout.nodes[i] for i in layout.leaves]

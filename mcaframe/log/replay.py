@@ -63,9 +63,10 @@ class ReplayResult:
                                          for err in self.errors.values())
 
     def to_dict(self) -> dict:
-        out = {"steps": self.steps, "first_s": self.first_s, "last_s": self.last_s,
-               "wall_s": round(self.wall_s, 6), "loops": self.loops,
-               "played": self.played, "live": self.live}
+        out: dict[str, object] = {
+            "steps": self.steps, "first_s": self.first_s, "last_s": self.last_s,
+            "wall_s": round(self.wall_s, 6), "loops": self.loops,
+            "played": self.played, "live": self.live}
         if self.errors is not None:
             worst = max(self.errors.items(), key=lambda kv: kv[1], default=(None, 0.0))
             out.update({"errors": self.errors, "tolerance": self.tolerance,
@@ -323,6 +324,7 @@ class Replayer:
         """Compare this cycle's recorded rows of the checked subtree; False if none."""
         buffer = self.plan.buffer
         errors = self._errors
+        assert errors is not None  # a check was asked for: the comparison table exists
         keys = self._compare_keys
         compared = False
         for topic, values in rows:
