@@ -5,8 +5,9 @@ process: with the occupancy grid updated from the lasers (mapping on, as always)
 frozen at the prior (the map module's `mapping` parameter off: the lasers still scan, see the
 person and guard the drive, the planner still plans on the grid). Reported per variant, medians
 over rounds: the thread's CPU µs per whole cycle (mean, p99) and the CPU µs per cycle of the
-lasers, the map module and the navigator (their methods timed on the thread's clock; p99 too
-for the map and the navigator); then the on/off ratios.
+lasers, the map module and the navigator (the partition's own per-module timing,
+`Partition.cycle_timed`, copies into each module included; p99 too for the map and the
+navigator); then the on/off ratios.
 With `--unmapped-obstacle` the crate is put on the path in both variants (mapping off, the
 lasers alone stop the base in front of it, so that run ends without placing).
 """
@@ -19,8 +20,6 @@ import time
 
 import numpy as np
 
-from mcaframe import Module
-
 PLATFORM_MODULES = ("front_laser", "rear_laser", "map", "task/navigator")
 PERIOD = 0.01
 
@@ -30,12 +29,12 @@ def _one_run(mapping: bool, unmapped_obstacle: bool, limit_s: float) -> dict:
     from mcaframe.groups.scenarios.fetch_and_place import faults, scenario
 
     root, parts = scenario.build()
-    spent = {name: 0 for name in PLATFORM_MODULES}
-    for name in PLATFORM_MODULES:
-        _time_methods(parts["robot"].find(f"platform/{name}"), name, spent)
     plan = compile_group(root, quiet=True)
     partition = next(iter(plan.partitions.values()))
     partition.time.period = partition.time.dt = PERIOD
+    position = {module.path: k for k, module in enumerate(partition.modules)}
+    rows = [position[parts["robot"].find(f"platform/{name}").path] for name in PLATFORM_MODULES]
+    spent = np.zeros(len(partition.modules), dtype=np.int64)
     plan.start()
     try:
         robot, task = parts["robot"], parts["task"]
@@ -49,13 +48,12 @@ def _one_run(mapping: bool, unmapped_obstacle: bool, limit_s: float) -> dict:
         while cycle * PERIOD < limit_s and not finished.is_marked("finished"):
             t = partition.time
             t.now, t.dt, t.cycle = cycle * PERIOD, PERIOD, partition.cycle_count
-            for name in PLATFORM_MODULES:
-                spent[name] = 0
+            spent[:] = 0
             start = time.thread_time_ns()
-            partition.cycle()
+            partition.cycle_timed(spent)
             cpu_us.append((time.thread_time_ns() - start) / 1e3)
-            for name in PLATFORM_MODULES:
-                module_us[name].append(spent[name] / 1e3)
+            for name, row in zip(PLATFORM_MODULES, rows, strict=True):
+                module_us[name].append(spent[row] / 1e3)
             cycle += 1
             if placer is not None:
                 placer()
@@ -70,24 +68,6 @@ def _one_run(mapping: bool, unmapped_obstacle: bool, limit_s: float) -> dict:
         }
     finally:
         plan.stop()
-
-
-def _time_methods(module, name: str, spent: dict) -> None:
-    """Wrap the module's cyclic methods (before compiling: the plan binds what it finds) to
-    add the thread's CPU time they take to spent[name]."""
-    clock = time.thread_time_ns
-
-    def timed(inner):
-        def call() -> None:
-            start = clock()
-            inner()
-            spent[name] += clock() - start
-
-        return call
-
-    for method in ("sense", "control"):
-        if getattr(type(module), method) is not getattr(Module, method):  # else: skipped
-            setattr(module, method, timed(getattr(module, method)))
 
 
 def measure(rounds: int = 3, unmapped_obstacle: bool = False, limit_s: float = 40.0) -> dict:
