@@ -48,6 +48,7 @@ from mcaframe.log.schema import GRANULARITIES, TopicLayout, topic_layouts
 if TYPE_CHECKING:
     from mcaframe.coordination import CoordinationModule
     from mcaframe.executor import Executor
+    from mcaframe.module import SideRecording
     from mcaframe.partition import Partition
     from mcaframe.petri.state import Firing
     from mcaframe.plan import Plan
@@ -125,6 +126,7 @@ class _Tap:
         self.taken = 0  # rows turned into chunks (writer side only)
         self.kept_s: float | None = None  # log time of the last row safely in the file
         self.high_water = self.capacity // 2
+        self.sides: list[SideRecording] = []  # its modules' side topics (record_side_topics)
         self.last_flush = time.monotonic()
         self.frozen_columns: np.ndarray | None = None  # NaN from a failure on (failures.py)
 
@@ -190,9 +192,11 @@ class Recorder:
         self._describe(config, net_pnml, nets)
         for module in nets:
             module.add_listener(self._firing_listener(module))
-        # what modules record beside their ports (a CAN driver's frames on /can/<bus>)
-        self._side = [side for leaf in plan.leaves
-                      if (side := leaf.record_side_topics(self)) is not None]
+        # what modules record beside their ports (a CAN driver's frames on /can/<bus>), each
+        # flushed after the cycles of its own partition: by the thread that fills it
+        sides = {id(leaf): side for leaf in plan.leaves
+                 if (side := leaf.record_side_topics(self)) is not None}
+        self._side = list(sides.values())
         self._taps: dict[str, _Tap] = {}
         layouts = topic_layouts(self.structure, self.granularity)
         first = next(iter(plan.partitions))
@@ -205,6 +209,8 @@ class Recorder:
             mine = [lay for lay in layouts if lay.container == name]
             ids = [self._port_channel(lay) for lay in mine]
             self._taps[name] = _Tap(name, mine, ids, plan.buffer, self._clock_channel(name))
+            self._taps[name].sides = [sides[id(m)] for m in plan.partitions[name].modules
+                                      if id(m) in sides]
         self._by_partition_id: dict[int, _Tap] = {}
         # module failures: a record each, and NaN for the failed group's elements (failures.py)
         self._plan_errors = plan.errors
@@ -303,7 +309,7 @@ class Recorder:
         tap.times[row] = t_intended
         tap.sequences[row] = partition.cycle_count - 1  # cycle() has counted itself
         tap.written += 1
-        for side in self._side:
+        for side in tap.sides:
             side.flush()
         if self._thread is not None:
             if tap.written - tap.taken >= tap.high_water:
