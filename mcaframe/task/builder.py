@@ -24,8 +24,9 @@ class TaskBuilder:
     """Fluent construction of a `TaskSpec`; ``build()`` runs the same checks as reading TOML."""
 
     def __init__(self, name: str, *, repeat: bool = False, doc: str = "",
-                 catalogue: str | None = None):
+                 catalogue: str | None = None, world: str | None = None):
         self.name, self.repeat, self.doc, self.catalogue = name, repeat, doc, catalogue
+        self.world = world
         self._subtasks: list[SubtaskSpec] = []
         self._locations: dict = {(None, None): _caller()}
 
@@ -52,7 +53,8 @@ class TaskBuilder:
 
     def build(self) -> TaskSpec:
         return TaskSpec(self.name, tuple(self._subtasks), repeat=self.repeat, doc=self.doc,
-                        catalogue=self.catalogue, locations=self._locations)
+                        catalogue=self.catalogue, world=self.world,
+                        locations=self._locations)
 
 
 def _caller() -> str:

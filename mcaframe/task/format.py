@@ -28,7 +28,7 @@ from mcaframe.task.locate import Locator
 from mcaframe.task.messages import text
 from mcaframe.task.spec import FailurePolicy, SubtaskSpec, TaskSpec
 
-TASK_FIELDS = ("name", "repeat", "doc", "catalogue")
+TASK_FIELDS = ("name", "repeat", "doc", "catalogue", "world")
 SUBTASK_FIELDS = ("subsystem", "subsystems", "action", "parameters", "after", "sync", "when",
                   "on_failure", "doc")
 TOP_FIELDS = ("task", "subtasks", "catalogue")
@@ -102,6 +102,7 @@ class _Reader:
         doc = self.typed(("task",), "[task]", head, "doc", str, "a string", "")
         reference = self.typed(("task",), "[task]", head, "catalogue", str,
                                "a 'module:attribute' string")
+        world = self.typed(("task",), "[task]", head, "world", str, "a world name")
         inline = None
         if "catalogue" in data:
             if reference is not None:
@@ -115,12 +116,13 @@ class _Reader:
         table = self.typed((), "the task file", data, "subtasks", dict, "a table of subtasks",
                            {})
         locations: dict = {(None, None): self.locator.where(("task",)),
-                           (None, "name"): self.locator.where(("task",), "name")}
+                           (None, "name"): self.locator.where(("task",), "name"),
+                           (None, "world"): self.locator.where(("task",), "world")}
         if not table:
             locations[(None, None)] = self.locator.where(("task",))
         subtasks = [self.subtask(key, value, locations) for key, value in table.items()]
         return TaskSpec(name, tuple(subtasks), repeat=repeat, doc=doc, catalogue=reference,
-                        locations=locations, inline_catalogue=inline)
+                        world=world, locations=locations, inline_catalogue=inline)
 
     def subtask(self, name: str, data: object, locations: dict) -> SubtaskSpec:
         table = ("subtasks", name)

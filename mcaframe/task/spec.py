@@ -100,7 +100,8 @@ class SubtaskSpec:
 class TaskSpec:
     """A whole task. ``repeat`` starts it again once every subtask is done (a cyclic task like
     the paper's Table 2 net); ``catalogue`` is a "module:attribute" reference to the catalogue
-    the task is written for (optional). ``locations`` maps (subtask or None, field or None) to
+    the task is written for (optional); ``world`` names the world the target runs it in (the
+target's own choice of names; None for its default). ``locations`` maps (subtask or None, field or None) to
     "FILE:LINE" for messages; it does not take part in comparisons."""
 
     name: str
@@ -108,6 +109,7 @@ class TaskSpec:
     repeat: bool = False
     doc: str = ""
     catalogue: str | None = None
+    world: str | None = None
     locations: Mapping[tuple[str | None, str | None], str] = field(
         default_factory=dict, compare=False, repr=False)
     inline_catalogue: object = field(default=None, compare=False, repr=False)

@@ -1,4 +1,5 @@
-"""`mcaframe run armar --task FILE`: a task file run on ARMAR in the fetch-and-place world.
+"""`mcaframe run armar --task FILE`: a task file run on ARMAR in the world it names
+(`[task] world`, by default the fetch-and-place room; see worlds.py).
 
 The task is read, checked against ARMAR's catalogue, compiled and verified before the world is
 built (a refused task raises TaskRejected with every reason); the run ends when the task net
@@ -14,8 +15,7 @@ from mcaframe.groups.armar.tasks import catalogue
 from mcaframe.groups.armar.tasks.replan import ArmarReplanner
 from mcaframe.groups.scenarios.common.options import slip_count
 from mcaframe.groups.scenarios.common.run import compile_group, run_scenario
-from mcaframe.groups.scenarios.tasks.verdict import judge
-from mcaframe.groups.scenarios.tasks.world import build
+from mcaframe.groups.scenarios.tasks.worlds import world_for
 from mcaframe.petri.pnml import write_pnml
 from mcaframe.task import TaskSpec, read_task
 from mcaframe.task.runner import Replanner
@@ -37,7 +37,8 @@ def run_task(task: str | Path | TaskSpec, *, sim: bool = True, record=None,
     spec = task if isinstance(task, TaskSpec) else read_task(task)
     if replan and replanner is None:
         replanner = ArmarReplanner(catalogue())
-    root, parts = build(spec, seed, slips=slips, replanner=replanner)
+    world = world_for(spec)
+    root, parts = world.build(spec, seed, slips=slips, replanner=replanner)
     plan = compile_group(root)
     runner = parts["runner"]
     aborted_at: list[float] = []
@@ -57,7 +58,7 @@ def run_task(task: str | Path | TaskSpec, *, sim: bool = True, record=None,
         duration=duration if duration is not None else DEFAULT_DURATION_S,
         config={"task": spec.name, "seed": seed, "slips": slips},
         net_pnml=write_pnml(parts["report"].task_net.net))
-    result = judge(outcome, parts)
+    result = world.judge(outcome, parts)
     if isinstance(replanner, ArmarReplanner):
         result["metrics"]["replan_decisions"] = replanner.decisions
     return result

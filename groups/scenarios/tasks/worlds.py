@@ -1,0 +1,48 @@
+"""The worlds a task file can run in on ARMAR, by the name its `[task] world` field gives.
+
+A world builds the room, the robot with its task interfaces and a TaskRunner for the planned
+task, and judges the run. A scenario of the seed paper that runs as a task adds its world here,
+so that `mcaframe run armar --task FILE` needs no option beyond the file."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from mcaframe.errors import TargetError
+from mcaframe.task import TaskSpec
+
+DEFAULT_WORLD = "fetch-and-place"
+
+
+@dataclass(frozen=True)
+class TaskWorld:
+    """``build(spec, seed, *, slips, replanner) -> (root, parts)``; ``parts`` holds at least
+    ``runner`` (the TaskRunner) and ``report`` (the planning report). ``judge(outcome, parts)``
+    gives the scenarios' verdict dict."""
+
+    name: str
+    doc: str
+    build: Callable[..., tuple]
+    judge: Callable[..., dict]
+
+
+def _fetch_and_place() -> TaskWorld:
+    from mcaframe.groups.scenarios.tasks.verdict import judge
+    from mcaframe.groups.scenarios.tasks.world import build
+    return TaskWorld(DEFAULT_WORLD, "the fetch-and-place room: a person offering a bottle, a "
+                     "table behind two obstacles", build, judge)
+
+
+WORLDS: dict[str, Callable[[], TaskWorld]] = {DEFAULT_WORLD: _fetch_and_place}
+
+
+def world_for(spec: TaskSpec) -> TaskWorld:
+    """The world ``spec`` names (the default without a `world` field); TargetError naming the
+    file and line and the known worlds otherwise."""
+    name = spec.world or DEFAULT_WORLD
+    if name not in WORLDS:
+        known = ", ".join(sorted(WORLDS))
+        raise TargetError(f"{spec.where(None, 'world')}: task '{spec.name}' names world "
+                          f"'{name}', which ARMAR does not have (known: {known})")
+    return WORLDS[name]()
