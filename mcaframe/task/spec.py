@@ -101,8 +101,8 @@ class TaskSpec:
     """A whole task. ``repeat`` starts it again once every subtask is done (a cyclic task like
     the paper's Table 2 net); ``catalogue`` is a "module:attribute" reference to the catalogue
     the task is written for (optional); ``world`` names the world the target runs it in (the
-target's own choice of names; None for its default). ``locations`` maps (subtask or None, field or None) to
-    "FILE:LINE" for messages; it does not take part in comparisons."""
+    target's own choice of names; None for its default). ``locations`` maps (subtask or None,
+    field or None) to "FILE:LINE" for messages; it does not take part in comparisons."""
 
     name: str
     subtasks: tuple[SubtaskSpec, ...]
