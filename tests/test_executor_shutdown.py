@@ -4,14 +4,12 @@ third exits at once. Every wait below is bounded; none is a fixed sleep standing
 event (the tests wait for a line on stdout or for a file a hook writes)."""
 
 import signal
-import subprocess
 import sys
 import textwrap
-import threading
-import time
 from pathlib import Path
 
 import pytest
+from child_process import ChildProcess
 
 SCRIPT = textwrap.dedent('''
     import sys, time
@@ -57,77 +55,21 @@ SCRIPT = textwrap.dedent('''
     sys.exit(result.exit_code)
 ''')
 WORKERS = ("robot.fast.w", "robot.slow.w")
-_STARTED: list[subprocess.Popen] = []
-
-
-@pytest.fixture(autouse=True)
-def _no_process_left_behind():
-    """A failing test must not leave its subprocess running (a simulated run without a
-    duration never ends by itself)."""
-    yield
-    while _STARTED:
-        process = _STARTED.pop()
-        if process.poll() is None:
-            process.kill()
-            process.wait()
-
-
-class Run:
-    """The subprocess, with its stderr read line by line on a thread (so a test can wait for
-    one line while the process goes on)."""
-
-    def __init__(self, process: subprocess.Popen):
-        self.process = process
-        self.lines: list[str] = []
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-
-    def _read(self) -> None:
-        for line in self.process.stderr:
-            self.lines.append(line)
-
-    def send(self, signum: int) -> None:
-        self.process.send_signal(signum)
-
-    def wait_for_line(self, text: str, limit_s: float = 5.0) -> None:
-        deadline = time.monotonic() + limit_s
-        while not any(text in line for line in self.lines):
-            assert self.process.poll() is None, "".join(self.lines)
-            assert time.monotonic() < deadline, f"no {text!r} on stderr within {limit_s} s"
-            time.sleep(0.01)
-
-    def wait_for(self, path: Path, limit_s: float = 5.0) -> None:
-        """Until a hook has written `path` (bounded; fails if the process ends first)."""
-        deadline = time.monotonic() + limit_s
-        while not path.exists():
-            assert self.process.poll() is None, "".join(self.lines)
-            assert time.monotonic() < deadline, f"{path.name} did not appear within {limit_s} s"
-            time.sleep(0.01)
-
-    def wait(self, limit_s: float = 5.0) -> tuple[int, str]:
-        try:
-            self.process.wait(timeout=limit_s)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.wait()
-            pytest.fail(f"the executor did not exit within {limit_s} s")
-        self._reader.join(5.0)
-        return self.process.returncode, "".join(self.lines)
 
 
 def start(tmp_path: Path, clock: str = "real", mode: str = "quick", grace: float = 5.0,
-          duration: float | None = None, **popen) -> Run:
+          duration: float | None = None, **popen) -> ChildProcess:
     script = tmp_path / "run.py"
     script.write_text(SCRIPT)
-    process = subprocess.Popen(
-        [sys.executable, str(script), str(tmp_path), clock, mode, str(grace),
-         "none" if duration is None else str(duration)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
-    _STARTED.append(process)
-    run = Run(process)
-    line = process.stdout.readline()  # the first cycle has run
-    assert line.strip() == "ready", run.wait()[1]
+    run = ChildProcess([sys.executable, str(script), str(tmp_path), clock, mode, str(grace),
+                        "none" if duration is None else str(duration)], **popen)
+    run.wait_for_line("ready", 10.0, stdout=True)  # the first cycle has run
     return run
+
+
+def wait(run: ChildProcess, limit_s: float = 5.0) -> tuple[int, str]:
+    code, _, err = run.finish(limit_s)
+    return code, err
 
 
 @pytest.mark.parametrize("clock, signum", [("sim", signal.SIGINT), ("real", signal.SIGINT),
@@ -135,7 +77,7 @@ def start(tmp_path: Path, clock: str = "real", mode: str = "quick", grace: float
 def test_every_signal_stops_cleanly(tmp_path, clock, signum):
     run = start(tmp_path, clock)
     run.send(signum)
-    code, err = run.wait()
+    code, err = wait(run)
     assert code == 128 + signum, err
     for worker in WORKERS:
         assert (tmp_path / f"stopped-{worker}").exists(), err
@@ -148,9 +90,9 @@ def test_every_signal_stops_cleanly(tmp_path, clock, signum):
 def test_second_signal_waits_for_the_stop_hooks(tmp_path):
     run = start(tmp_path, mode="slow")
     run.send(signal.SIGINT)
-    run.wait_for(tmp_path / f"stopping-{WORKERS[1]}")  # a 0.5 s stop hook has begun
+    run.wait_for_file(tmp_path / f"stopping-{WORKERS[1]}")  # a 0.5 s stop hook has begun
     run.send(signal.SIGINT)
-    code, err = run.wait()
+    code, err = wait(run)
     assert code == 130, err
     assert "SIGINT again: waiting at most 5 s for the stop hooks" in err
     for worker in WORKERS:  # both hooks completed, and the observers closed after them
@@ -162,9 +104,9 @@ def test_second_signal_waits_for_the_stop_hooks(tmp_path):
 def test_second_signal_bounds_a_hanging_stop_hook(tmp_path):
     run = start(tmp_path, mode="block", grace=0.5)
     run.send(signal.SIGTERM)
-    run.wait_for(tmp_path / f"stopping-{WORKERS[1]}")  # this hook sleeps for 60 s
+    run.wait_for_file(tmp_path / f"stopping-{WORKERS[1]}")  # this hook sleeps for 60 s
     run.send(signal.SIGINT)
-    code, err = run.wait()
+    code, err = wait(run)
     assert code == 128 + signal.SIGTERM, err  # the first signal's code
     assert "the stop hooks did not finish within 0.5 s of the second signal: exiting now" in err
     assert "in stop" in err and "time.sleep" in err  # where the main thread hung
@@ -174,11 +116,11 @@ def test_second_signal_bounds_a_hanging_stop_hook(tmp_path):
 def test_third_signal_exits_at_once(tmp_path):
     run = start(tmp_path, mode="block", grace=30.0)
     run.send(signal.SIGINT)
-    run.wait_for(tmp_path / f"stopping-{WORKERS[1]}")
+    run.wait_for_file(tmp_path / f"stopping-{WORKERS[1]}")
     run.send(signal.SIGINT)
     run.wait_for_line("waiting at most 30 s")  # taken: signals sent too close would merge
     run.send(signal.SIGINT)
-    code, err = run.wait()
+    code, err = wait(run)
     assert code == 130, err
     assert "SIGINT a third time: exiting now" in err
     assert not (tmp_path / "closed").exists()
@@ -186,9 +128,9 @@ def test_third_signal_exits_at_once(tmp_path):
 
 def test_signal_after_the_run_ended_does_not_interrupt_it(tmp_path):
     run = start(tmp_path, mode="slow", duration=0.2)
-    run.wait_for(tmp_path / f"stopping-{WORKERS[1]}")  # the run reached its end
+    run.wait_for_file(tmp_path / f"stopping-{WORKERS[1]}")  # the run reached its end
     run.send(signal.SIGINT)
-    code, err = run.wait()
+    code, err = wait(run)
     assert code == 0, err
     assert (tmp_path / "reason").read_text() == "end"
     assert "SIGINT while the run was already ending (end): finishing the stop hooks" in err
@@ -199,6 +141,6 @@ def test_sighup_stays_ignored_under_nohup(tmp_path):
     run = start(tmp_path, preexec_fn=lambda: signal.signal(signal.SIGHUP, signal.SIG_IGN))
     run.send(signal.SIGHUP)
     run.send(signal.SIGTERM)
-    code, err = run.wait()
+    code, err = wait(run)
     assert code == 128 + signal.SIGTERM, err
     assert "SIGHUP" not in err

@@ -10,80 +10,26 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
 import sys
-import threading
-import time
 from pathlib import Path
 
 import can
 import pytest
+from child_process import ChildProcess
 
 import mcaframe.log as mlog
 from mcaframe.modules.can import protocol
 
 TESTS = Path(__file__).resolve().parent
-_STARTED: list[subprocess.Popen] = []
 
 
-@pytest.fixture(autouse=True)
-def _no_process_left_behind():
-    """A failing test must not leave its subprocess running."""
-    yield
-    while _STARTED:
-        process = _STARTED.pop()
-        if process.poll() is None:
-            process.kill()
-            process.wait()
-
-
-class Command:
-    """`python -m mcaframe ARGS` with stderr read on a thread, so a test can wait for a line."""
+class Command(ChildProcess):
+    """`python -m mcaframe ARGS`, run in ``out`` with the test hooks of cli_targets enabled."""
 
     def __init__(self, args: list[str], out: Path, stop_s: float = 0.0):
         env = dict(os.environ, MCAFRAME_TEST_OUT=str(out), MCAFRAME_TEST_STOP_S=str(stop_s),
                    PYTHONPATH=str(TESTS) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-        self.process = subprocess.Popen([sys.executable, "-m", "mcaframe", *args], env=env,
-                                        cwd=out, stdout=subprocess.PIPE,
-                                        stderr=subprocess.PIPE, text=True)
-        _STARTED.append(self.process)
-        self.lines: list[str] = []  # stderr so far
-        self._out: list[str] = []
-        self._readers = [threading.Thread(target=self._read, args=(stream, into), daemon=True)
-                         for stream, into in ((self.process.stderr, self.lines),
-                                              (self.process.stdout, self._out))]
-        for reader in self._readers:
-            reader.start()
-
-    @staticmethod
-    def _read(stream, into: list[str]) -> None:
-        for line in stream:
-            into.append(line)
-
-    def wait_for_line(self, text: str, limit_s: float = 30.0) -> None:
-        deadline = time.monotonic() + limit_s
-        while not any(text in line for line in self.lines):
-            assert self.process.poll() is None, "".join(self.lines)
-            assert time.monotonic() < deadline, f"no {text!r} within {limit_s} s"
-            time.sleep(0.01)
-
-    def wait_for_file(self, path: Path, limit_s: float = 10.0) -> None:
-        deadline = time.monotonic() + limit_s
-        while not path.exists():
-            assert self.process.poll() is None, "".join(self.lines)
-            assert time.monotonic() < deadline, f"{path.name} did not appear in {limit_s} s"
-            time.sleep(0.01)
-
-    def finish(self, limit_s: float = 15.0) -> tuple[int, str, str]:
-        try:
-            self.process.wait(timeout=limit_s)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.wait()
-            pytest.fail(f"mcaframe did not exit within {limit_s} s")
-        for reader in self._readers:
-            reader.join(5.0)
-        return self.process.returncode, "".join(self._out), "".join(self.lines)
+        super().__init__([sys.executable, "-m", "mcaframe", *args], env=env, cwd=out)
 
 
 def assert_complete_log(path: Path) -> None:
