@@ -1,8 +1,11 @@
-"""What the explorers share: the 1-safe test, transition bit masks, edge arrays."""
+"""What the explorers share: the 1-safe test, transition bit masks, candidate transitions,
+edge arrays."""
 
 from __future__ import annotations
 
 from array import array
+from collections.abc import Iterable, Sequence
+from itertools import chain
 
 import numpy as np
 
@@ -42,6 +45,27 @@ def initial_bits(net: Net) -> int:
 def consumers_of_places(net: Net) -> list[list[int]]:
     """Per place, the transitions with an input arc from it."""
     return [np.flatnonzero(column).tolist() for column in net.pre_matrix.T]
+
+
+class Candidates:
+    """The transitions worth testing for enablement in a marking: those with an input arc from a
+    marked place, and those without input places. When the marked places feed most transitions
+    anyway, all of them (building the set would cost more than it saves)."""
+
+    def __init__(self, net: Net, inputs: Sequence[object]):
+        """``inputs[j]`` is falsy for a transition j without input places."""
+        self.consumers = consumers_of_places(net)
+        self.count = len(inputs)
+        self.free = [j for j in range(self.count) if not inputs[j]]
+        self.fan_out = max(1, max(map(len, self.consumers), default=1))
+        self.every = list(range(self.count))
+
+    def of(self, marked: Iterable[int], n_marked: int) -> list[int]:
+        """The candidates for the ``n_marked`` marked places ``marked``, in transition order."""
+        if n_marked * self.fan_out < self.count:
+            consumers = self.consumers
+            return sorted(set(chain(self.free, *(consumers[i] for i in marked))))
+        return self.every
 
 
 def as_numpy(values: array) -> np.ndarray:

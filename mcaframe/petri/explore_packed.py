@@ -13,16 +13,15 @@ from __future__ import annotations
 
 import sys
 from array import array
-from itertools import chain
 
 import numpy as np
 
 from mcaframe.petri.budget import STATE_OVERHEAD, STATES, BudgetStop, Meter
 from mcaframe.petri.explore_common import (
+    Candidates,
     NotOneSafe,
     as_numpy,
     bit_masks,
-    consumers_of_places,
     initial_bits,
 )
 from mcaframe.petri.graph import PACKED, Contact, ReachabilityGraph
@@ -55,12 +54,8 @@ def explore_packed(net: Net, meter: Meter) -> ReachabilityGraph:
     side_groups = [_byte_groups(m) for m in side]
     block_groups = [_byte_groups(m) for m in block]
     writes = [_writes(p, q) for p, q in zip(pre, post, strict=True)]
-    n_t = len(pre)
     n_bytes = (len(net.places) + 7) // 8
-    consumers = consumers_of_places(net)
-    free = [j for j in range(n_t) if not pre[j]]
-    fan_out = max(1, max(map(len, consumers), default=1))
-    every = list(range(n_t))
+    candidates_of = Candidates(net, pre)
     max_states, max_memory, edge_cost = meter.max_states, meter.max_memory, meter.edge_bytes
     key0 = initial_bits(net).to_bytes(n_bytes, "little")
     state_bytes = sys.getsizeof(key0) + STATE_OVERHEAD
@@ -79,11 +74,7 @@ def explore_packed(net: Net, meter: Meter) -> ReachabilityGraph:
             key = states[s]
             marked = np.flatnonzero(np.unpackbits(np.frombuffer(key, dtype=np.uint8),
                                                   bitorder="little"))
-            if marked.size * fan_out < n_t:
-                candidates = sorted(set(chain(free, *(consumers[i] for i in marked.tolist()))))
-            else:
-                candidates = every
-            for j in candidates:
+            for j in candidates_of.of(marked.tolist(), marked.size):
                 enabled = True
                 for b, m in pre_groups[j]:
                     if key[b] & m != m:

@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import sys
 from array import array
-from itertools import chain, compress
+from itertools import compress
 
 from mcaframe.petri.budget import STATE_OVERHEAD, STATES, BudgetStop, Meter
-from mcaframe.petri.explore_common import as_numpy, consumers_of_places
+from mcaframe.petri.explore_common import Candidates, as_numpy
 from mcaframe.petri.graph import OMEGA_COUNT, TOKENS, ReachabilityGraph
 from mcaframe.petri.net import Net
 
@@ -39,11 +39,7 @@ def explore_tokens(net: Net, meter: Meter) -> ReachabilityGraph:
     changes = net.change_arcs
     capacity = net.capacities
     uncapped = [c is None for c in capacity]
-    n_t = len(needs)
-    consumers = consumers_of_places(net)
-    free = [j for j in range(n_t) if not needs[j]]
-    fan_out = max(1, max(map(len, consumers), default=1))
-    every = list(range(n_t))
+    candidates_of = Candidates(net, needs)
     places = range(n_p)
     max_states, max_memory, edge_cost = meter.max_states, meter.max_memory, meter.edge_bytes
     m0 = [p.initial for p in net.places]
@@ -62,11 +58,7 @@ def explore_tokens(net: Net, meter: Meter) -> ReachabilityGraph:
             meter.check(len(states), mark)
             m = states[s]
             marked = list(compress(places, m))
-            if len(marked) * fan_out < n_t:
-                candidates = sorted(set(chain(free, *(consumers[i] for i in marked))))
-            else:
-                candidates = every
-            for j in candidates:
+            for j in candidates_of.of(marked, len(marked)):
                 if any(m[i] < w for i, w in needs[j]):
                     continue
                 new = list(m)
