@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+from functools import partial
 from pathlib import Path
 
 from mcaframe.render import auto_depth, structure_graph, write_graph
 from mcaframe.render.graph_sources import GraphSource, load_source
+from mcaframe.render.parts_graph import parts_graph
 from mcaframe.render.style import AUTO_DEPTH_NODE_LIMIT
 
 AUTO = object()  # --depth not given (not a string: argparse would convert it)
@@ -55,11 +57,16 @@ def register(subparsers) -> None:
         "--at", type=float, default=None, metavar="T",
         help="log time in seconds from the start: grey inactive groups, show the marking then",
     )
+    parser.add_argument(
+        "--deployment", nargs="?", const="", default=None, metavar="FILE",
+        help="draw each part of the deployment (default: the one TARGET registers) as the "
+        "outermost cluster, cross-part edges dashed; a log of a deployed run does so by itself",
+    )
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    source = load_source(args.target, at=args.at)
+    source = load_source(args.target, at=args.at, deployment=args.deployment)
     if args.net:
         graph = source.net_graph(args.group)
         default_name = f"{source.name}-net.svg"
@@ -73,7 +80,9 @@ def run(args: argparse.Namespace) -> int:
                     "(--depth all opens every group)",
                     file=sys.stderr,
                 )
-        graph = structure_graph(
+        draw = partial(parts_graph, parts=source.parts) if source.parts is not None \
+            else structure_graph
+        graph = draw(
             source.structure,
             depth=depth,
             group=args.group,
@@ -99,6 +108,9 @@ def _summary(source: GraphSource, args: argparse.Namespace) -> str:
     leaves = len(structure.leaves_under(top))
     edges = len(structure.edges_within(top))
     text = f"{leaves} modules, {edges} edges"
+    if source.parts is not None:
+        used = {source.parts.part_of.get(leaf.path) for leaf in structure.leaves_under(top)}
+        text += f", {len(used)} parts"
     if args.at is not None:
         text += f", at t={args.at:g} s"
     return text

@@ -71,7 +71,9 @@ def run_target(args) -> int:
         try:
             recorder = Recorder(output, plan, config={
                 "target": args.target, "rate": args.rate,
-                "clock": "sim" if args.sim else "real"})
+                "clock": "sim" if args.sim else "real",
+                **(plan.assignment.log_config(leaf.path for leaf in plan.leaves)
+                   if plan.assignment is not None else {})})
         except BaseException:
             if live is not None:
                 live.close()

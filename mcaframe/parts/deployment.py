@@ -113,6 +113,13 @@ class Assignment:
     def modules_of(self, part: str) -> list[str]:
         return [p for p, name in self.part_of_path.items() if name == part]
 
+    def log_config(self, leaves: Iterable[str]) -> dict[str, Any]:
+        """What a log's config says of the deployment: the part of every module (`parts`, for
+        the leaf paths `leaves`) and the parts themselves (`deployment`); `mcaframe graph LOG`
+        draws the parts from it."""
+        return {"parts": {path: self.part(path) for path in leaves},
+                "deployment": self.deployment.describe()}
+
     @property
     def parts(self) -> list[str]:
         """The deployment's parts that run modules of this group, in deployment order."""
@@ -153,6 +160,13 @@ class Deployment:
                 return part
         raise DeploymentError(f"deployment '{self.name}' has no part '{name}' (parts: "
                               f"{', '.join(p.name for p in self.parts)})", source=self.source)
+
+    def describe(self) -> dict[str, Any]:
+        """The parts as a log's config keeps them (`deployment`): what `mcaframe graph LOG`
+        labels each part's cluster with."""
+        return {"name": self.name, "parts": [
+            {"name": p.name, "rate_hz": p.rate_hz, "realtime": p.realtime, "record": p.record,
+             "stale_after_s": p.stale_after_s, "doc": p.doc} for p in self.parts]}
 
     @property
     def recorder(self) -> Part | None:

@@ -8,6 +8,7 @@ from mcaframe.errors import TargetError
 from mcaframe.log.cli_options import record_output, recording_outcome
 from mcaframe.parts.launch import find_deployment, scenario_entry, write_share
 from mcaframe.parts.runtime import PartSpec
+from mcaframe.parts.side_topics import side_observers
 from mcaframe.parts.transport import LinkConfig, endpoints
 
 SIM_RATE_HZ = 100.0
@@ -66,14 +67,15 @@ def _run_target(args, target, deployment, part, spec: PartSpec) -> dict:
     realtime = RealtimeConfig() if part.realtime and not args.sim else RealtimeConfig.off()
     observers: list = [runtime]
     output = record_output(args)
+    recorder = None
     if output is not None:
         from mcaframe.log import Recorder
 
-        recorder = Recorder(output, plan, config={"target": target, "parts": {
-            leaf.path: deployment_part for leaf in plan.leaves
-            if (deployment_part := runtime.part_of(leaf.path)) is not None}})
+        recorder = Recorder(output, plan, side_topics=lambda module: False, config={
+            "target": target, **plan.assignment.log_config(leaf.path for leaf in plan.leaves)})
         runtime.log = recorder
         observers.append(recorder)
+    observers[1:1] = side_observers(runtime, plan, recorder)
     executor = Executor(plan, rate, "sim" if args.sim else "real", observers=observers,
                         realtime=realtime, print_table=False)
     result = executor.run(duration=args.duration)

@@ -173,6 +173,10 @@ class PartRuntime:
         self._puts: list[Callable[[bytes, bytes], None]] = []
         self._tick_put: Callable[[bytes, bytes], None] | None = None
         self._buffer = plan.buffer
+        # what rides on this part's session (mcaframe.parts.side_topics): called once it is open
+        # (before this part declares itself alive) and before it closes
+        self.on_open: list[Callable[[Transport], None]] = []
+        self.before_close: list[Callable[[], None]] = []
 
     # -- set-up ----------------------------------------------------------------------------
     def open(self) -> None:
@@ -189,6 +193,8 @@ class PartRuntime:
             transport.subscribe(transport.key("firing"), self._on_firing)
         elif self.recorder_part is not None:
             self._publish_firings(transport)
+        for hook in self.on_open:
+            hook(transport)
         transport.watch(transport.key("alive", "*"), self._on_alive)
         transport.token(transport.key("alive", self.part))
         deadline = time.monotonic() + self.start_timeout_s
@@ -370,6 +376,11 @@ class PartRuntime:
         """The part that runs the module at `path`."""
         return self.plan.assignment.part(path)
 
+    def is_alive(self, part: str) -> bool:
+        """Whether part `part`'s liveliness token is up (as this part last heard)."""
+        with self._condition:
+            return part in self._alive
+
     @property
     def transport(self) -> Transport | None:
         """The open Zenoh session of this part (None before `open()`)."""
@@ -429,6 +440,11 @@ class PartRuntime:
             self._executor.stop(f"part '{self.part}': {reason}")
 
     def close(self) -> None:
+        for hook in self.before_close:
+            try:
+                hook()
+            except Exception as error:  # noqa: BLE001 - the session must still close
+                log.error("part '%s': %s failed at close: %s", self.part, hook, error)
         if self._transport is not None:
             self._transport.close()
 

@@ -20,6 +20,7 @@ from mcaframe.describe import declared_structure
 from mcaframe.errors import StructureError
 from mcaframe.render.errors import RenderError
 from mcaframe.render.log_state import coordination_module, log_state, marking_at
+from mcaframe.render.parts_layout import PartsLayout
 from mcaframe.structure import Structure
 
 LOG_SUFFIXES = (".mcap",)
@@ -37,6 +38,9 @@ class GraphSource:
     # (module path, Net, Marking or None), loaded only when a net is drawn: a log's PNML is not
     # parsed (and need not be parseable) to draw its structure
     load_nets: Callable[[], list[tuple[str, Any, Any]]] = field(default=lambda: [])
+    # which part ran each module (a deployed group, or a log of a deployed run): drawn as the
+    # outermost clusters
+    parts: PartsLayout | None = None
 
     def net_graph(self, group: str | None = None) -> graphviz.Digraph:
         """The coordination net inside `group` (default: the whole target) with its marking."""
@@ -70,13 +74,31 @@ def is_log_target(target: str) -> bool:
         return False
 
 
-def load_source(target: str, *, at: float | None = None) -> GraphSource:
-    """Resolve TARGET (registered name, `package.module:factory` or .mcap log) to a GraphSource."""
+def load_source(target: str, *, at: float | None = None,
+                deployment: str | None = None) -> GraphSource:
+    """Resolve TARGET (registered name, `package.module:factory` or .mcap log) to a GraphSource.
+
+    `deployment`: draw a group deployed in parts, by the deployment in that file ("": the one
+    the target registers). A log of a deployed run says its parts itself."""
     if is_log_target(target):
+        if deployment is not None:
+            raise RenderError(f"{target}: a log says which part ran each module itself; "
+                              "--deployment is for a group TARGET")
         return _from_log(Path(target), at)
     if at is not None:
         raise RenderError(f"--at {at:g} needs a log TARGET (a .mcap file), not {target!r}")
-    return source_from_group(_resolve_target(target), origin=target)
+    group = _resolve_target(target)
+    source = source_from_group(group, origin=target)
+    if deployment is not None:
+        source.parts = _deployed(target, group, deployment or None)
+    return source
+
+
+def _deployed(target: str, group: Any, path: str | None) -> PartsLayout:
+    """The parts of `group` by the deployment file `path` (None: the target's own)."""
+    from mcaframe.parts.launch import find_deployment
+
+    return PartsLayout.from_deployment(find_deployment(target, path), group)
 
 
 def source_from_group(group: Any, *, origin: str = "") -> GraphSource:
@@ -137,7 +159,8 @@ def _from_log(path: Path, at: float | None) -> GraphSource:
 
     with open_log(str(path), warn=False, relative=True) as log:
         structure = log.structure
-        source = GraphSource(name=structure.root, structure=structure, origin=str(path))
+        source = GraphSource(name=structure.root, structure=structure, origin=str(path),
+                             parts=PartsLayout.from_config(log.config, source=str(path)))
         if at is not None:
             source.inactive = log_state(log, structure, at).inactive
         nets = log.nets

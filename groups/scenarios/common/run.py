@@ -22,6 +22,7 @@ from mcaframe.executor import Executor, RealtimeConfig, RunResult
 from mcaframe.parts import Deployment, PartError
 from mcaframe.parts.boundary import LocalBoundary
 from mcaframe.parts.runtime import PartSpec
+from mcaframe.parts.side_topics import side_observers
 from mcaframe.progress import RunProgress
 
 DEFAULT_RATE_HZ = 100.0
@@ -130,12 +131,17 @@ def run_scenario(plan, *, nets: Sequence[CoordinationModule], done: Callable[[],
         from mcaframe.log import Recorder
 
         if plan.assignment is not None:  # which part ran each module
-            config = {**(config or {}), "parts": {
-                leaf.path: plan.assignment.part(leaf.path) for leaf in plan.leaves}}
-        recorder = Recorder(record, plan, config=config, net_pnml=net_pnml)
+            config = {**(config or {}),
+                      **plan.assignment.log_config(leaf.path for leaf in plan.leaves)}
+        # in a deployed run each module's side topics come from the part that runs it
+        recorder = Recorder(record, plan, config=config, net_pnml=net_pnml,
+                            side_topics=_none if runtime is not None else None)
         observers.append(recorder)
         if runtime is not None:
             runtime.log = recorder
+    if runtime is not None:  # side topics to the recording part (mcaframe.parts.side_topics)
+        at = observers.index(runtime) + 1
+        observers[at:at] = side_observers(runtime, plan, recorder)
     firing_log = _FiringLog(nets)  # the recorder logs the firings itself
     stopper = _StopWhen(done, partition or next(iter(plan.partitions)))
     observers.insert(0, stopper)  # first: a part link passes this cycle's stop on
@@ -162,6 +168,10 @@ def run_scenario(plan, *, nets: Sequence[CoordinationModule], done: Callable[[],
                    clock="sim" if sim else "real",
                    part=runtime.report() if runtime is not None else None)
 
+
+
+def _none(module) -> bool:
+    return False
 
 
 def _last_firing(firings: Sequence[Firing]) -> str:
