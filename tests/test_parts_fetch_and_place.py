@@ -1,7 +1,10 @@
 """Fetch-and-place as three parts in lock-step (execution, coordination, world) prints the
 keys `mcaframe run` prints and the same metrics, to the last digit, as one process with the
 same one-cycle boundaries (`mcaframe run --deployment`); the recording part's one MCAP file
-holds the same port messages as that process's log, and says which part ran each module."""
+holds the same topics as that process's log, every message the same bytes at the same log time
+(the ports, and the side topics each part sends it: the drivers' CAN frames, /tf, the scenes,
+the scans, the grid, the structure image), and says which part ran each module, so
+`mcaframe graph` draws the parts from it."""
 
 from __future__ import annotations
 
@@ -46,15 +49,39 @@ def _same_logs(alone_path, parts_path):
     from mcaframe import log
 
     alone, parts = log.open(alone_path), log.open(parts_path)
-    # port topics only: side topics (the drivers' frames, the viewer topics) stay in their part
+    assert set(parts.topics) == set(alone.topics)
     ports = [t for t in alone.topics if alone.topic(t).kind == "port"]
     assert "/fetch_and_place/armar" in ports and len(ports) > 10
     for topic in ports:
         a, b = alone.read(topic).values, parts.read(topic).values
         assert a.shape == b.shape and np.array_equal(a, b, equal_nan=True), topic
+    # the side topics come from the parts that run their modules: the same bytes, log times
+    sides = [t for t in alone.topics if t not in ports and t != "/mcaframe/stats"]
+    for topic in ("/can/fetch_and_place/armar/right_arm/driver", "/tf", "/tf_static",
+                  "/robot_description", "/fetch_and_place/bottle/scene",
+                  "/fetch_and_place/armar/platform/front_laser/scan"):
+        assert topic in sides and any(True for _ in alone.messages(topic)), topic
+    for topic in sides:  # the reader yields chunk by chunk: compare in log-time order
+        a = sorted((t, data) for t, _, data in alone.messages(topic))
+        b = sorted((t, data) for t, _, data in parts.messages(topic))
+        assert a == b, topic
     firings = "/fetch_and_place/coordination/firings"
     assert [v for _, v in parts.read_json(firings)] == [v for _, v in alone.read_json(firings)]
     where = parts.config["parts"]
     assert where["fetch_and_place/armar/right_arm/driver"] == "execution"
     assert where["fetch_and_place/task"] == "coordination"
     assert where["fetch_and_place/bottle"] == "world"
+    _draws_the_parts(parts_path)
+
+
+def _draws_the_parts(path):
+    from mcaframe.render.graph_sources import load_source
+    from mcaframe.render.parts_graph import parts_graph
+
+    source = load_source(str(path))
+    assert source.parts is not None
+    dot = parts_graph(source.structure, source.parts).source
+    for label in ("part execution · 1000 Hz · real time", "part coordination · 100 Hz",
+                  "part world · 100 Hz", "part recorder · records the run"):
+        assert label in dot
+    assert 'class="sensor cross-part"' in dot and 'class="control cross-part"' in dot
