@@ -31,7 +31,7 @@ import argparse
 
 from mcaframe import Group
 from mcaframe.coordination import CoordinationModule, place_element
-from mcaframe.errors import ParameterError
+from mcaframe.errors import ParameterError, TargetError
 from mcaframe.groups.armar import TASK_GROUPS, build_robot
 from mcaframe.groups.scenarios.common.open_inputs import (
     NO_RESTART,
@@ -41,12 +41,21 @@ from mcaframe.groups.scenarios.common.open_inputs import (
     leave_wrenches_open,
 )
 from mcaframe.groups.scenarios.common.run import compile_group, run_scenario
+from mcaframe.groups.scenarios.common.shares import combined_outcome, merge_facts, share
 from mcaframe.groups.scenarios.common.trigger import Trigger
 from mcaframe.groups.scenarios.dual_arm.task import SIDES, DumbbellPlan, HandFromObject
-from mcaframe.groups.scenarios.dual_arm.verdict import SCENARIO, LiftMonitor, judge
+from mcaframe.groups.scenarios.dual_arm.verdict import (
+    SCENARIO,
+    LiftMonitor,
+    decide,
+    facts,
+    settings,
+)
 from mcaframe.modules.world import Dumbbell, dumbbell_scene, scene_map
 from mcaframe.nets import load_net
 from mcaframe.nets.dual_arm import GROUPS, SEGMENTS, segment_place
+from mcaframe.parts import Deployment
+from mcaframe.parts.runtime import PartSpec
 from mcaframe.petri.pnml import write_pnml
 
 DEFAULT_DURATION_S = 40.0
@@ -132,11 +141,17 @@ def build_group_no_sync() -> Group:
 
 def run(sim: bool = True, record: str | None = None, duration: float | None = None,
         seed: int = 1, quiet: bool = False, *, sync: bool = True,
-        right_speed: float = RIGHT_SPEED) -> dict:
-    """The dual-arm lift, synchronised (or, --no-sync, not) by the net, and its verdict."""
+        right_speed: float = RIGHT_SPEED, deployment: Deployment | None = None,
+        part: PartSpec | None = None) -> dict:
+    """The dual-arm lift, synchronised (or, --no-sync, not) by the net, and its verdict. With
+    a `deployment` the part boundaries are one-cycle delays; with `part` too, this process runs
+    that part only and returns its share of the verdict (`combine` makes the verdict of all
+    parts' shares)."""
+    if part is not None and deployment is None:
+        raise TargetError("a part needs its deployment")
     options = None  # the boards step in lock with the bus on either clock
     root, parts = build(seed, sync=sync, right_speed=right_speed, driver_options=options)
-    plan = compile_group(root)
+    plan = compile_group(root, deployment=deployment)
     coordination = parts["coordination"]
     lifted_at: list[float] = []
 
@@ -151,8 +166,17 @@ def run(sim: bool = True, record: str | None = None, duration: float | None = No
         plan, nets=[coordination], done=done, sim=sim, record=record, quiet=quiet,
         duration=duration if duration is not None else DEFAULT_DURATION_S,
         config={"scenario": SCENARIO, "seed": seed, "sync": sync, "right_speed": right_speed},
-        net_pnml=write_pnml(parts["net"]))
-    return judge(outcome, parts, period=plan.partitions["main"].time.period)
+        net_pnml=write_pnml(parts["net"]), part=part)
+    setup = settings(parts, period=plan.partitions["main"].time.period)
+    if part is not None:
+        local = set(outcome.part["local"]) if outcome.part else set()
+        return share(outcome, facts(parts, local.__contains__), **setup)
+    return decide(outcome, facts(parts), **setup)
+
+
+def combine(shares: list[dict], wall_s: float) -> dict:
+    """The verdict of a deployed run from every part's share (`run(..., part=...)`)."""
+    return decide(combined_outcome(shares, wall_s), merge_facts(shares), **shares[0]["options"])
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -165,3 +189,4 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 run.add_arguments = _add_arguments
+run.combine = combine

@@ -60,36 +60,66 @@ def sync_waits(firings, period: float) -> dict[str, dict[str, int]]:
             if len(waits.get(segment, {})) == len(SIDES)}
 
 
+def facts(parts, runs_here=lambda path: True) -> dict:
+    """What the verdict reads from the modules, each fact from one module (JSON-able). A part
+    of a deployed run collects the facts of its own modules (`runs_here(path)`); the facts of
+    all parts together are what one process collects."""
+    dumbbell, monitor, coordination = parts["dumbbell"], parts["monitor"], parts["coordination"]
+    out: dict = {}
+    if runs_here(dumbbell.path):
+        so, names = dumbbell.so, dumbbell.SO
+        out["dumbbell"] = {"z": float(so[names.z]), "lifted": bool(so[names.lifted] > 0.5),
+                           "dropped": bool(so[names.dropped] > 0.5),
+                           "grasp_width": float(so[names.grasp_width])}
+    if runs_here(monitor.path):
+        out["monitor"] = {"max_stretch": float(monitor.max_stretch),
+                          "max_tilt": float(monitor.max_tilt),
+                          "lifted_for": float(monitor.lifted_for)}
+    if runs_here(coordination.path):
+        out["net"] = {"missed_events": dict(coordination.missed_events)}
+    return out
+
+
+def settings(parts, *, period: float) -> dict:
+    """What the verdict takes from the scenario's set-up (the same in every part)."""
+    return {"period": period, "goal_z": float(parts["plan"].goal[2]),
+            "sync": parts["net"].name == "dual_arm"}
+
+
 def judge(outcome, parts, *, period: float) -> dict:
-    dumbbell, monitor, goal = parts["dumbbell"], parts["monitor"], parts["plan"].goal
-    z = float(dumbbell.so[dumbbell.SO.z])
-    lifted = bool(dumbbell.so[dumbbell.SO.lifted] > 0.5)
+    return decide(outcome, facts(parts), **settings(parts, period=period))
+
+
+def decide(outcome, known: dict, *, period: float, goal_z: float, sync: bool) -> dict:
+    """The verdict from the facts (`facts`) and the set-up (`settings`)."""
+    bar, monitor = known["dumbbell"], known["monitor"]
+    z, lifted = bar["z"], bar["lifted"]
     waits = sync_waits(outcome.firings, period)
     metrics = {
-        "max_stretch_mm": round(monitor.max_stretch * 1000.0, 3),
-        "max_tilt_deg": round(monitor.max_tilt, 3),
-        "height_error_m": round(abs(z - goal[2]), 4),
+        "max_stretch_mm": round(monitor["max_stretch"] * 1000.0, 3),
+        "max_tilt_deg": round(monitor["max_tilt"], 3),
+        "height_error_m": round(abs(z - goal_z), 4),
         "final_height_m": round(z, 4),
-        "grasp_width_m": round(float(dumbbell.so[dumbbell.SO.grasp_width]), 4),
+        "grasp_width_m": round(bar["grasp_width"], 4),
         "lifted": lifted,
-        "dropped": bool(dumbbell.so[dumbbell.SO.dropped] > 0.5),
-        "sync": parts["net"].name == "dual_arm",
+        "dropped": bar["dropped"],
+        "sync": sync,
         "sync_points": len(waits),
         "sync_waits": waits,
-        "lifted_for_s": round(monitor.lifted_for, 3),
+        "lifted_for_s": round(monitor["lifted_for"], 3),
         "wall_s": round(outcome.wall_s, 3),
-        "missed_events": dict(parts["coordination"].missed_events),
+        "missed_events": dict(known["net"]["missed_events"]),
     }
     failures = []
     if not lifted or metrics["dropped"]:
         failures.append("the dumbbell is not held up by both hands")
-    if monitor.max_stretch > STRETCH_LIMIT_M:
+    if monitor["max_stretch"] > STRETCH_LIMIT_M:
         failures.append(f"hand distance strayed {metrics['max_stretch_mm']} mm from the grasp "
                         f"width (> {STRETCH_LIMIT_M * 1000:.0f} mm)")
-    if monitor.max_tilt > TILT_LIMIT_DEG:
+    if monitor["max_tilt"] > TILT_LIMIT_DEG:
         failures.append(f"dumbbell tilted {metrics['max_tilt_deg']} deg (> {TILT_LIMIT_DEG})")
-    if abs(z - goal[2]) > HEIGHT_TOLERANCE_M:
-        failures.append(f"dumbbell at {z:.3f} m, goal {goal[2]:.3f} m "
+    if abs(z - goal_z) > HEIGHT_TOLERANCE_M:
+        failures.append(f"dumbbell at {z:.3f} m, goal {goal_z:.3f} m "
                         f"(> {HEIGHT_TOLERANCE_M * 100:.0f} cm off)")
     if len(waits) < len(SEGMENTS):
         failures.append(f"only {len(waits)} of {len(SEGMENTS)} synchronisation points "

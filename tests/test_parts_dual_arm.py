@@ -1,0 +1,32 @@
+"""The dual-arm lift as three parts in lock-step (execution, coordination, world) gives the
+verdict and metrics of one process with the same one-cycle boundaries, to the last digit: the
+arms synchronised by the net in the coordination part, their drivers in the execution part,
+the dumbbell in the world part."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from mcaframe.groups.armar.deployment import deployment
+from mcaframe.groups.scenarios.dual_arm.scenario import run
+
+DURATION = "4"  # the left arm at the first synchronisation point, waiting for the right
+
+
+def test_dual_arm_as_parts_equals_one_process_with_the_boundaries():
+    alone = run(sim=True, quiet=True, duration=float(DURATION), deployment=deployment())
+    launched = subprocess.run(
+        [sys.executable, "-m", "mcaframe", "launch", "armar", "--parts",
+         "execution,coordination,world", "--scenario", "dual-arm", "--sim", "--json",
+         "--duration", DURATION, "--timeout", "120"],
+        capture_output=True, text=True, timeout=180)
+    assert launched.returncode in (0, 1), launched.stderr[-2000:]
+    parts = json.loads(launched.stdout)
+    assert list(parts) == list(alone)
+    alone["metrics"].pop("wall_s"), parts["metrics"].pop("wall_s")  # measured, not computed
+    assert "left_sync" in alone["firings"]  # the net has synchronised across parts
+    assert parts == alone
+    for name in ("execution", "coordination", "world"):
+        assert f"[{name:<12}] part '{name}': 400 cycles" in launched.stderr
