@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from mcaframe import Group
 from mcaframe.coordination import CoordinationModule
+from mcaframe.errors import TargetError
 from mcaframe.groups.armar import TASK_GROUPS, build_robot
 from mcaframe.groups.scenarios.common.open_inputs import (
     leave_disables_open,
@@ -33,6 +34,7 @@ from mcaframe.groups.scenarios.common.open_inputs import (
 )
 from mcaframe.groups.scenarios.common.perception import PointTracker
 from mcaframe.groups.scenarios.common.run import compile_group, run_scenario
+from mcaframe.groups.scenarios.common.shares import combined_outcome, merge_facts, share
 from mcaframe.groups.scenarios.person_tracking.bearing import BearingMonitor
 from mcaframe.groups.scenarios.person_tracking.task import (
     EVENTS,
@@ -41,7 +43,7 @@ from mcaframe.groups.scenarios.person_tracking.task import (
     TrackingMonitor,
     TrackingTask,
 )
-from mcaframe.groups.scenarios.person_tracking.verdict import SCENARIO, judge
+from mcaframe.groups.scenarios.person_tracking.verdict import SCENARIO, decide, facts
 from mcaframe.modules.audio import BearingFilter, FrontBackResolver, PairLocaliser
 from mcaframe.modules.world import (
     MicrophonePair,
@@ -52,6 +54,8 @@ from mcaframe.modules.world import (
     scene_map,
 )
 from mcaframe.nets import load_net
+from mcaframe.parts import Deployment
+from mcaframe.parts.runtime import PartSpec
 from mcaframe.petri.pnml import write_pnml
 
 DEFAULT_DURATION_S = 60.0
@@ -205,11 +209,16 @@ def build_group() -> Group:
 
 
 def run(sim: bool = True, record: str | None = None, duration: float | None = None,
-        seed: int = 1, quiet: bool = False) -> dict:
-    """Run person tracking and return its verdict."""
+        seed: int = 1, quiet: bool = False, *, deployment: Deployment | None = None,
+        part: PartSpec | None = None) -> dict:
+    """Run person tracking and return its verdict. With a `deployment` the part boundaries are
+    one-cycle delays; with `part` too, this process runs that part only and returns its share
+    of the verdict (`combine` makes the verdict of all parts' shares)."""
+    if part is not None and deployment is None:
+        raise TargetError("a part needs its deployment")
     options = None  # the boards step in lock with the bus on either clock
     root, parts = build(seed, driver_options=options)
-    plan = compile_group(root)
+    plan = compile_group(root, deployment=deployment)
     person = parts["person"]
 
     def done() -> bool | str:
@@ -218,5 +227,17 @@ def run(sim: bool = True, record: str | None = None, duration: float | None = No
     outcome = run_scenario(
         plan, nets=[parts["coordination"]], done=done, sim=sim, record=record, quiet=quiet,
         duration=duration if duration is not None else DEFAULT_DURATION_S,
-        config={"scenario": SCENARIO, "seed": seed}, net_pnml=write_pnml(parts["net"]))
-    return judge(outcome, parts)
+        config={"scenario": SCENARIO, "seed": seed}, net_pnml=write_pnml(parts["net"]),
+        part=part)
+    if part is not None:
+        local = set(outcome.part["local"]) if outcome.part else set()
+        return share(outcome, facts(parts, local.__contains__))
+    return decide(outcome, facts(parts))
+
+
+def combine(shares: list[dict], wall_s: float) -> dict:
+    """The verdict of a deployed run from every part's share (`run(..., part=...)`)."""
+    return decide(combined_outcome(shares, wall_s), merge_facts(shares))
+
+
+run.combine = combine

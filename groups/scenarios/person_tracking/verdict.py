@@ -4,6 +4,8 @@ and sound's alone; with the limits they are judged by."""
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 from mcaframe.groups.scenarios.common.run import percentile, verdict
 from mcaframe.groups.scenarios.person_tracking.bearing import BearingMonitor
 
@@ -16,8 +18,38 @@ MIN_BOTH_SAMPLES = 100  # cycles with both senses needed for the fusion's verdic
 EXPECTED = ["seen", "out_of_range", "centred", "lost_tracking", "heard", "reacquired"]
 
 
-def judge(outcome, parts) -> dict:
+def facts(parts, runs_here=lambda path: True) -> dict:
+    """What the verdict reads from the modules, each fact from one module (JSON-able). A part
+    of a deployed run collects the facts of its own modules (`runs_here(path)`); the facts of
+    all parts together are what one process collects."""
     monitor, referee = parts["monitor"], parts["bearing_monitor"]
+    coordination = parts["coordination"]
+    out: dict = {}
+    if runs_here(monitor.path):
+        out["monitor"] = {"gaze_errors": [float(e) for e in monitor.gaze_errors],
+                          "mimic_errors": [float(e) for e in monitor.mimic_errors],
+                          "reacquisitions": [float(t) for t in monitor.reacquisitions],
+                          "phase_time": {p: float(t) for p, t in monitor.phase_time.items()}}
+    if runs_here(referee.path):
+        out["bearing_monitor"] = {
+            "both": {k: [float(e) for e in v] for k, v in referee.both.items()},
+            "sound_only": {k: [float(e) for e in v] for k, v in referee.sound_only.items()},
+            "acoustic_all": [float(e) for e in referee.acoustic_all],
+            "unresolved": int(referee.unresolved), "cycles": int(referee.cycles),
+            "fused_cycles": int(referee.fused_cycles)}
+    if runs_here(coordination.path):
+        out["net"] = {"missed_events": dict(coordination.missed_events)}
+    return out
+
+
+def judge(outcome, parts) -> dict:
+    return decide(outcome, facts(parts))
+
+
+def decide(outcome, known: dict) -> dict:
+    """The verdict from the facts (`facts`)."""
+    monitor = SimpleNamespace(**known["monitor"])
+    referee = SimpleNamespace(**known["bearing_monitor"])
     gaze95 = percentile(monitor.gaze_errors, 95)
     mimic95 = percentile(monitor.mimic_errors, 95)
     reacquired = monitor.reacquisitions
@@ -33,7 +65,7 @@ def judge(outcome, parts) -> dict:
         "phase_time_s": {p: round(t, 2) for p, t in monitor.phase_time.items()},
         **_bearing_metrics(referee),
         "wall_s": round(outcome.wall_s, 3),
-        "missed_events": dict(parts["coordination"].missed_events),
+        "missed_events": dict(known["net"]["missed_events"]),
     }
     failures = []
     if not monitor.gaze_errors:
@@ -55,7 +87,7 @@ def judge(outcome, parts) -> dict:
     return verdict(SCENARIO, outcome, metrics, failures)
 
 
-def _bearing_metrics(referee: BearingMonitor) -> dict:
+def _bearing_metrics(referee: BearingMonitor | SimpleNamespace) -> dict:
     """p95 bearing errors over the cycles where both senses have the person, and coverage."""
     both = referee.both
     return {
@@ -73,7 +105,7 @@ def _bearing_metrics(referee: BearingMonitor) -> dict:
     }
 
 
-def _bearing_failures(referee: BearingMonitor) -> list[str]:
+def _bearing_failures(referee: BearingMonitor | SimpleNamespace) -> list[str]:
     both = referee.both
     if len(both["fused"]) < MIN_BOTH_SAMPLES:
         return [f"only {len(both['fused'])} cycles had the person both seen and heard "
