@@ -130,3 +130,59 @@ def slow_pair() -> Group:
     robot.sensor_edge(counter, reader)
     robot.control_edge(reader, counter)
     return robot
+
+
+LOGGED_DEPLOYMENT = """
+[deployment]
+name = "logged"
+target = "parts_targets:logged_pair"
+
+[parts.fast]
+modules = ["counter"]
+rate_hz = 200
+realtime = true
+
+[parts.slow]
+rest = true
+rate_hz = 100
+
+[parts.log]
+record = true
+"""
+
+
+class _CounterNotes:
+    """A side recording of every kind the Recorder offers: a declared CDR topic, JSON, and CAN
+    frames, each once per flush."""
+
+    def __init__(self, module: Module, recorder) -> None:
+        self.module, self.recorder = module, recorder
+        self.topic = f"/{module.path}/raw"
+        recorder.add_topic(self.topic, "std_msgs/msg/String", "string data\n")
+
+    def flush(self) -> None:
+        now, count = self.module.time.now, int(self.module.so[0])
+        stamp = self.recorder.log_time_ns(now)
+        self.recorder.log_message(self.topic, now, stamp.to_bytes(8, "little") + bytes([count]))
+        self.recorder.log_json(f"/{self.module.path}/notes", now, {"count": count})
+        self.recorder.log_frames(now, [(0x100 + count, bytes([count, 1]), False)], "counter")
+
+    def close(self) -> None:
+        self.recorder.log_json(f"/{self.module.path}/notes", self.module.time.now,
+                               {"closed": True})
+
+
+class LoggedCounter(Counter):
+    """A counter that records beside its ports (as a CAN driver records its frames)."""
+
+    def record_side_topics(self, recorder) -> _CounterNotes:
+        return _CounterNotes(self, recorder)
+
+
+def logged_pair() -> Group:
+    robot = Group("robot")
+    counter = robot.add(LoggedCounter("counter"))
+    reader = robot.add(Reader("reader"))
+    robot.sensor_edge(counter, reader)
+    robot.control_edge(reader, counter)
+    return robot

@@ -71,6 +71,7 @@ def _run_target(args, target, deployment, part, spec: PartSpec) -> dict:
     if output is not None:
         from mcaframe.log import Recorder
 
+        assert plan.assignment is not None  # compiled with the deployment just above
         recorder = Recorder(output, plan, side_topics=lambda module: False, config={
             "target": target, **plan.assignment.log_config(leaf.path for leaf in plan.leaves)})
         runtime.log = recorder

@@ -1,0 +1,45 @@
+"""What modules record beside their ports reaches the one log of a parts run from the part that
+runs them: the same topics, bytes and log times as one process with the same boundaries."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from mcaframe import log
+
+TESTS = Path(__file__).parent
+
+
+def _run(argv, tmp_path):
+    done = subprocess.run([sys.executable, "-m", "mcaframe", *argv], cwd=TESTS,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return done
+
+
+def test_side_topics_of_a_parts_run_equal_one_process(tmp_path):
+    from parts_targets import LOGGED_DEPLOYMENT
+
+    deployment = tmp_path / "logged.toml"
+    deployment.write_text(LOGGED_DEPLOYMENT)
+    common = ["--deployment", str(deployment), "--sim", "--duration", "0.3", "--rate", "100"]
+    _run(["run", "parts_targets:logged_pair", *common, "--record", str(tmp_path / "a.mcap"),
+          "--json"], tmp_path)
+    _run(["launch", "parts_targets:logged_pair", "--parts", "fast,slow", *common,
+          "--record", str(tmp_path / "b.mcap"), "--timeout", "90"], tmp_path)
+    alone, parts = log.open(tmp_path / "a.mcap"), log.open(tmp_path / "b.mcap")
+    sides = ["/robot/counter/raw", "/robot/counter/notes", "/can/counter"]
+    assert set(sides) <= set(alone.topics)
+    assert set(parts.topics) == set(alone.topics)
+    for topic in [*sides, "/robot/counter", "/robot/reader"]:
+        a = sorted((t, data) for t, _, data in alone.messages(topic))
+        b = sorted((t, data) for t, _, data in parts.messages(topic))
+        assert len(a) >= 30 and a == b, topic  # 30 cycles, and the last flush at close
+    notes = [value for _, value in parts.read_json("/robot/counter/notes")]
+    assert notes[-1] == {"closed": True}
+    assert parts.config["parts"] == {"robot/counter": "fast", "robot/reader": "slow"}
+    described = {p["name"]: p for p in parts.config["deployment"]["parts"]}
+    assert described["fast"]["rate_hz"] == 200 and described["fast"]["realtime"] is True
+    assert described["log"]["record"] is True
