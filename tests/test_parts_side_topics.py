@@ -8,27 +8,28 @@ import sys
 from pathlib import Path
 
 from mcaframe import log
+from mcaframe.cli import main
 
 TESTS = Path(__file__).parent
 
 
-def _run(argv, tmp_path):
+def _run(argv):
     done = subprocess.run([sys.executable, "-m", "mcaframe", *argv], cwd=TESTS,
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-3000:]
     return done
 
 
-def test_side_topics_of_a_parts_run_equal_one_process(tmp_path):
+def test_side_topics_of_a_parts_run_equal_one_process(tmp_path, capsys):
     from parts_targets import LOGGED_DEPLOYMENT
 
     deployment = tmp_path / "logged.toml"
     deployment.write_text(LOGGED_DEPLOYMENT)
     common = ["--deployment", str(deployment), "--sim", "--duration", "0.3", "--rate", "100"]
-    _run(["run", "parts_targets:logged_pair", *common, "--record", str(tmp_path / "a.mcap"),
-          "--json"], tmp_path)
+    assert main(["run", "parts_targets:logged_pair", *common, "--record",
+                 str(tmp_path / "a.mcap"), "--json"]) == 0
     _run(["launch", "parts_targets:logged_pair", "--parts", "fast,slow", *common,
-          "--record", str(tmp_path / "b.mcap"), "--timeout", "90"], tmp_path)
+          "--record", str(tmp_path / "b.mcap"), "--timeout", "90"])
     alone, parts = log.open(tmp_path / "a.mcap"), log.open(tmp_path / "b.mcap")
     sides = ["/robot/counter/raw", "/robot/counter/notes", "/can/counter"]
     assert set(sides) <= set(alone.topics)
