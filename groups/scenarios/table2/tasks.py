@@ -1,10 +1,10 @@
-"""Generic task-level modules of the Table 2 scenario: subsystems that execute tasks of random
-length, a planner that hands out new tasks, and a monitor that checks the gating.
+"""The execution level of the Table 2 world: each subsystem's task interface, which works on a
+task of random length while its group is active, and a monitor that checks the gating.
 
-They stand for the paper's three levels in their simplest form: the planner (planning level)
-asks for new tasks through the net's start events, the coordination net (coordination level)
-activates the subsystems, and each subsystem's `TaskExecutor` (execution level) works only
-while its group is active and says when it is done.
+The planning level is the task file (``nets/tasks/table2.toml``) and the coordination level
+the net the planner compiles from it; the task runner activates a subsystem's group when one
+of its subtasks starts and writes the ``work`` request into its `WorkInterface`, which says
+when the task is done.
 """
 
 from __future__ import annotations
@@ -14,126 +14,89 @@ from collections.abc import Sequence
 import numpy as np
 
 from mcaframe import Module, Parameter
+from mcaframe.task.catalogue import Catalogue
+from mcaframe.task.interface import TaskInterface
+
+FAIL_INVERTED_RANGE = 1
+"""Failure code: the request's ``longest`` is below its ``shortest``."""
 
 
-class TaskExecutor(Module):
-    """Works on one task of random length while its group is active, then reports done.
+class WorkInterface(TaskInterface):
+    """A subsystem's task interface for ``work``: a task of random length, worked on only while
+    the group is active (its control pass runs only then), reported done when finished.
 
-    `control()` runs only while the coordination net has the group active; every call counts a
-    tick (what the monitor checks). Being gated off ends the task and lowers `done`, so the next
-    task's `done` is a fresh rising edge (the event the net waits for).
-    """
+    Every control pass counts a tick (``ticks``, what the monitor checks). Built without a
+    catalogue (as `mcaframe replay` rebuilds it from a log) it uses the Table 2 catalogue; A, B
+    and C have the same ports, so ``subsystem`` only names it."""
 
-    controller_outputs = ("done", "ticks", "progress", "tasks_done", "task_length")
-
-    min_length = Parameter(0.2, range=(0.0, 60.0), doc="shortest task (s)")
-    max_length = Parameter(1.5, range=(0.0, 60.0), doc="longest task (s)")
     seed = Parameter(1, range=(0, 2**31 - 1), doc="task length generator seed")
 
-    def __init__(self, name: str, **parameters):
-        super().__init__(name, **parameters)
-        self.lengths: list[float] = []
-        self.reset()
+    def __init__(self, name: str, catalogue: Catalogue | None = None, subsystem: str = "a",
+                 **parameters):
+        if catalogue is None:
+            from mcaframe.groups.scenarios.table2.catalogue import catalogue as table2
+            catalogue = table2()
+        super().__init__(name, catalogue, subsystem,
+                         controller_outputs=("ticks", "progress", "tasks_done", "task_length"),
+                         **parameters)
 
     def reset(self) -> None:
+        super().reset()
         self.rng = np.random.default_rng(self.seed)
         self.length = 0.0
         self.elapsed = 0.0
-        self.working = False
-        self.finished = False
         self.ticks = 0
         self.completed = 0
-        self.lengths = []
+        self.lengths: list[float] = []
+
+    def begin(self, action: str, parameters: dict[str, object]) -> None:
+        shortest = float(parameters["shortest"])  # type: ignore[arg-type]
+        longest = float(parameters["longest"])  # type: ignore[arg-type]
+        self.elapsed = 0.0
+        if longest < shortest:
+            self.length = 0.0
+            self.fail(FAIL_INVERTED_RANGE)
+            return
+        self.length = float(self.rng.uniform(shortest, longest))
+        self.lengths.append(self.length)
 
     def control(self) -> None:
         self.ticks += 1
-        if not self.working and not self.finished:
-            self.length = float(self.rng.uniform(self.min_length, self.max_length))
-            self.lengths.append(self.length)
-            self.elapsed = 0.0
-            self.working = True
-        if self.working:
+        super().control()
+        if self.running:
             self.elapsed += self.time.dt
             if self.elapsed >= self.length:
-                self.working = False
-                self.finished = True
                 self.completed += 1
+                self.succeed()
         progress = min(self.elapsed / self.length, 1.0) if self.length > 0 else 1.0
-        self.co[:] = (1.0 if self.finished else 0.0, self.ticks, progress, self.completed,
+        self.co[:] = (self.ticks, progress if self.running else 0.0, self.completed,
                       self.length)
-
-    def on_deactivate(self) -> None:
-        self.working = False
-        self.finished = False
-        self.co[self.CO.done] = 0.0
-        self.co[self.CO.progress] = 0.0
-
-
-class TaskPlanner(Module):
-    """Planning level: when every subsystem is ready, asks for one of the start events.
-
-    The choice is random but fair: the start events are drawn from a shuffled bag that is
-    refilled when empty, so every start transition is requested within one round of draws.
-    Each request is a one-cycle pulse (the rising edge the net reacts to), sent after an idle
-    time drawn from [0, max_idle] s.
-    """
-
-    max_idle = Parameter(0.3, range=(0.0, 10.0), doc="longest pause before a new request (s)")
-    seed = Parameter(1, range=(0, 2**31 - 1), doc="choice and idle time generator seed")
-
-    def __init__(self, name: str, events: Sequence[str], ready: Sequence[str], **parameters):
-        self.events = tuple(events)
-        super().__init__(name, controller_inputs=tuple(ready), controller_outputs=self.events,
-                         **parameters)
-        self.reset()
-
-    def reset(self) -> None:
-        self.rng = np.random.default_rng(self.seed)
-        self.bag: list[int] = []
-        self.idle = None
-        self.requests: list[str] = []
-
-    def control(self) -> None:
-        self.co[:] = 0.0
-        if not bool(np.all(self.ci > 0.5)):
-            self.idle = None
-            return
-        if self.idle is None:
-            self.idle = float(self.rng.uniform(0.0, self.max_idle))
-        self.idle -= self.time.dt
-        if self.idle > 0.0:
-            return
-        if not self.bag:
-            self.bag = [int(k) for k in self.rng.permutation(len(self.events))]
-        choice = self.bag.pop()
-        self.co[choice] = 1.0
-        self.requests.append(self.events[choice])
-        self.idle = None
 
 
 class ActivityMonitor(Module):
-    """Checks, cycle by cycle, that a group's control pass ran exactly when its net said so.
+    """Checks, cycle by cycle, that a group's control pass ran exactly when it was active.
 
-    Alignment (one container): this module's sense in cycle n sees the marking after cycle n's
-    firings (sensor edge from the net) and the tick counters as they were at the end of cycle
-    n-1 (a co -> si edge acts a cycle later). The gates of cycle n-1 were set from the marking
-    after cycle n-2, so that is the marking a tick of cycle n-1 is judged against: a group that
-    ticked while its ready place was marked is a violation; a group that did not tick while its
-    active place was marked means the activation came later than the next cycle boundary.
+    Inputs per group: its tick counter and its gate flag (the runner's ``<X>_active``, the
+    net's ``X.active`` place), both over co -> si edges, which act a cycle later: this
+    module's sense in cycle n sees the ticks as they were at the end of cycle n-1 and the flag
+    the runner set in cycle n-1's sense (after its firings). The gates of cycle n-1 were set
+    from the flag of cycle n-2, the one this module saw in cycle n-1, so that is what a tick
+    of cycle n-1 is judged against: a group that ticked while not active is a violation; a
+    group that did not tick while active means the activation came later than the next cycle
+    boundary.
     """
 
     def __init__(self, name: str, groups: Sequence[str], **parameters):
         self.group_names = tuple(groups)
         inputs = tuple(f"ticks_{g}" for g in self.group_names)
         inputs += tuple(f"active_{g}" for g in self.group_names)
-        inputs += tuple(f"ready_{g}" for g in self.group_names)
         outputs = ("violations", "late_activations", "judged_cycles")
         super().__init__(name, sensor_inputs=inputs, sensor_outputs=outputs, **parameters)
         self.reset()
 
     def reset(self) -> None:
         n = len(self.group_names)
-        self.history: list[np.ndarray] = []  # markings after cycles n-1 and n-2
+        self.governing: np.ndarray | None = None  # the flags seen in the previous cycle
         self.last_ticks = np.zeros(n)
         self.violations = 0
         self.late = 0
@@ -144,19 +107,18 @@ class ActivityMonitor(Module):
         n = len(self.group_names)
         si = self.si
         ticks = si[:n].copy()
-        marking = si[n:3 * n].copy()
-        if len(self.history) == 2:
-            governing = self.history[0]
+        flags = si[n:2 * n].copy()
+        if self.governing is not None:
+            active = self.governing > 0.5
             ran = ticks > self.last_ticks
-            active, ready = governing[:n] > 0.5, governing[n:] > 0.5
             for k, group in enumerate(self.group_names):
-                if ran[k] and ready[k]:
+                if ran[k] and not active[k]:
                     self.violations += 1
-                    self.events.append((self.time.cycle - 1, group, "ran while ready"))
+                    self.events.append((self.time.cycle - 1, group, "ran while not active"))
                 if active[k] and not ran[k]:
                     self.late += 1
                     self.events.append((self.time.cycle - 1, group, "active but idle"))
             self.judged += 1
-        self.history = [*self.history[-1:], marking]
+        self.governing = flags
         self.last_ticks = ticks
         self.so[:] = (self.violations, self.late, self.judged)

@@ -42,8 +42,11 @@ def run_task(task: str | Path | TaskSpec, *, sim: bool = True, record=None,
     plan = compile_group(root)
     runner = parts["runner"]
     aborted_at: list[float] = []
+    world_done = parts.get("done")
 
     def done() -> bool | str:
+        if world_done is not None and (finished := world_done()):
+            return finished
         state = runner.state
         if state == 1.0:
             return "task done"
@@ -55,7 +58,8 @@ def run_task(task: str | Path | TaskSpec, *, sim: bool = True, record=None,
 
     outcome = run_scenario(
         plan, nets=[runner], done=done, sim=sim, record=record, quiet=quiet,
-        duration=duration if duration is not None else DEFAULT_DURATION_S,
+        duration=duration if duration is not None else parts.get("duration_s",
+                                                                 DEFAULT_DURATION_S),
         config={"task": spec.name, "seed": seed, "slips": slips},
         net_pnml=write_pnml(parts["report"].task_net.net))
     result = world.judge(outcome, parts)

@@ -18,7 +18,9 @@ DEFAULT_WORLD = "fetch-and-place"
 @dataclass(frozen=True)
 class TaskWorld:
     """``build(spec, seed, *, slips, replanner) -> (root, parts)``; ``parts`` holds at least
-    ``runner`` (the TaskRunner) and ``report`` (the planning report). ``judge(outcome, parts)``
+    ``runner`` (the TaskRunner) and ``report`` (the planning report), and may hold ``done``
+    (a predicate ending the run early, returning the reason: a repeating task never reaches
+    ``task.done``) and ``duration_s`` (the default run length). ``judge(outcome, parts)``
     gives the scenarios' verdict dict."""
 
     name: str
@@ -34,7 +36,14 @@ def _fetch_and_place() -> TaskWorld:
                      "table behind two obstacles", build, judge)
 
 
-WORLDS: dict[str, Callable[[], TaskWorld]] = {DEFAULT_WORLD: _fetch_and_place}
+def _table2() -> TaskWorld:
+    from mcaframe.groups.scenarios.table2.world import build, judge
+    return TaskWorld("table2", "the seed paper's Table 2: subsystems A, B, C executing tasks "
+                     "of random length", build, judge)
+
+
+WORLDS: dict[str, Callable[[], TaskWorld]] = {DEFAULT_WORLD: _fetch_and_place,
+                                              "table2": _table2}
 
 
 def world_for(spec: TaskSpec) -> TaskWorld:
