@@ -172,3 +172,11 @@ def test_require_names_what_is_missing_and_the_extra():
     assert str(error) == f"the thing needs A and B: {INSTALL_HINT}"
     assert isinstance(error, MCAFrameError) and isinstance(error, ModuleNotFoundError)
     assert (error.missing, error.extra, error.name) == (("A", "B"), "robot", "A")
+
+
+def test_the_table2_task_runs_on_the_kernel_alone(tmp_path):
+    """The Table 2 scenario is a task run by the planner; neither needs the robot extra."""
+    run = _mcaframe("run", "armar", "--scenario", "table2", "--sim", "--json", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    verdict = json.loads(run.stdout)
+    assert verdict["success"] and verdict["metrics"]["transitions_fired"] == 10

@@ -203,7 +203,7 @@ def test_a_full_tmpfs(tmp_path, capsys):
 
 
 def test_a_scenario_that_lost_its_log_is_no_success(tmp_path, disk_with_room, capsys):
-    disk_with_room[0] = 60_000
+    disk_with_room[0] = 100_000  # the header fits, the run does not
     path = tmp_path / "table2.mcap"
     code = main(["run", "armar", "--scenario", "table2", "--sim", "--record", str(path),
                  "--json"])

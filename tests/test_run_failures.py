@@ -100,16 +100,16 @@ def test_the_real_time_executor_fails_the_run_too():
 
 
 def test_a_module_failure_makes_the_scenario_a_failure(monkeypatch, capsys):
-    from mcaframe.groups.scenarios.table2.tasks import TaskExecutor
+    from mcaframe.groups.scenarios.table2.tasks import WorkInterface
 
-    original = TaskExecutor.control
+    original = WorkInterface.control
 
     def control(self):
         if self.path == "table2/b/task" and self.ticks == 4:
             raise ValueError("task b: actuator model diverged")  # scenario failure line
         original(self)
 
-    monkeypatch.setattr(TaskExecutor, "control", control)
+    monkeypatch.setattr(WorkInterface, "control", control)
     assert main(["run", "armar", "--scenario", "table2", "--sim", "--json"]) == 1
     verdict = json.loads(capsys.readouterr().out)
     assert verdict["success"] is False and "module errors" in verdict["reason"]

@@ -9,6 +9,7 @@ from importlib.metadata import entry_points
 import pytest
 
 from mcaframe.cli import main
+from mcaframe.nets.tasks import task_file
 
 SCENARIOS = {
     "armar.table2": "mcaframe.groups.scenarios.table2.scenario:run",
@@ -35,7 +36,11 @@ def test_run_scenario_json_verdict(capsys):
     assert KEYS <= set(verdict)
     assert verdict["scenario"] == "table2" and verdict["success"] is True
     assert verdict["metrics"]["transitions_fired"] == 10
-    assert all(name in [str(n) for n in range(1, 11)] for name in verdict["firings"])
+    # the planner's net for nets/tasks/table2.toml fired them
+    code = main(["task", "check", str(task_file("table2")), "--json"])
+    transitions = json.loads(capsys.readouterr().out)["transitions"]
+    assert code == 0 and set(verdict["firings"]) <= set(transitions)
+    assert {"sync.abc.start", "task.restart"} <= set(verdict["firings"])
 
 
 def test_unknown_scenario_is_a_clear_error(capsys):

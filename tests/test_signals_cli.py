@@ -110,7 +110,7 @@ def test_second_sigint_during_slow_stop_hooks_waits_for_them(tmp_path):
 
 def test_interrupted_scenario_is_reported_as_interrupted_not_failed(tmp_path):
     run = Command(["run", "armar", "--scenario", "table2", "--duration", "60"], tmp_path)
-    run.wait_for_line("clock")  # the executor started (table2 takes 8.5 s of real time)
+    run.wait_for_line("clock")  # the executor started (table2 takes about 7 s of real time)
     run.process.send_signal(signal.SIGINT)
     code, out, err = run.finish()
     assert code == 130, err

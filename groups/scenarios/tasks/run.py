@@ -11,8 +11,6 @@ import argparse
 from pathlib import Path
 
 from mcaframe.errors import TargetError
-from mcaframe.groups.armar.tasks import catalogue
-from mcaframe.groups.armar.tasks.replan import ArmarReplanner
 from mcaframe.groups.scenarios.common.options import slip_count
 from mcaframe.groups.scenarios.common.run import compile_group, run_scenario
 from mcaframe.groups.scenarios.tasks.worlds import world_for
@@ -36,6 +34,8 @@ def run_task(task: str | Path | TaskSpec, *, sim: bool = True, record=None,
         raise TargetError(f"slips must be a whole number in 0..100 (got {slips!r})")
     spec = task if isinstance(task, TaskSpec) else read_task(task)
     if replan and replanner is None:
+        from mcaframe.groups.armar.tasks import catalogue
+        from mcaframe.groups.armar.tasks.replan import ArmarReplanner
         replanner = ArmarReplanner(catalogue())
     world = world_for(spec)
     root, parts = world.build(spec, seed, slips=slips, replanner=replanner)
@@ -63,8 +63,10 @@ def run_task(task: str | Path | TaskSpec, *, sim: bool = True, record=None,
         config={"task": spec.name, "seed": seed, "slips": slips},
         net_pnml=write_pnml(parts["report"].task_net.net))
     result = world.judge(outcome, parts)
-    if isinstance(replanner, ArmarReplanner):
-        result["metrics"]["replan_decisions"] = replanner.decisions
+    if replanner is not None:  # ARMAR's needs the robot extra, as its worlds do
+        from mcaframe.groups.armar.tasks.replan import ArmarReplanner
+        if isinstance(replanner, ArmarReplanner):
+            result["metrics"]["replan_decisions"] = replanner.decisions
     return result
 
 
