@@ -5,6 +5,11 @@ Transitions 1-3 end a subsystem's task, 4-10 start new tasks for one, two or all
 subsystems together (the synchronisation points 7-10). Under the side-condition firing rule this
 gives the intended 8-state, live, safe, reversible net.
 
+The scenario ``table2`` no longer runs this net: it runs the task ``tasks/table2.toml``, whose
+compiled net has this net's reachability graph once projected onto the subsystems' ready/active
+places (tests/test_task_table2.py). This net stays as the paper's reference for that test, the
+net tools (``mcaframe net check table2``) and the benchmarks.
+
 `table2_net()` is the source of ``table2.pnml`` (``python -m mcaframe.nets.regenerate``). The
 generalisation to n subsystems (2n places, n "done" transitions and one "start" transition per
 non-empty subset, n + 2^n - 1 in all) is what `mcaframe bench net` analyses for n = 8, 10, 12.

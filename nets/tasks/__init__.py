@@ -1,5 +1,6 @@
 """Task descriptions shipped with mcaframe: the seed paper's experiments and more, as TOML task
-files for ARMAR's catalogue (`mcaframe task check`, `mcaframe run armar --task FILE`).
+files for ARMAR's catalogue, or one they name (`table2.toml`: the Table 2 world's) (`mcaframe
+task check`, `mcaframe run armar --task FILE`).
 
 `task_file("fetch_and_place")` is the path of ``fetch_and_place.toml``; `task_names()` lists
 them."""
