@@ -124,6 +124,13 @@ def test_a_task_in_the_table2_world_must_use_its_catalogue(tmp_path):
                     'parameters = { object = "table" }\n')
     with pytest.raises(TargetError, match=r"look.toml:\d+: task 'look' runs in world 'table2'"):
         world.build(read_task(path))
+    lookalike = tmp_path / "lookalike.toml"  # named like it, but not its subsystems
+    lookalike.write_text('[task]\nname = "work"\nworld = "table2"\n\n'
+                         '[subtasks.a]\nsubsystem = "a"\naction = "work"\n\n'
+                         '[catalogue]\nname = "table2"\n\n[catalogue.subsystems.a]\n'
+                         'group = "a"\ninterface = "a/task"\nactions = ["work"]\n')
+    with pytest.raises(TargetError, match="must name the 'table2' catalogue"):
+        world.build(read_task(lookalike))
 
 
 def test_options_the_world_has_no_use_for_are_refused():

@@ -13,7 +13,7 @@ from __future__ import annotations
 from mcaframe import Group
 from mcaframe.errors import TargetError
 from mcaframe.groups.scenarios.common.run import verdict
-from mcaframe.groups.scenarios.table2.catalogue import SUBSYSTEMS
+from mcaframe.groups.scenarios.table2.catalogue import SUBSYSTEMS, catalogue
 from mcaframe.groups.scenarios.table2.tasks import ActivityMonitor, WorkInterface
 from mcaframe.task import TaskSpec, plan_task, resolve_catalogue
 from mcaframe.task.compile import TaskNet, done_event
@@ -57,9 +57,10 @@ def build(task: TaskSpec, seed: int = 1, *, slips: int = 0,
         raise TargetError(f"world '{WORLD}' has no gripper: --slips does not apply")
     if replanner is not None:
         raise TargetError(f"world '{WORLD}' has no replanner: --replan does not apply")
-    cat = resolve_catalogue(task, target=None) if (task.catalogue or task.inline_catalogue) \
+    cat = catalogue()
+    named = resolve_catalogue(task, target=None) if (task.catalogue or task.inline_catalogue) \
         else None
-    if cat is None or cat.name != WORLD:
+    if named != cat:  # its subsystems and their task interfaces are this world's
         raise TargetError(f"{task.where(None, 'catalogue')}: task '{task.name}' runs in world "
                           f"'{WORLD}', so it must name the '{WORLD}' catalogue ([task] catalogue "
                           "= \"mcaframe.groups.scenarios.table2.catalogue:catalogue\")")

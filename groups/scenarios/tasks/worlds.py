@@ -36,14 +36,16 @@ def _fetch_and_place() -> TaskWorld:
                      "table behind two obstacles", build, judge)
 
 
+WORLDS: dict[str, Callable[[], TaskWorld]] = {DEFAULT_WORLD: _fetch_and_place}
+
+
 def _table2() -> TaskWorld:
     from mcaframe.groups.scenarios.table2.world import build, judge
     return TaskWorld("table2", "the seed paper's Table 2: subsystems A, B, C executing tasks "
                      "of random length", build, judge)
 
 
-WORLDS: dict[str, Callable[[], TaskWorld]] = {DEFAULT_WORLD: _fetch_and_place,
-                                              "table2": _table2}
+WORLDS["table2"] = _table2
 
 
 def world_for(spec: TaskSpec) -> TaskWorld:
