@@ -128,7 +128,8 @@ def test_a_task_in_the_table2_world_must_use_its_catalogue(tmp_path):
     lookalike.write_text('[task]\nname = "work"\nworld = "table2"\n\n'
                          '[subtasks.a]\nsubsystem = "a"\naction = "work"\n\n'
                          '[catalogue]\nname = "table2"\n\n[catalogue.subsystems.a]\n'
-                         'group = "a"\ninterface = "a/task"\nactions = ["work"]\n')
+                         'group = "a"\ninterface = "a/task"\nactions = ["work"]\n\n'
+                         '[catalogue.actions.work]\ndoc = "no length parameters"\n')
     with pytest.raises(TargetError, match="must name the 'table2' catalogue"):
         world.build(read_task(lookalike))
 
