@@ -29,6 +29,6 @@ def build_group(seed: int = 1) -> Group:
 
 def run(sim: bool = True, record: str | None = None, duration: float | None = None,
         seed: int = 1, quiet: bool = False) -> dict:
-    """Run the Table 2 task and return its verdict."""
+    """The paper's Table 2 experiment, the task nets/tasks/table2.toml run by the planner."""
     return run_task(task_file(SCENARIO), sim=sim, record=record, duration=duration, seed=seed,
                     quiet=quiet)
