@@ -53,6 +53,14 @@ def test_each_paper_request_is_one_start_and_each_subsystem_completes_on_its_own
     assert completions == ["1"] * 4 + ["2"] * 4 + ["3"] * 4  # each of its four subtasks
 
 
+def _paper_place(place: str) -> str | None:
+    """The paper's place for a task-net place: X.active -> X1, X.ready -> X2; None else."""
+    sub, _, role = place.partition(".")
+    if sub in PAPER_PLACES and role in ("active", "ready"):
+        return PAPER_PLACES[sub] + ("1" if role == "active" else "2")
+    return None
+
+
 def _paper_edges(graph, place_of, label_of):
     """Edges (state, label, state) of ``graph`` with states projected onto the paper's places
     and transitions relabelled; an unlabelled transition must not change the projection."""
@@ -74,23 +82,17 @@ def test_the_generated_nets_graph_projected_on_ready_active_is_the_papers_graph(
     """The task net remembers which subtask a subsystem runs and which of the round are done;
     projected onto the subsystems' ready/active places (X.active -> X1, X.ready -> X2) its
     reachability graph has exactly the states and labelled edges of the paper's Table 2 net
-    (the round's restart changes no ready/active place)."""
+    (the round's restart changes no ready/active place). The graph is the one verification
+    explores: the normal flow, without the abort path, which the paper's net does not have."""
     paper = load_net("table2")
     paper_states, paper_edges = _paper_edges(reachability_graph(paper), lambda p: p,
                                              lambda t: t.name)
     assert len(paper_states) == 8 and len(paper_edges) == 19
 
     numbers = world.table2_numbers(report.task_net)
-
-    def place_of(place: str):
-        sub, _, role = place.partition(".")
-        if sub in PAPER_PLACES and role in ("active", "ready"):
-            return PAPER_PLACES[sub] + ("1" if role == "active" else "2")
-        return None
-
     graph = report.graph
     assert graph.complete
-    states, edges = _paper_edges(graph, place_of, lambda t: numbers.get(t.id))
+    states, edges = _paper_edges(graph, _paper_place, lambda t: numbers.get(t.id))
     assert states == paper_states
     assert edges == paper_edges
     assert graph.n_states > len(paper_states)  # the round's bookkeeping: not isomorphic
@@ -99,22 +101,14 @@ def test_the_generated_nets_graph_projected_on_ready_active_is_the_papers_graph(
 def test_without_the_order_the_starts_no_longer_wait_for_all_ready():
     """The `after` chain is what makes every request wait for all three subsystems: without
     it, A and B start on their own and the projection has edges Table 2 does not."""
-    spec = read_task(task_file("table2"))
     text = task_file("table2").read_text()
     loose = "\n".join(line for line in text.splitlines() if not line.startswith("after"))
     loose_report = plan_task(parse_task(loose, file="loose.toml"), catalogue())
     numbers = world.table2_numbers(loose_report.task_net)
-
-    def place_of(place: str):
-        sub, _, role = place.partition(".")
-        return PAPER_PLACES[sub] + ("1" if role == "active" else "2") \
-            if sub in PAPER_PLACES and role in ("active", "ready") else None
-
-    _, edges = _paper_edges(loose_report.graph, place_of, lambda t: numbers.get(t.id))
+    _, edges = _paper_edges(loose_report.graph, _paper_place, lambda t: numbers.get(t.id))
     _, paper_edges = _paper_edges(reachability_graph(load_net("table2")), lambda p: p,
                                   lambda t: t.name)
     assert edges - paper_edges  # e.g. B starts while A is active
-    assert len(spec.subtasks) == 12
 
 
 def test_a_task_in_the_table2_world_must_use_its_catalogue(tmp_path):
