@@ -78,7 +78,8 @@ def build_arm(
         task.control_edge(interface, hand, {n: n for n in TARGET_ELEMENTS})
         task.sensor_edge(hand, interface, {"status": "hand_status", "hand_x": "hand_x",
                                            "hand_y": "hand_y", "hand_z": "hand_z"})
-        task.export("si", interface, ["ft_force", "base_x", "base_y", *tracked_inputs()])
+        task.export("si", interface, ["ft_force", "base_x", "base_y", *tracked_inputs(),
+                                      "fault"])
         task.export("co", interface, ["grip"])
     ft = arm.add(WristForceTorque("ft", robot, f"{side}_ft_sensor", f"{side}_tcp",
                                   contacts=contacts))
@@ -95,6 +96,7 @@ def build_arm(
         arm.export("ci", task, list(TARGET_ELEMENTS))
     else:
         arm.sensor_edge(ft, task, {"force": "ft_force"})
+        arm.sensor_edge(driver, task, {"fault": "fault"})
         arm.export("si", task, list(tracked_inputs()))
         arm.export("co", task, ["grip"])
     arm.export("ci", servo, ["disable"])

@@ -50,7 +50,8 @@ def build_head(robot: RobotModel | None = None, *, driver_options: dict | None =
         interface = task.add(HeadTaskInterface("interface", tasks))
         task.control_edge(interface, gaze, {n: n for n in GAZE_TARGET})
         task.sensor_edge(gaze, interface, {"gaze_status": "gaze_status"})
-        task.export("si", interface, list(tracked_inputs()))
+        task.export("si", interface, [*tracked_inputs(), "fault"])
+        head.sensor_edge(driver, task, {"fault": "fault"})
     camera = head.add(ForwardKinematics(
         "camera", robot, ["camera_link", "left_microphone", "right_microphone"],
         prefixes={"camera_link": "camera", "left_microphone": "left_mic",

@@ -108,6 +108,8 @@ def build_platform(
         goal = ("goal_x", "goal_y", "goal_theta", "goal_mode")
         task.control_edge(interface, navigator, {n: n for n in goal})
         task.sensor_edge(navigator, interface, {"nav_status": "nav_status"})
+        task.export("si", interface, ["fault"])
+        platform.sensor_edge(driver, task, {"fault": "fault"})
 
     platform.sensor_edge(driver, wheels)
     platform.sensor_edge(wheels, odometry)

@@ -45,6 +45,8 @@ def build_torso(robot: RobotModel | None = None, *, driver_options: dict | None 
         interface = task.add(TorsoTaskInterface("interface", tasks))
         task.control_edge(interface, posture, {n: n for n in targets})
         task.sensor_edge(posture, interface, {"status": "posture_status"})
+        task.export("si", interface, ["fault"])
+        torso.sensor_edge(driver, task, {"fault": "fault"})
 
     torso.sensor_edge(driver, servo)
     torso.sensor_edge(driver, task, {n: n for n in q})

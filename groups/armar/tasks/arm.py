@@ -10,6 +10,7 @@ from mcaframe.task.catalogue import Catalogue
 from mcaframe.task.interface import TaskInterface
 
 from .catalogue import OBJECT_HALF_HEIGHT, TRACKED
+from .driver_fault import FAIL_DRIVER_FAULT, FAULT_INPUT, fail_on_driver_fault
 from .hand_skills import (
     FAIL_NOT_HELD,
     FAIL_NOT_SEEN,
@@ -26,8 +27,8 @@ from .tracked import ObjectPositions, tracked_inputs
 FAIL_NOT_HOLDING = 5
 FAILURES = {FAIL_UNREACHABLE: "unreachable", FAIL_NOT_HELD: "nothing held",
             FAIL_TIMEOUT: "timeout", FAIL_NOT_SEEN: "object not in reach",
-            FAIL_NOT_HOLDING: "nothing to place"}
-"""Failure codes (`hand_skills`, and place without holding anything)."""
+            FAIL_NOT_HOLDING: "nothing to place", FAIL_DRIVER_FAULT: "driver fault"}
+"""Failure codes (`hand_skills`, place without holding anything, the driver's fault)."""
 RETREAT = 0.08  # a released hand backs off this far towards the body (m)
 HAND = ("hand_status", "hand_x", "hand_y", "hand_z")
 SKILL_INPUTS = {"status": "hand_status", "hand_x": "hand_x", "hand_y": "hand_y",
@@ -42,7 +43,7 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
         self.objects: ObjectPositions | None = None
         super().__init__(name, catalogue, subsystem,
                          sensor_inputs=HAND + ("ft_force", "base_x", "base_y")
-                         + tracked_inputs(objects),
+                         + tracked_inputs(objects) + (FAULT_INPUT,),
                          sensor_outputs=("step", "grip"),
                          controller_outputs=TARGET_ELEMENTS + ("grip",), **parameters)
         self.objects = ObjectPositions(self, catalogue, objects)
@@ -97,7 +98,9 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
         skills = self.skills
         skills.tick()
         super().control()
-        if self.running:
+        if fail_on_driver_fault(self):
+            skills.hold()  # the arm no longer follows: hold where it is, the net decides
+        elif self.running:
             if self.action == "grasp":
                 result = skills.grasp()
                 if result == HELD:

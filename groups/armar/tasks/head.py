@@ -10,11 +10,13 @@ from mcaframe.task.catalogue import Catalogue
 from mcaframe.task.interface import TaskInterface
 
 from .catalogue import TRACKED
+from .driver_fault import FAULT_INPUT, fail_on_driver_fault
 from .tracked import ObjectPositions, tracked_inputs
 
 ON_TARGET, OUT_OF_RANGE = 2, -1  # gaze_status values
 FAIL_OUT_OF_RANGE, FAIL_NOT_SEEN = 1, 2
-"""Failure codes: the target is outside the head's range; the object was not seen in time."""
+"""Failure codes: the target is outside the head's range; the object was not seen in time
+(and `FAIL_DRIVER_FAULT` of driver_fault.py)."""
 
 
 class HeadTaskInterface(TaskInterface):
@@ -28,7 +30,7 @@ class HeadTaskInterface(TaskInterface):
     def __init__(self, name: str, catalogue: Catalogue, subsystem: str = "head", *,
                  objects: tuple[str, ...] = TRACKED, **parameters):
         super().__init__(name, catalogue, subsystem,
-                         sensor_inputs=("gaze_status",) + tracked_inputs(objects),
+                         sensor_inputs=("gaze_status",) + tracked_inputs(objects) + (FAULT_INPUT,),
                          controller_outputs=GAZE_TARGET, **parameters)
         self.objects = ObjectPositions(self, catalogue, objects)
 
@@ -60,6 +62,7 @@ class HeadTaskInterface(TaskInterface):
 
     def control(self) -> None:
         super().control()
+        fail_on_driver_fault(self)
         if self.running:
             self.elapsed += self.time.dt
             seen = self.objects.position(self.object)

@@ -1,9 +1,11 @@
 """The platform's task interface: drive_to a goal pose on the Navigator (done on arrival,
-failed when no path exists)."""
+failed when no path exists or the wheels' driver faults)."""
 
 from __future__ import annotations
 
 from mcaframe.task.interface import TaskInterface
+
+from .driver_fault import FAULT_INPUT, fail_on_driver_fault
 
 ARRIVED, NO_PATH = 3, -1  # NavStatus values
 FAIL_NO_PATH = 1
@@ -13,7 +15,7 @@ class PlatformTaskInterface(TaskInterface):
     """drive_to: the goal's x, y and yaw go to the navigator."""
 
     def __init__(self, name: str, catalogue, subsystem: str = "platform", **parameters):
-        super().__init__(name, catalogue, subsystem, sensor_inputs=("nav_status",),
+        super().__init__(name, catalogue, subsystem, sensor_inputs=("nav_status", FAULT_INPUT),
                          controller_outputs=("goal_x", "goal_y", "goal_theta", "goal_mode"),
                          **parameters)
 
@@ -32,6 +34,8 @@ class PlatformTaskInterface(TaskInterface):
 
     def control(self) -> None:
         super().control()
+        if fail_on_driver_fault(self):
+            self.goal = None  # stop: the wheels no longer answer
         if self.running:
             self.elapsed += self.time.dt
             status = float(self.si[0])

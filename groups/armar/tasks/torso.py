@@ -5,6 +5,7 @@ from __future__ import annotations
 from mcaframe.task.interface import TaskInterface
 
 from ..model import TORSO_JOINTS
+from .driver_fault import FAULT_INPUT, fail_on_driver_fault
 
 REACHED = 3  # JointTrajectory status
 
@@ -13,7 +14,7 @@ class TorsoTaskInterface(TaskInterface):
     """move_joints: yaw, pitch, roll targets and the move flag."""
 
     def __init__(self, name: str, catalogue, subsystem: str = "torso", **parameters):
-        super().__init__(name, catalogue, subsystem, sensor_inputs=("posture_status",),
+        super().__init__(name, catalogue, subsystem, sensor_inputs=("posture_status", FAULT_INPUT),
                          controller_outputs=tuple(f"target_{j}" for j in TORSO_JOINTS)
                          + ("move",), **parameters)
 
@@ -31,6 +32,7 @@ class TorsoTaskInterface(TaskInterface):
 
     def control(self) -> None:
         super().control()
+        fail_on_driver_fault(self)
         if self.running:
             self.elapsed += self.time.dt
             if self.elapsed > 2.5 * self.time.period and float(self.si[0]) == REACHED:

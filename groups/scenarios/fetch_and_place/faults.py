@@ -1,5 +1,6 @@
 """Fault injection for fetch-and-place: what goes wrong on purpose, at a moment chosen from
-the task's own state, so a run shows how the robot copes (called at every cycle boundary).
+the state of the subsystems' task interfaces, so a run shows how the robot copes (called at
+every cycle boundary).
 """
 
 from __future__ import annotations
@@ -9,7 +10,6 @@ import math
 import numpy as np
 
 from mcaframe import Group
-from mcaframe.groups.scenarios.fetch_and_place.task import FetchTask
 from mcaframe.modules.platform.navigator import NavStatus
 from mcaframe.modules.world import Box, WorldShapes
 
@@ -20,11 +20,12 @@ CRATE_AHEAD_M = 1.2  # ... this far ahead of it along the planned path
 
 class BoardSilencer:
     """Fault injection: wraps the right arm driver's bus in the CAN FaultyBus at start and
-    silences one of its boards once the hand is on its way to the bottle."""
+    silences one of its boards once the hand is on its way to the bottle (the arm's grasp is
+    in its pregrasp step)."""
 
-    def __init__(self, robot: Group, task: FetchTask, board: int = 2):
+    def __init__(self, robot: Group, board: int = 2):
         self.driver = robot.find("right_arm/driver")
-        self.task = task
+        self.arm = robot.find("right_arm/task/interface")
         self.board = board
         self.bus = None
         self.at: float | None = None
@@ -36,28 +37,29 @@ class BoardSilencer:
         self.driver.bus = self.bus
 
     def __call__(self) -> None:
-        skills = self.task.skills
-        if self.at is None and self.task.phase == "grasping" and skills.step == "pregrasp" \
-                and skills.t_step > 0.5:
+        arm = self.arm
+        skills = arm.skills
+        if self.at is None and arm.running and arm.action == "grasp" \
+                and skills.step == "pregrasp" and skills.t_step > 0.5:
             self.bus.silence_board(self.board)
-            self.at = self.task.time.now
+            self.at = arm.time.now
 
 
 class CratePlacer:
     """Puts a crate down on the platform's planned path once it is under way (after
     `CRATE_AFTER_M`, `CRATE_AHEAD_M` further along the path): an obstacle no map has."""
 
-    def __init__(self, world: WorldShapes, robot: Group, task: FetchTask):
+    def __init__(self, world: WorldShapes, robot: Group):
         self.world = world
         self.navigator = robot.find("platform/task/navigator")
-        self.task = task
+        self.platform = robot.find("platform/task/interface")
         self.crate: Box | None = None
         self.at: float | None = None
         self.route: np.ndarray | None = None  # the path it was put on
 
     def __call__(self) -> None:
         nav = self.navigator
-        if self.crate is not None or self.task.phase != "driving" or \
+        if self.crate is not None or not self.platform.running or \
                 nav.so[nav.SO.nav_status] != NavStatus.DRIVING or len(nav.route) < 2:
             return
         route = nav.route
@@ -68,7 +70,7 @@ class CratePlacer:
         x, y = _point_along(route, travelled + CRATE_AHEAD_M)
         self.crate = Box("crate", x=x, y=y, z=CRATE_HALF, half_x=CRATE_HALF,
                          half_y=CRATE_HALF, half_z=CRATE_HALF)
-        self.at = self.task.time.now
+        self.at = nav.time.now
         self.route = route.copy()
         self.world.place(self.crate, self.at)
 

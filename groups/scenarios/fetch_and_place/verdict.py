@@ -1,6 +1,6 @@
 """The fetch-and-place verdict: where the bottle ended up, how close the platform came to
-anything, whether the firings follow the scenario's intent, and, with a fault or a crate
-injected, whether the net reached its safe state and the navigator coped."""
+anything, whether the task net completed the subtasks in the task's order, and, with a fault
+or a crate injected, whether the net reached its safe state and the navigator coped."""
 
 from __future__ import annotations
 
@@ -8,23 +8,26 @@ import math
 
 import numpy as np
 
+from mcaframe.groups.armar.tasks.failures import failure_name
 from mcaframe.groups.scenarios.common.run import verdict
-from mcaframe.groups.scenarios.fetch_and_place.task import PHASES
 from mcaframe.modules.world import fetch_scene
+from mcaframe.task.compile import TASK_ABORTED, TASK_DONE
 
 SCENARIO = "fetch-and-place"
 BOARD_DISABLED = 1.0  # JointStatus.DISABLED as the driver reports it
 PLACE_TOLERANCE_M = 0.03
-INTENDED = ["person_detected", "grasp_ok", "arrived", "placed"]
-INTENDED_WITH_RETRY = ["person_detected", "grasp_retry", "regrasp_ok", "arrived", "placed"]
+SUBSYSTEMS = ("right_arm", "platform", "head")
+INTENDED = ["look.completed", "grasp.completed", "drive.completed", "place.completed",
+            "task.finish"]
+"""The milestones of the task's intent, in this order (other firings may come between)."""
 
 
 def facts(parts, runs_here=lambda path: True) -> dict:
     """What the verdict reads from the modules, each fact from one module (JSON-able). A part
     of a deployed run collects the facts of its own modules (`runs_here(path)`); the facts of
     all parts together are what one process collects."""
-    bottle, field, coordination = parts["bottle"], parts["clearance"], parts["coordination"]
-    robot, task = parts["robot"], parts["task"]
+    bottle, field, runner = parts["bottle"], parts["clearance"], parts["runner"]
+    robot = parts["robot"]
     grid_module = robot.find("platform/map")
     navigator = robot.find("platform/task/navigator")
     driver = robot.find("right_arm/driver")
@@ -41,13 +44,18 @@ def facts(parts, runs_here=lambda path: True) -> dict:
         out["map"] = {"added": int(added), "cleared": int(cleared)}
     if runs_here(navigator.path):
         out["navigator"] = {"replans": navigator.replans}
-    if runs_here(coordination.path):
-        marking = coordination.net_state
-        out["net"] = {"marked": [p.name for p in coordination.net.places
-                                 if marking.is_marked(p.name)],
-                      "missed_events": dict(coordination.missed_events)}
-    if runs_here(task.path):
-        out["task"] = {"fault_reason": task.fault_reason}
+    if runs_here(runner.path):
+        progress = runner.progress()
+        out["net"] = {"marked": sorted(runner.marked),
+                      "missed_events": dict(runner.net_state.missed_events),
+                      "version": runner.version, "replans": runner.replans,
+                      "done": sorted(progress.subtasks_in("done")),
+                      "running": sorted(progress.subtasks_in("running")),
+                      "retried": sorted(k for k, v in progress.retries_left.items()
+                                        if v < _retries(parts, k)),
+                      "failures": [{**f, "failure": float(f["failure"]),
+                                    "why": failure_name(f["subsystem"], f["failure"])}
+                                   for f in runner.failures]}
     if runs_here(driver.path):
         statuses = [driver.so[driver.SO[f"status_{j.name}"]] for j in driver.joints]
         out["right_arm_driver"] = {
@@ -56,9 +64,32 @@ def facts(parts, runs_here=lambda path: True) -> dict:
     return out
 
 
+def _retries(parts, subtask: str) -> int:
+    spec = parts["task"].subtask(subtask)
+    return spec.on_failure.retries if spec is not None else 0
+
+
 def judge(outcome, parts, *, fault, silencer, placer, slips) -> dict:
     return decide(outcome, facts(parts), parts=parts, fault=fault, silencer=silencer,
                   placer=placer, slips=slips)
+
+
+def final_phase(net: dict) -> str:
+    """The phase the task ended in, in the scenario's words (finished, aborted, waiting,
+    grasping, regrasping, driving, placing)."""
+    marked = set(net["marked"])
+    if TASK_DONE in marked:
+        return "finished"
+    if TASK_ABORTED in marked:
+        return "aborted"
+    running = net["running"]
+    if "place" in running:
+        return "placing"
+    if "grasp" in running:
+        return "regrasping" if "grasp" in net["retried"] else "grasping"
+    if {"drive", "look_table"} & set(running):
+        return "driving"
+    return "waiting"
 
 
 def decide(outcome, known: dict, *, parts=None, fault=None, silencer=None, placer=None,
@@ -71,7 +102,8 @@ def decide(outcome, known: dict, *, parts=None, fault=None, silencer=None, place
     clearance = known["clearance"]["minimum"]
     minimum_to = known["clearance"]["to"]
     names = outcome.names
-    marked = set(known["net"]["marked"])
+    net = known["net"]
+    marked = set(net["marked"])
     metrics = {
         "placement_error_m": round(error, 4) if error is not None else None,
         "bottle_on_table": bottle["holder"] == "support",
@@ -83,15 +115,22 @@ def decide(outcome, known: dict, *, parts=None, fault=None, silencer=None, place
         "replans": known["navigator"]["replans"],
         "map_cells_added": known["map"]["added"],
         "map_cells_cleared": known["map"]["cleared"],
-        "final_phase": next((p for p in PHASES if p in marked), ""),
+        "final_phase": final_phase(net),
         "wall_s": round(outcome.wall_s, 3),
-        "missed_events": dict(known["net"]["missed_events"]),
+        "missed_events": dict(net["missed_events"]),
+        "subtasks_done": net["done"],
+        "net_version": net["version"],
+        "task_replans": net["replans"],
+        "subsystem_failures": net["failures"],
     }
-    fault_reason = known["task"]["fault_reason"]
-    if "aborted" in marked:
-        metrics["safe_state"] = not any(
-            f"{g}_active" in marked for g in ("right_arm", "platform", "head"))
+    aborted = TASK_ABORTED in marked
+    if aborted:
+        metrics["safe_state"] = not any(f"{g}.active" in marked for g in SUBSYSTEMS)
         metrics["right_arm_braked_joints"] = known["right_arm_driver"]["braked"]
+    last = net["failures"][-1] if net["failures"] else None
+    cause = (f"subtask '{last['subtask']}' failed on {last['subsystem']} ({last['why']})"
+             if last else "no subtask failed")
+    after = names[-1] if names else "-"
     failures = []
     if placer is not None:
         field = parts["clearance"]
@@ -103,21 +142,19 @@ def decide(outcome, known: dict, *, parts=None, fault=None, silencer=None, place
         errors = known["right_arm_driver"]["errors"]
         if errors:
             metrics["driver_error"] = errors[0]
-        if "aborted" in marked:
-            failures.append(f"net ended in its safe state 'aborted' after "
-                            f"'{names[-1]}' ({fault_reason or 'fault'}"
-                            + (f": {errors[0]}" if errors else "") + ")")
+        if aborted:
+            failures.append(f"the task net ended in its safe state '{TASK_ABORTED}' after "
+                            f"'{after}': {cause}" + (f": {errors[0]}" if errors else ""))
         else:
-            failures.append(f"fault injected but the net is in "
+            failures.append(f"fault injected but the task net is in "
                             f"'{metrics['final_phase']}', not in its safe state")
         return verdict(SCENARIO, outcome, metrics, failures)
-    if "aborted" in marked:
-        why = fault_reason or (
-            f"the grasp failed {bottle['failed_attempts']} of {bottle['attempts']} times, the "
-            f"bottle slipped from the closing gripper: {bottle['slipped']} of {slips} injected "
-            f"slips happened")
-        failures.append(f"net ended in its safe state 'aborted' after "
-                        f"'{names[-1] if names else '-'}': {why}")
+    if aborted:
+        why = (f"the grasp failed {bottle['failed_attempts']} of {bottle['attempts']} times, "
+               f"the bottle slipped from the closing gripper: {bottle['slipped']} of {slips} "
+               f"injected slips happened" if bottle["slipped"] else "")
+        failures.append(f"the task net ended in its safe state '{TASK_ABORTED}' after "
+                        f"'{after}': {cause}" + (f": {why}" if why else ""))
         if not metrics["safe_state"]:
             failures.append("the net aborted, but a subsystem is still active")
         return verdict(SCENARIO, outcome, metrics, failures)
@@ -129,9 +166,16 @@ def decide(outcome, known: dict, *, parts=None, fault=None, silencer=None, place
     if clearance <= 0.0:
         failures.append(f"the platform touched {minimum_to} (minimum clearance "
                         f"{clearance:.3f} m)")
-    if names not in (INTENDED, INTENDED_WITH_RETRY):
-        failures.append(f"firing order {names} is not the scenario's intent {INTENDED}")
+    if not _in_order(INTENDED, names):
+        failures.append(f"firing order {names} does not follow the task's intent "
+                        f"{INTENDED}")
     return verdict(SCENARIO, outcome, metrics, failures)
+
+
+def _in_order(milestones: list[str], names: list[str]) -> bool:
+    """Every milestone fired, in this order (others may come between)."""
+    rest = iter(names)
+    return all(any(name == milestone for name in rest) for milestone in milestones)
 
 
 def fetch_scene_target() -> tuple[float, float]:
