@@ -1,7 +1,8 @@
-"""Scenario fetch-and-place on the simulated clock: the hand-over, the drive, the placing, a
-slipped grasp retried, slips that end in the safe state, a crate put on the planned path that
-the lasers find and the navigator drives round, and a CAN board that stops answering
-mid-grasp. The variants run through the CLI as a user would ask for them."""
+"""Scenario fetch-and-place on the simulated clock, run by the planner on the shipped task
+nets/tasks/fetch_and_place.toml: the hand-over, the drive, the placing, a slipped grasp
+retried, slips that end in the safe state, a crate put on the planned path that the lasers
+find and the navigator drives round, and a CAN board that stops answering mid-grasp. The
+variants run through the CLI as a user would ask for them."""
 
 from __future__ import annotations
 
@@ -12,6 +13,11 @@ import pytest
 from mcaframe.cli import main
 from mcaframe.errors import TargetError
 from mcaframe.groups.scenarios.fetch_and_place import scenario as fetch
+
+NOMINAL = ["look.start", "look.completed", "grasp.start", "grasp.completed", "sync.leave.start",
+           "look_table.completed", "drive.completed", "place.start", "place.completed",
+           "task.finish"]
+RETRIED = ["grasp.start", "grasp.retry_1"]  # a failed grasp, then the retry's start
 
 
 def _cli(capsys, *options: str) -> tuple[int, dict]:
@@ -38,29 +44,36 @@ def test_bottle_is_placed_on_target_without_touching_anything(nominal):
     # the lasers saw the person, who is in no prior map: the grid took them in
     assert metrics["map_cells_added"] > 0
     assert metrics["replans"] == 0  # nothing new on the planned path
+    assert metrics["subtasks_done"] == ["drive", "grasp", "look", "look_table", "place"]
+    assert metrics["net_version"] == 1 and metrics["task_replans"] == 0
+    assert metrics["subsystem_failures"] == []
 
 
 def test_firing_order_is_the_scenarios_intent(nominal):
-    assert nominal["firings"] == ["person_detected", "grasp_ok", "arrived", "placed"]
+    assert nominal["firings"] == NOMINAL
     assert 10.0 < nominal["duration_s"] < fetch.DEFAULT_DURATION_S
 
 
 def test_one_slip_is_retried_and_the_task_succeeds(capsys):
     code, result = _cli(capsys, "--slips", "1")
     assert code == 0 and result["success"], result["reason"]
-    assert result["firings"] == ["person_detected", "grasp_retry", "regrasp_ok", "arrived",
-                                 "placed"]
+    assert result["firings"] == NOMINAL[:2] + RETRIED + NOMINAL[2:]
     metrics = result["metrics"]
+    (failure,) = metrics["subsystem_failures"]
+    assert (failure["subtask"], failure["subsystem"], failure["why"]) == \
+        ("grasp", "right_arm", "nothing held")
     assert metrics["grasp_attempts"] == 2 and metrics["failed_grasps"] == 1
     assert metrics["bottle_on_table"] is True and metrics["placement_error_m"] <= 0.03
 
 
 def test_three_slips_end_in_the_nets_safe_state_and_the_verdict_says_why():
     result = fetch.run(sim=True, seed=1, quiet=True, slips=3)
-    assert result["firings"] == ["person_detected", "grasp_retry", "grasp_give_up"]
+    assert result["firings"] == NOMINAL[:2] + RETRIED + ["grasp.start", "grasp.fail",
+                                                         "task.abort"]
     assert result["success"] is False
-    assert result["reason"].startswith("net ended in its safe state 'aborted' after "
-                                       "'grasp_give_up'")
+    assert result["reason"].startswith("the task net ended in its safe state 'task.aborted' "
+                                       "after 'task.abort': subtask 'grasp' failed on "
+                                       "right_arm (nothing held)")
     assert "the grasp failed 2 of 2 times" in result["reason"]
     assert "slipped" in result["reason"] and "2 of 3 injected slips" in result["reason"]
     metrics = result["metrics"]
@@ -80,7 +93,7 @@ def test_crate_on_the_planned_path_is_mapped_and_driven_round(capsys):
     assert metrics["replans"] >= 1
     # measured against the true shapes, the crate among them: never touched
     assert metrics["min_clearance_m"] > 0.0
-    assert result["firings"] == ["person_detected", "grasp_ok", "arrived", "placed"]
+    assert result["firings"] == NOMINAL
     assert metrics["placement_error_m"] <= 0.03
 
 
@@ -96,10 +109,14 @@ def test_board_that_stops_answering_mid_grasp_ends_in_the_nets_safe_state():
     result = fetch.run(sim=True, seed=1, quiet=True, fault="right_arm_board")
     metrics = result["metrics"]
     assert result["success"] is False
-    assert result["firings"] == ["person_detected", "fault_grasp"]
+    # the arm's interface fails the grasp on the driver's fault; its retry fails at once
+    assert result["firings"] == NOMINAL[:2] + RETRIED + ["grasp.start", "grasp.fail",
+                                                         "task.abort"]
+    assert [f["why"] for f in metrics["subsystem_failures"]] == ["driver fault"] * 2
     assert metrics["final_phase"] == "aborted"
     assert metrics["safe_state"] is True  # every subsystem gated back to ready
-    assert "safe state 'aborted'" in result["reason"]
+    assert "safe state 'task.aborted'" in result["reason"]
+    assert "subtask 'grasp' failed on right_arm (driver fault)" in result["reason"]
     assert "board 2" in result["reason"] and "STALE" in result["reason"]
     # detected within the driver's stale limit (10 cycles at 100 Hz) of the injection; the
     # run then holds the safe state for 0.5 s, in which the net's abort brakes the arm: the

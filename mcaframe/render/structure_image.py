@@ -12,7 +12,9 @@ recorded and one warning says why.
 Building a graph's DOT text is Python (tens of milliseconds for a robot): on the worker it would
 hold the interpreter lock while the control loop waits, so with up to PRECOMPUTED_GATES gates
 the text of every possible gating is built before the run, and the worker only waits for
-`dot` (a child process) during it.
+`dot` (a child process) during it. A module that knows which gatings its net can reach gives
+them (`gatings`: the sets of active groups), and only those are built before the run, however
+many gates there are.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import logging
 import math
 import queue
 import threading
+from collections.abc import Collection, Iterable
 from typing import Any
 
 from mcaframe.log.scene_messages import declare, encode_compressed_image
@@ -38,7 +41,8 @@ _DONE = None
 class StructureImages:
     """Side recording of one module: structure images on `topic` when the gates change."""
 
-    def __init__(self, module: Any, recorder: Any, topic: str, *, min_period_s: float = 1.0):
+    def __init__(self, module: Any, recorder: Any, topic: str, *, min_period_s: float = 1.0,
+                 gatings: Iterable[Collection[str]] | None = None):
         self.module = module
         self.recorder = recorder
         self.topic = topic
@@ -56,7 +60,12 @@ class StructureImages:
         self._waiting = False
         self._dot: dict[bytes, str] = {}
         n = len(self._groups)
-        if n <= PRECOMPUTED_GATES:
+        if gatings is not None:
+            for groups in gatings:
+                active = bytes(group in groups for group in self._groups)
+                if active not in self._dot:
+                    self._dot[active] = self._dot_source(active)
+        elif n <= PRECOMPUTED_GATES:
             for state in range(2 ** n):
                 active = bytes((state >> k) & 1 for k in range(n))
                 self._dot[active] = self._dot_source(active)

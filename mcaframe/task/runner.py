@@ -433,10 +433,34 @@ class TaskRunner(Module):
 
     def record_side_topics(self, recorder):
         """Nets (``/<path>/task_net``, PNML plus the marking it starts from), swaps and
-        refusals (``/<path>/swaps``) and firings (``/<path>/firings``) go into the log."""
+        refusals (``/<path>/swaps``) and firings (``/<path>/firings``) go into the log, and
+        the structure graph with the groups this runner gates off greyed (``/<path>/structure``,
+        a PNG whenever the gating changes; `mcaframe.render.structure_image`)."""
+        from mcaframe.render.structure_image import StructureImages
+
         self._recorder = recorder
         self._log_net("initial")
-        return _RunnerRecording(self)
+        images = StructureImages(self, recorder, f"/{self.path}/structure",
+                                 gatings=self._reachable_gatings(recorder.structure))
+        return _RunnerRecording(self, images)
+
+    def _reachable_gatings(self, structure) -> list[set[str]] | None:
+        """The sets of groups the initial net can have active together (from its reachability
+        graph), so that only their drawings are prepared before the run; None (every gating)
+        when the graph is not complete within a small budget."""
+        from mcaframe.petri import reachability_graph
+
+        graph = reachability_graph(self.net, max_states=20_000, timeout=1.0)
+        if not graph.complete:
+            return None
+        groups = {gate.element: gate.group for gate in structure.gates
+                  if gate.source == self.path}
+        places = [(self._index[f"{sub}.active"], groups[element(sub, "active")])
+                  for sub in self.subsystem_names
+                  if f"{sub}.active" in self._index and element(sub, "active") in groups]
+        seen = {frozenset(group for bit, group in places if graph.marking(k).bits >> bit & 1)
+                for k in range(graph.n_states)}
+        return [set(active) for active in seen]
 
     def detach_recorder(self) -> None:
         """The recorder is closing: log nothing more to it."""
@@ -480,15 +504,18 @@ class _ReplanJob:
 
 
 class _RunnerRecording:
-    """Side topics are written with `Recorder.log_json` as they happen; nothing to flush."""
+    """The nets, swaps and firings are written with `Recorder.log_json` as they happen; the
+    structure images are drawn when the gating changes (`flush`, once per cycle)."""
 
-    def __init__(self, runner: TaskRunner):
+    def __init__(self, runner: TaskRunner, images):
         self.runner = runner
+        self.images = images
 
     def flush(self) -> None:
-        pass
+        self.images.flush()
 
     def close(self) -> None:
+        self.images.close()
         self.runner.detach_recorder()
 
 
