@@ -5,6 +5,8 @@ A log stores each module's class path (``mcaframe.groups.scenario_fetch_task.Fet
 the demo printed replay TARGETs (``mcaframe.groups.scenario_fetch:build_group``); `mcaframe
 replay` imports both. Importing an old path gives a stand-in module that looks each name up in
 the module(s) the code now lives in, with a DeprecationWarning naming the new location.
+Code that was removed (`REMOVED`) fails to import with a message saying what replaced it, which
+`mcaframe replay` passes on: such a log still replays with that module played from the log.
 """
 
 from __future__ import annotations
@@ -27,7 +29,6 @@ MOVED: dict[str, tuple[str, ...]] = {
     _OLD + "scenario_tasks": (_NEW + "table2.tasks", _NEW + "common.trigger"),
     _OLD + "scenario_table2": (_NEW + "table2.scenario",),
     _OLD + "scenario_fetch": (_NEW + "fetch_and_place.scenario", _NEW + "fetch_and_place.verdict"),
-    _OLD + "scenario_fetch_task": (_NEW + "fetch_and_place.task",),
     _OLD + "scenario_fetch_faults": (_NEW + "fetch_and_place.faults",),
     _OLD + "scenario_fetch_bench": (_NEW + "fetch_and_place.bench",),
     _OLD + "scenario_dual_arm": (_NEW + "dual_arm.scenario", _NEW + "dual_arm.task",
@@ -37,6 +38,16 @@ MOVED: dict[str, tuple[str, ...]] = {
     _OLD + "scenario_tracking_task": (_NEW + "person_tracking.task",),
     _OLD + "scenario_tracking_bearing": (_NEW + "person_tracking.bearing",),
     _OLD + "scenario_tracking_bench": (_NEW + "person_tracking.bench",),
+}
+
+FETCH_TASK_REMOVED = (
+    "the FetchTask state machine was removed: fetch-and-place runs as the task "
+    "nets/tasks/fetch_and_place.toml (a TaskRunner and ARMAR's task interfaces); a log that "
+    "recorded it replays with that module played from the log, or record the run anew")
+# removed module -> why, and what replaces it
+REMOVED: dict[str, str] = {
+    _OLD + "scenario_fetch_task": FETCH_TASK_REMOVED,
+    _NEW + "fetch_and_place.task": FETCH_TASK_REMOVED,
 }
 
 
@@ -72,9 +83,13 @@ class MovedModule(types.ModuleType):
 
 
 class _MovedFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
-    """Finds only the old paths in `MOVED`; asked after the ordinary finders found nothing."""
+    """Finds only the old paths in `MOVED` (and refuses those in `REMOVED`); asked after the
+    ordinary finders found nothing."""
 
     def find_spec(self, fullname, path=None, target=None):
+        if fullname in REMOVED:
+            raise ModuleNotFoundError(f"No module named '{fullname}': {REMOVED[fullname]}",
+                                      name=fullname)
         if fullname not in MOVED:
             return None
         return importlib.machinery.ModuleSpec(fullname, self)

@@ -8,7 +8,7 @@ from importlib import resources
 import pytest
 
 from mcaframe.nets import available_nets, load_net, python_nets
-from mcaframe.nets import fetch_and_place as fetch_net
+from mcaframe.nets import table2 as edited_net
 from mcaframe.nets.regenerate import main, pnml_text, regenerate, stale_files
 from mcaframe.petri import Net
 from mcaframe.petri.pnml import read_pnml
@@ -19,8 +19,8 @@ SHIPPED = resources.files("mcaframe.nets")
 def test_every_python_net_is_shipped_as_pnml_and_every_pnml_has_its_python():
     pnml = sorted(e.name[:-5] for e in SHIPPED.iterdir() if e.name.endswith(".pnml"))
     assert pnml == python_nets()
-    assert {"table2", "fetch_and_place", "dual_arm", "dual_arm_no_sync",
-            "person_tracking"} <= set(pnml)
+    assert {"table2", "dual_arm", "dual_arm_no_sync", "person_tracking"} <= set(pnml)
+    assert "fetch_and_place" not in pnml  # a task now: nets/tasks/fetch_and_place.toml
     assert available_nets() == pnml
 
 
@@ -44,20 +44,20 @@ def test_an_edit_of_the_python_is_what_load_net_returns_and_check_reports(tmp_pa
     for name in python_nets():
         (tmp_path / f"{name}.pnml").write_text(pnml_text(name), encoding="utf-8")
     assert stale_files(tmp_path) == [] and main(["--check", "--directory", str(tmp_path)]) == 0
-    original = fetch_net.build
+    original = edited_net.build
 
     def edited() -> Net:
         net = original()
         return Net(net.name, net.places, net.transitions[:-1], mode=net.mode, rule=net.rule,
                    doc=net.doc)
 
-    monkeypatch.setattr(fetch_net, "build", edited)
-    assert len(load_net("fetch_and_place").transitions) == len(original().transitions) - 1
-    assert stale_files(tmp_path) == [tmp_path / "fetch_and_place.pnml"]
+    monkeypatch.setattr(edited_net, "build", edited)
+    assert len(load_net("table2").transitions) == len(original().transitions) - 1
+    assert stale_files(tmp_path) == [tmp_path / "table2.pnml"]
     assert main(["--check", "--directory", str(tmp_path)]) == 1
-    assert regenerate(tmp_path) == [tmp_path / "fetch_and_place.pnml"]
+    assert regenerate(tmp_path) == [tmp_path / "table2.pnml"]
     assert stale_files(tmp_path) == []
-    again = read_pnml(tmp_path / "fetch_and_place.pnml")
+    again = read_pnml(tmp_path / "table2.pnml")
     assert len(again.transitions) == len(original().transitions) - 1
 
 

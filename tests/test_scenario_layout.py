@@ -11,9 +11,10 @@ import pytest
 
 import mcaframe.groups
 import mcaframe.log as mlog
-from mcaframe.groups.moved_modules import MOVED
+from mcaframe.groups.moved_modules import MOVED, REMOVED
 from mcaframe.groups.scenarios.table2 import scenario as table2
 from mcaframe.log.rebuild import build_graph, rebuild_from_structure
+from mcaframe.log.errors import ReplayError
 from mcaframe.log.replay import check
 from mcaframe.structure import Structure
 
@@ -79,3 +80,25 @@ def test_a_log_with_old_class_paths_and_target_replays(tmp_path, fresh_old_paths
         with pytest.warns(DeprecationWarning, match=r"scenarios\.table2\.scenario"):
             group = build_graph(old, target="mcaframe.groups.scenario_table2:build_group")
         assert [m.path for m in group.walk()] == [m.path for m in table2.build_group().walk()]
+
+
+@pytest.mark.parametrize("removed", sorted(REMOVED))
+def test_a_removed_module_says_what_replaced_it(removed):
+    with pytest.raises(ModuleNotFoundError, match="fetch-and-place runs as the task"):
+        importlib.import_module(removed)
+
+
+def test_a_log_naming_the_removed_fetch_task_replays_it_played_and_says_why_not_live(tmp_path):
+    path = tmp_path / "table2.mcap"
+    table2.run(sim=True, seed=1, duration=1.0, quiet=True, record=str(path))
+    with mlog.open(str(path)) as log:
+        recorded = log.structure.to_dict()
+        (info,) = [m for m in recorded["modules"] if m["path"] == "table2/a/task"]
+        info["class"] = "mcaframe.groups.scenario_fetch_task.FetchTask"  # as old logs hold it
+        old = Structure.from_dict(recorded)
+        with pytest.raises(ReplayError, match=r"cannot rebuild 'table2/a/task'.*FetchTask "
+                                              r"state machine was removed"):
+            rebuild_from_structure(old, live={"table2/a/task"})
+        rebuilt = rebuild_from_structure(old, live=set())  # every module played from the log
+        played = next(m for m in rebuilt.walk() if m.path == "table2/a/task")
+        assert played.recorded_class == "mcaframe.groups.scenario_fetch_task.FetchTask"

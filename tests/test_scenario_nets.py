@@ -11,7 +11,7 @@ from mcaframe.nets import available_nets, load_net
 from mcaframe.petri import analyse
 from mcaframe.petri.pnml import read_pnml
 
-SCENARIO_NETS = ("fetch_and_place", "dual_arm", "person_tracking")
+SCENARIO_NETS = ("dual_arm", "person_tracking")  # fetch-and-place: a task (nets/tasks)
 
 
 def _shape(net):
@@ -29,8 +29,7 @@ def test_pnml_file_and_python_are_the_same_net(name):
     assert _shape(from_file) == _shape(from_python)
 
 
-@pytest.mark.parametrize("name, states", [("fetch_and_place", 7), ("dual_arm", 18),
-                                          ("person_tracking", 4)])
+@pytest.mark.parametrize("name, states", [("dual_arm", 18), ("person_tracking", 4)])
 def test_scenario_nets_are_deadlock_free_safe_live_and_reversible(name, states):
     report = analyse(load_net(name)).to_dict()
     assert report["deadlocks"] == []
@@ -39,24 +38,6 @@ def test_scenario_nets_are_deadlock_free_safe_live_and_reversible(name, states):
     assert report["reversible"] is True
     assert report["dead_transitions"] == []
     assert report["states"] == states
-
-
-def test_fetch_and_place_has_one_retry_then_reports_the_failed_grasp():
-    state = load_net("fetch_and_place").new_state()
-    assert state.post_event("person_detected") == "t1"
-    assert state.post_event("grasp_failed") is not None  # retry
-    assert state.is_marked("regrasping") and state.is_marked("right_arm_active")
-    state.post_event("grasp_failed")  # give up
-    assert state.is_marked("aborted")
-    assert all(state.is_marked(f"{g}_ready") for g in ("right_arm", "platform", "head"))
-
-
-def test_fetch_and_place_fault_while_grasping_gates_every_subsystem_off():
-    state = load_net("fetch_and_place").new_state()
-    state.post_event("person_detected")
-    state.post_event("fault")
-    assert state.is_marked("aborted")
-    assert not any(state.is_marked(f"{g}_active") for g in ("right_arm", "platform", "head"))
 
 
 def test_dual_arm_net_waits_for_both_arms_at_each_synchronisation_point():

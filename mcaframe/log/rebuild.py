@@ -29,12 +29,14 @@ def _import_class(path: str, module_path: str):
         raise ReplayError(
             f"cannot rebuild '{module_path}': its class '{path}' was defined in a script "
             "(__main__), which cannot be imported again; give a TARGET (package.module:factory)")
+    import_error: ImportError | None = None
     try:
         obj: Any = importlib.import_module(module_name)
     except MissingDependencyError:
         raise  # names the extra to install: more to the point than "cannot be imported"
     except ImportError as error:
         # nested qualnames (Outer.Inner): import the longest importable prefix
+        import_error = error
         parts = path.split(".")
         for cut in range(len(parts) - 1, 0, -1):
             try:
@@ -47,6 +49,10 @@ def _import_class(path: str, module_path: str):
             raise ReplayError(f"cannot rebuild '{module_path}': class '{path}' cannot be "
                               f"imported ({error}); give a TARGET") from None
     for part in qualname.split("."):
+        if import_error is not None and not hasattr(obj, part):
+            # no nested class either: the module itself is what is missing (say why)
+            raise ReplayError(f"cannot rebuild '{module_path}': class '{path}' cannot be "
+                              f"imported ({import_error}); give a TARGET")
         if "<locals>" in part or not hasattr(obj, part):
             raise ReplayError(f"cannot rebuild '{module_path}': class '{path}' is not reachable "
                               "by import (defined inside a function?); give a TARGET")
