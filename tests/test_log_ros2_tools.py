@@ -79,7 +79,7 @@ def test_the_demo_log_has_the_ros2_profile_epoch_times_and_stable_type_names(sce
     assert summary.statistics.message_end_time >= EPOCH_2000_NS + int(1.9e9)
     port_schemas = {s.name for s in summary.schemas.values() if s.encoding == "ros2msg"}
     assert {"mcaframe/msg/Armar", "mcaframe/msg/Person", "mcaframe/msg/PointTracker",
-            "mcaframe/msg/FetchTask", "mcaframe/msg/PartitionClock"} <= port_schemas
+            "mcaframe/msg/TaskRunner", "mcaframe/msg/PartitionClock"} <= port_schemas
     for schema in summary.schemas.values():
         if schema.encoding == "ros2msg":  # ports: mcaframe/msg/...; viewer topics: their own
             assert ROS_TYPE_NAME.match(schema.name), schema.name

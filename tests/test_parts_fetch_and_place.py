@@ -34,7 +34,8 @@ def test_three_parts_in_lock_step_equal_one_process_with_the_boundaries(tmp_path
     for key in ("wall_s",):  # measured, not computed
         alone["metrics"].pop(key), parts["metrics"].pop(key)
     assert parts["metrics"] == alone["metrics"]
-    assert parts["firings"] == alone["firings"] == ["person_detected"]
+    assert parts["firings"] == alone["firings"] == ["look.start", "look.completed",
+                                                    "grasp.start"]
     assert parts["duration_s"] == alone["duration_s"]
     assert parts["success"] == alone["success"] and parts["reason"] == alone["reason"]
     assert parts["failures"] == alone["failures"] == []
@@ -65,11 +66,14 @@ def _same_logs(alone_path, parts_path):
         a = sorted((t, data) for t, _, data in alone.messages(topic))
         b = sorted((t, data) for t, _, data in parts.messages(topic))
         assert a == b, topic
-    firings = "/fetch_and_place/coordination/firings"
+    firings = "/fetch_and_place/coordination/firings"  # the task runner's, from its part
     assert [v for _, v in parts.read_json(firings)] == [v for _, v in alone.read_json(firings)]
+    assert [v["transition"] for _, v in alone.read_json(firings)] == \
+        ["look.start", "look.completed", "grasp.start"]
     where = parts.config["parts"]
     assert where["fetch_and_place/armar/right_arm/driver"] == "execution"
-    assert where["fetch_and_place/task"] == "coordination"
+    assert where["fetch_and_place/coordination"] == "coordination"  # the task runner
+    assert where["fetch_and_place/armar/right_arm/task/interface"] == "coordination"
     assert where["fetch_and_place/bottle"] == "world"
     _draws_the_parts(parts_path)
 

@@ -433,11 +433,14 @@ class TaskRunner(Module):
 
     def record_side_topics(self, recorder):
         """Nets (``/<path>/task_net``, PNML plus the marking it starts from), swaps and
-        refusals (``/<path>/swaps``) and firings (``/<path>/firings``) go into the log, and
+        refusals (``/<path>/swaps``) and firings (``/<path>/firings``) go into the log, with
+        their JSON schemas (`mcaframe.task.log_schemas`), and
         the structure graph with the groups this runner gates off greyed (``/<path>/structure``,
         a PNG whenever the gating changes; `mcaframe.render.structure_image`)."""
         from mcaframe.render.structure_image import StructureImages
+        from mcaframe.task.log_schemas import declare
 
+        declare(recorder, self.path)
         self._recorder = recorder
         self._log_net("initial")
         images = StructureImages(self, recorder, f"/{self.path}/structure",
@@ -448,7 +451,7 @@ class TaskRunner(Module):
         """The sets of groups the initial net can have active together (from its reachability
         graph), so that only their drawings are prepared before the run; None (every gating)
         when the graph is not complete within a small budget."""
-        from mcaframe.petri import reachability_graph
+        from mcaframe.petri.reachability import reachability_graph
 
         graph = reachability_graph(self.net, max_states=20_000, timeout=1.0)
         if not graph.complete:
