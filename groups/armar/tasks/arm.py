@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+from mcaframe.errors import CommandRefused
 from mcaframe.modules.kinematics.hand_controller import TARGET_ELEMENTS
 from mcaframe.task.catalogue import Catalogue
 from mcaframe.task.interface import TaskInterface
@@ -24,11 +25,13 @@ from .hand_skills import (
 )
 from .tracked import ObjectPositions, tracked_inputs
 
-FAIL_NOT_HOLDING = 5
+FAIL_NOT_HOLDING, FAIL_CANCELLED = 5, 6
 FAILURES = {FAIL_UNREACHABLE: "unreachable", FAIL_NOT_HELD: "nothing held",
             FAIL_TIMEOUT: "timeout", FAIL_NOT_SEEN: "object not in reach",
-            FAIL_NOT_HOLDING: "nothing to place", FAIL_DRIVER_FAULT: "driver fault"}
-"""Failure codes (`hand_skills`, place without holding anything, the driver's fault)."""
+            FAIL_NOT_HOLDING: "nothing to place", FAIL_CANCELLED: "cancelled by the operator",
+            FAIL_DRIVER_FAULT: "driver fault"}
+"""Failure codes (`hand_skills`, place without holding anything, the operator's cancel, the
+driver's fault)."""
 RETREAT = 0.08  # a released hand backs off this far towards the body (m)
 HAND = ("hand_status", "hand_x", "hand_y", "hand_z")
 SKILL_INPUTS = {"status": "hand_status", "hand_x": "hand_x", "hand_y": "hand_y",
@@ -36,7 +39,13 @@ SKILL_INPUTS = {"status": "hand_status", "hand_x": "hand_x", "hand_y": "hand_y",
 
 
 class ArmTaskInterface(HandSkillParameters, TaskInterface):
-    """The arm's actions on its hand controller; `grip` goes to the gripper (the world)."""
+    """The arm's actions on its hand controller; `grip` goes to the gripper (the world).
+
+    Operator commands (the live view's ``/mcaframe/task/cancel`` and ``/restart``, naming this
+    module): cancel the running action (it fails with `FAIL_CANCELLED`, a grasp backs off with
+    the gripper open, and the task net takes the subtask's failure path: a retry, an
+    alternative, a replan or the abort), or start the running grasp or place over from its
+    first step."""
 
     def __init__(self, name: str, catalogue: Catalogue, subsystem: str, *,
                  objects: tuple[str, ...] = TRACKED, **parameters):
@@ -53,6 +62,8 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
         super().reset()
         self.action = ""
         self.object = ""
+        self.request_parameters: dict[str, object] = {}
+        self._cancelled = False
         if hasattr(self, "skills"):
             self.skills.reset()
 
@@ -65,6 +76,7 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
     def begin(self, action: str, parameters: dict[str, object]) -> None:
         skills = self.skills
         self.action = action
+        self.request_parameters = dict(parameters)
         if action == "grasp":
             self.object = str(parameters["object"])
             skills.start_grasp(float(parameters["approach"]))  # type: ignore[arg-type]
@@ -100,6 +112,9 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
         super().control()
         if fail_on_driver_fault(self):
             skills.hold()  # the arm no longer follows: hold where it is, the net decides
+        elif self._cancelled:
+            self._cancelled = False
+            self.fail(FAIL_CANCELLED)
         elif self.running:
             if self.action == "grasp":
                 result = skills.grasp()
@@ -120,6 +135,33 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
         elif skills.step == "back_off":
             skills.reach(skills.pregrasp_point())
         self._write_target()
+
+    # ---- operator commands
+    def operator_commands(self) -> dict:
+        return {"cancel": self.cancel_action, "restart": self.restart_action}
+
+    def cancel_action(self) -> dict:
+        """Give the running action up: it fails at the next control pass (a grasp backs off
+        with the gripper open, anything else holds the hand), and the net decides."""
+        if not self.running or self._cancelled:
+            raise CommandRefused(f"{self.path}: nothing to cancel (no action runs)")
+        was = self.skills.step
+        if self.action == "grasp":
+            self.skills.back_off()
+        else:
+            self.skills.hold()
+        self._cancelled = True
+        return {"action": self.action, "cancelled": was, "step": self.skills.step}
+
+    def restart_action(self) -> dict:
+        """Start the running grasp or place over from its first step (the gripper opens for a
+        grasp)."""
+        if not self.running or self.action not in ("grasp", "place"):
+            what = f"'{self.action}' runs" if self.running else "no action runs"
+            raise CommandRefused(f"{self.path}: nothing to restart ({what}; a grasp or a "
+                                 "place can be restarted)")
+        self.begin(self.action, self.request_parameters)
+        return {"action": self.action, "step": self.skills.step}
 
     def sense(self) -> None:
         super().sense()
