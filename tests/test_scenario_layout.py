@@ -13,8 +13,8 @@ import mcaframe.groups
 import mcaframe.log as mlog
 from mcaframe.groups.moved_modules import MOVED, REMOVED
 from mcaframe.groups.scenarios.table2 import scenario as table2
-from mcaframe.log.rebuild import build_graph, rebuild_from_structure
 from mcaframe.log.errors import ReplayError
+from mcaframe.log.rebuild import build_graph, rebuild_from_structure
 from mcaframe.log.replay import check
 from mcaframe.structure import Structure
 
