@@ -109,13 +109,18 @@ def test_every_name_follows_ros2_rules_and_names_one_layout(granularity):
 
 
 def test_the_robot_has_one_type_in_every_shipped_scenario():
-    from mcaframe.groups.scenarios.dual_arm.scenario import build as dual_arm
     from mcaframe.groups.scenarios.fetch_and_place.scenario import build as fetch_and_place
+    from mcaframe.groups.scenarios.tasks.world import build as task_world
+    from mcaframe.nets.tasks import task_file
+    from mcaframe.task import read_task
+
+    def hand_over():  # a task file in the same world: the robot with its task interfaces
+        return task_world(read_task(task_file("hand_over")))
 
     seen = []
     logging.disable(logging.WARNING)
     try:
-        for build in (fetch_and_place, dual_arm):
+        for build in (fetch_and_place, hand_over):
             root, _ = build()
             layouts = topic_layouts(root.compile().structure(), "group")
             [robot] = [lay for lay in layouts if lay.topic.endswith("/armar")]

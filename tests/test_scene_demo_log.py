@@ -28,7 +28,8 @@ SCENE_TOPICS = ("/robot_description", "/tf", "/tf_static", "/scene", "/scan", "/
 def demo(tmp_path_factory):
     path = tmp_path_factory.mktemp("demo") / "fetch_and_place.mcap"
     result = scenario.run(sim=True, record=str(path), duration=DURATION_S, quiet=True)
-    assert path.exists() and result["firings"][:2] == ["person_detected", "grasp_ok"]
+    assert path.exists() and result["firings"][:4] == ["look.start", "look.completed",
+                                                      "grasp.start", "grasp.completed"]
     with mlog.open(str(path)) as log:
         ports = {topic: log.read(topic) for topic in (PORTS, "/fetch_and_place/bottle")}
         scene = [topic for topic in log.topics if topic.endswith(SCENE_TOPICS)]
@@ -224,13 +225,19 @@ def test_structure_images_follow_the_gating(demo):
     assert seen["channels"][topic]["schemaName"] == "foxglove_msgs/msg/CompressedImage"
     messages = seen["messages"][topic]
     firings = [m["logTime"] for m in seen["messages"]["/fetch_and_place/coordination/firings"]]
-    assert len(firings) == 2  # person_detected, grasp_ok
-    # the gating at the start, after each firing's gate change, and nothing else
-    assert len(messages) == 3
+    # every cycle with firings changes the gating here (look starts; look ends and the grasp
+    # starts; the grasp ends and the drive and the look at the table start; that look ends)
+    changes = sorted(set(firings))
+    assert len(changes) == 4
+    # the gating at the start, after each change, and nothing else
     times = [m["logTime"] for m in messages]
-    assert times[0] == SIM_EPOCH_NS
-    for fired, drawn in zip(firings, times[1:], strict=True):
-        assert 0 <= drawn - fired <= 20_000_000  # the next cycles, once the gates switched
+    assert len(times) == 1 + len(changes) and times[0] == SIM_EPOCH_NS
+    period = 1_000_000_000  # StructureImages.min_period_s: at most one image a second
+    for previous, changed, drawn in zip(times[:-1], changes, times[1:], strict=True):
+        if changed - previous >= period:
+            assert 0 <= drawn - changed <= 20_000_000  # the next cycles, once the gates switched
+        else:  # too soon after the last one: drawn once the period has passed
+            assert 0 <= drawn - (previous + period) <= 20_000_000
     for message in messages:
         assert message["data"]["format"] == "png"
         assert bytes(message["data"]["data"][:8]) == b"\x89PNG\r\n\x1a\n"

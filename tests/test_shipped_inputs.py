@@ -54,8 +54,11 @@ def test_the_scenarios_declare_why_and_the_structure_carries_it():
     plan = build_group().compile()
     assert plan.unconnected == []
     why = plan.left_open
-    assert len(why) == 28
-    assert why["fetch_and_place/coordination.si.restart"].startswith("no operator restarts")
-    assert "left arm and the torso hold" in why["fetch_and_place/armar.ci.left_arm_target_x"]
+    # the task runner drives every subsystem's interface and AbortBrakes every disable: only
+    # the contact wrenches the world does not model are left open
+    wrenches = {f"fetch_and_place/armar.si.{arm}_ext_{axis}" for arm in ("left_arm", "right_arm")
+                for axis in ("fx", "fy", "fz", "tx", "ty", "tz")}
+    assert set(why) == wrenches
+    assert all("no contact wrench" in reason for reason in why.values())
     declared = {str(e.ref): e.declared_by for e in plan.structure().left_open}
     assert declared["fetch_and_place/armar.si.right_arm_ext_fz"] == "fetch_and_place"

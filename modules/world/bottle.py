@@ -8,6 +8,8 @@ the robot can tell a real grasp from a gripper that closed on air.
 
 from __future__ import annotations
 
+from typing import Any
+
 from mcaframe.log.scene_messages import Entity
 
 from .grasp import GRAVITY
@@ -20,7 +22,32 @@ HOLDER_COLORS = {"person": (0.2, 0.5, 0.95, 0.9), "robot": (0.15, 0.8, 0.3, 0.9)
                  "support": (0.2, 0.5, 0.95, 0.9), "floor": (0.9, 0.2, 0.15, 0.9)}
 
 
-class Bottle(GraspableModule):
+class BottleScene:
+    """The bottle on `/<path>/scene` (a mixin for a bottle module whose first three sensor
+    outputs are x, y, z and whose `object` is its grasp model): where it is, coloured by who
+    holds it (green in the robot's hand, red on the floor)."""
+
+    name: str
+    so: Any
+    object: Any
+
+    def record_side_topics(self, recorder) -> ScenePublication:
+        return ScenePublication(self, recorder, self._drawn_state, self._entities)
+
+    def _drawn_state(self) -> tuple:
+        return rounded(self.so[0:3]), self.object.holder
+
+    def _entities(self):
+        x, y, z = (float(v) for v in self.so[0:3])
+        obj = self.object
+        color = HOLDER_COLORS.get(obj.holder, HOLDER_COLORS["support"])
+        return [Entity(self.name, "map", (
+            cylinder(x, y, z, BOTTLE_RADIUS, 2 * obj.half_height, color),
+            label(x, y, z + obj.half_height + 0.08, self.name)),
+            {"holder": obj.holder})]
+
+
+class Bottle(BottleScene, GraspableModule):
     """A bottle held by a person until the robot's gripper captures it; released on a table."""
 
     sensor_inputs = ("person_x", "person_y", "person_z", "tcp_x", "tcp_y", "tcp_z", "grip")
@@ -67,19 +94,3 @@ class Bottle(GraspableModule):
                       self.mass * GRAVITY if obj.holder == "robot" else 0.0,
                       self.mass if obj.holder == "robot" else 0.0, distance,
                       obj.attempts, obj.failed_attempts)
-
-    def record_side_topics(self, recorder) -> ScenePublication:
-        """The bottle on `/<path>/scene`: where it is, coloured by who holds it (green in the
-        robot's hand, red on the floor)."""
-        return ScenePublication(self, recorder, self._drawn_state, self._entities)
-
-    def _drawn_state(self) -> tuple:
-        return rounded(self.so[0:3]), self.object.holder
-
-    def _entities(self):
-        x, y, z = (float(v) for v in self.so[0:3])
-        obj = self.object
-        color = HOLDER_COLORS.get(obj.holder, HOLDER_COLORS["support"])
-        return [Entity(self.name, "map", (
-            cylinder(x, y, z, BOTTLE_RADIUS, 2 * obj.half_height, color),
-            label(x, y, z + obj.half_height + 0.08, self.name)), {"holder": obj.holder})]

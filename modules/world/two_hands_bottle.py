@@ -13,6 +13,7 @@ import math
 
 from mcaframe import Parameter
 
+from .bottle import BottleScene
 from .grasp import GRAVITY
 from .graspable_module import GraspableModule
 from .scene import Box
@@ -20,8 +21,9 @@ from .scene import Box
 HANDS = ("left", "right")
 
 
-class TwoHandsBottle(GraspableModule):
-    """A bottle held by a person until one of the robot's grippers captures it."""
+class TwoHandsBottle(BottleScene, GraspableModule):
+    """A bottle held by a person until one of the robot's grippers captures it (drawn on
+    `/<path>/scene` like `Bottle`)."""
 
     sensor_inputs = ("person_x", "person_y", "person_z") + tuple(
         f"{h}_{e}" for h in HANDS for e in ("tcp_x", "tcp_y", "tcp_z", "grip"))

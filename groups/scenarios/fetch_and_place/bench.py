@@ -37,15 +37,14 @@ def _one_run(mapping: bool, unmapped_obstacle: bool, limit_s: float) -> dict:
     spent = np.zeros(len(partition.modules), dtype=np.int64)
     plan.start()
     try:
-        robot, task = parts["robot"], parts["task"]
+        robot = parts["robot"]
         robot.find("platform/map").set_parameter("mapping", mapping)
-        placer = faults.CratePlacer(parts["world"], robot, task) \
-            if unmapped_obstacle else None
+        placer = faults.CratePlacer(parts["world"], robot) if unmapped_obstacle else None
         cpu_us = []
         module_us = {name: [] for name in PLATFORM_MODULES}
-        finished = parts["coordination"].net_state
+        runner = parts["runner"]
         cycle = 0
-        while cycle * PERIOD < limit_s and not finished.is_marked("finished"):
+        while cycle * PERIOD < limit_s and not runner.finished:
             t = partition.time
             t.now, t.dt, t.cycle = cycle * PERIOD, PERIOD, partition.cycle_count
             spent[:] = 0

@@ -36,6 +36,7 @@ from pathlib import Path
 
 from mcaframe import Group
 from mcaframe.errors import TargetError
+from mcaframe.groups import armar  # noqa: F401 - first: without the robot extra, its one-line error
 from mcaframe.groups.scenarios.common.options import slip_count
 from mcaframe.groups.scenarios.common.run import compile_group, run_scenario
 from mcaframe.groups.scenarios.common.shares import combined_outcome, merge_facts, share

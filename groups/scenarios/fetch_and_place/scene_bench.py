@@ -1,9 +1,10 @@
 """`mcaframe bench scene`: what the 3D-viewer topics cost a recorded fetch-and-place run.
 
 The scenario runs on the simulated clock, to its end, three times per round, interleaved over
-rounds in one process: unrecorded, recorded without the viewer topics (ports, CAN frames, net
-firings), and recorded with them (robot description and transforms, world entities, laser
-scans, occupancy grid, structure images: the modules `scene_producers()` lists). Reported per
+rounds in one process: unrecorded, recorded without the viewer topics (ports, CAN frames), and
+recorded with them (robot description and transforms, world entities, laser scans, occupancy
+grid, the task runner's structure images with its nets and firings: the modules
+`scene_producers()` lists). Reported per
 variant, medians over rounds: the loop thread's CPU µs per 10 ms cycle (the cycle plus the
 recorder's on_cycle; mean, p50, p99), of that the recorder's on_cycle alone (the row copy and
 the side recordings, where the viewer topics are encoded; mean, p99), the writer thread's CPU
@@ -26,14 +27,14 @@ VARIANTS = ("unrecorded", "recorded", "scene")
 
 
 def scene_producers() -> tuple[type, ...]:
-    from mcaframe.coordination import CoordinationModule
     from mcaframe.modules.kinematics.robot_state import RobotStatePublisher
     from mcaframe.modules.platform.laser_sensor import LaserSensor
     from mcaframe.modules.platform.occupancy_mapper import OccupancyMapper
-    from mcaframe.modules.world import Bottle, MovingShapes, Person, Table
+    from mcaframe.modules.world import MovingShapes, Person, Table, TwoHandsBottle
+    from mcaframe.task.runner import TaskRunner
 
-    return (RobotStatePublisher, Bottle, Table, Person, MovingShapes, LaserSensor,
-            OccupancyMapper, CoordinationModule)
+    return (RobotStatePublisher, TwoHandsBottle, Table, Person, MovingShapes, LaserSensor,
+            OccupancyMapper, TaskRunner)
 
 
 def _one_run(variant: str, folder: Path, limit_s: float) -> dict:
@@ -54,9 +55,9 @@ def _one_run(variant: str, folder: Path, limit_s: float) -> dict:
     plan.start()
     cpu_us, record_us = [], []
     try:
-        finished = parts["coordination"].net_state
+        runner = parts["runner"]
         cycle = 0
-        while cycle * PERIOD < limit_s and not finished.is_marked("finished"):
+        while cycle * PERIOD < limit_s and not runner.finished:
             t = partition.time
             t.now, t.dt, t.cycle = cycle * PERIOD, PERIOD, partition.cycle_count
             start = time.thread_time_ns()
