@@ -137,20 +137,25 @@ class ScriptedInterface(TaskInterface):
 
 
 class Events(Module):
-    """Raises catalogue events at given times (levels held from then on)."""
+    """Raises catalogue events at given times (levels held from then on), or for one cycle
+    only at each of the times in ``pulses``."""
 
-    def __init__(self, name: str, times: dict[str, float]):
+    def __init__(self, name: str, times: dict[str, float],
+                 pulses: dict[str, list[float]] | None = None):
         self.times = dict(times)
+        self.pulses = dict(pulses or {})
         super().__init__(name, sensor_outputs=CATALOGUE.event_names)
 
     def sense(self) -> None:
+        now, half = self.time.now, 0.5 * self.time.dt
         for k, event in enumerate(CATALOGUE.event_names):
             at = self.times.get(event)
-            self.so[k] = 1.0 if at is not None and self.time.now >= at else 0.0
+            pulse = any(abs(now - t) < half for t in self.pulses.get(event, ()))
+            self.so[k] = 1.0 if pulse or (at is not None and now >= at) else 0.0
 
 
 def build_world(task_net, *, fail: dict | None = None, events: dict | None = None,
-                replanner=None):
+                pulses: dict | None = None, replanner=None):
     """(root, runner, interfaces): groups world/a, world/b, world/c, gated by the runner."""
     root = Group("world")
     runner = root.add(TaskRunner("tasks", task_net, replanner=replanner))
@@ -160,6 +165,6 @@ def build_world(task_net, *, fail: dict | None = None, events: dict | None = Non
         interfaces[sub] = group.add(ScriptedInterface("task", sub,
                                                       fail_attempts=(fail or {}).get(sub, ())))
     wire_runner(root, runner)
-    clock = root.add(Events("events", events or {}))
+    clock = root.add(Events("events", events or {}, pulses))
     root.sensor_edge(clock, runner, {e: e for e in CATALOGUE.event_names})
     return root, runner, interfaces

@@ -48,7 +48,7 @@ def test_a_synchronisation_point_is_one_transition_starting_both():
 
 def test_an_event_is_a_guard_on_the_start():
     tn = compile_task(sample(), CATALOGUE)
-    assert tn.net.transition("x.start").guard.source == "go > 0.5"
+    assert tn.net.transition("x.start").guard.source == "go__x > 0.5"  # latched per start
     assert tn.net.transition("x.completed").event == "a.done"
     assert tn.net.transition("w.a.failed").event == "a.failed"
 

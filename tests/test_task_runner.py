@@ -86,6 +86,43 @@ def test_a_subtask_waits_for_its_event():
     assert fired[0] == (0.5, "grab.start")
 
 
+def test_a_one_cycle_event_that_comes_while_the_subtask_waits_still_starts_it():
+    task = (TaskBuilder("latched")
+            .subtask("drive", "c", "drive_to", parameters={"goal": "table", "duration": 0.5})
+            .subtask("grab", "a", "grasp", parameters={"object": "bottle"}, after="drive",
+                     when="person_detected")
+            .build())
+    runner, interfaces, fired = run(task, duration=1.5, pulses={"person_detected": [0.2]})
+    done = next(t for t, name in fired if name == "drive.completed")
+    assert done > 0.2  # the pulse was over long before grab could start
+    assert ("grab.start" in names(fired)
+            and next(t for t, name in fired if name == "grab.start") == done)
+    assert runner.state == DONE_STATE
+
+
+def test_the_latch_is_cleared_when_the_subtask_starts():
+    task = (TaskBuilder("relatch")
+            .subtask("grab", "a", "grasp", parameters={"object": "bottle", "duration": 0.3},
+                     when="person_detected", on_failure="retry 1")
+            .build())
+    # the first pulse starts grab; one while it runs (not waiting) is not kept; the retry
+    # waits for the next pulse
+    runner, interfaces, fired = run(task, duration=1.5, fail={"a": [1]},
+                                    pulses={"person_detected": [0.1, 0.2, 1.0]})
+    starts = [t for t, name in fired if name == "grab.start"]
+    assert starts == [0.1, 1.0]
+    assert "grab.retry_1" in names(fired) and runner.state == DONE_STATE
+
+
+def test_without_an_edge_a_waiting_start_never_fires():
+    task = (TaskBuilder("no_event")
+            .subtask("grab", "a", "grasp", parameters={"object": "bottle"},
+                     when="person_detected")
+            .build())
+    runner, interfaces, fired = run(task, duration=0.5)
+    assert fired == [] and interfaces["a"].started == []
+
+
 def test_a_failed_subtask_is_retried_then_completes():
     task = TaskBuilder("retry").subtask("grab", "a", "grasp", parameters={"object": "cup"},
                                         on_failure="retry 2").build()

@@ -6,7 +6,8 @@ follow Petri Net Plans: an action is start -> running -> end; "after" is a seque
 reads the done places of what it waits for); subtasks without an order between them are
 parallel branches, started whenever their subsystems are ready; a synchronisation point starts
 several subtasks in one transition (Table 2's transitions 7-10); ``when`` is a sensing
-condition on the start; a failure is an interrupt of the running action. Names:
+condition on the start (a guard on ``<event>__<subtask>``, which the runner latches: see
+`WhenLatch`); a failure is an interrupt of the running action. Names:
 
 ==========================  ===============================================================
 ``X.ready``, ``X.active``   subsystem X free / running a subtask (the group is active)
@@ -63,6 +64,22 @@ class Request:
 
 
 @dataclass(frozen=True)
+class WhenLatch:
+    """A start's ``when``: the guard reads ``condition``, which the runner holds high while
+    ``event`` is high or since a rising edge of it that came while ``pending`` was marked,
+    until the start fires."""
+
+    event: str
+    condition: str  # ``<event>__<subtask>``: one per start, so each latches on its own
+    pending: str  # the place of the (first) subtask the start waits in
+
+
+def when_condition(event: str, subtask: str) -> str:
+    """The guard condition of a start waiting for ``event``: ``person_detected__grasp``."""
+    return f"{event}__{subtask}"
+
+
+@dataclass(frozen=True)
 class SubtaskPlaces:
     """The places of one subtask (see the module docstring)."""
 
@@ -111,6 +128,7 @@ class TaskNet:
     end_places: tuple[str, ...]
     abort_transitions: frozenset[str] = frozenset()
     version: int = 1
+    latches: Mapping[str, WhenLatch] = field(default_factory=dict)  # start transition -> latch
 
     @property
     def ready(self) -> dict[str, str]:
@@ -171,6 +189,7 @@ class _Compiler:
         self.start_of: dict[str, str] = {}
         self.stops: dict[str, tuple[str, ...]] = {}
         self.subtask_of: dict[str, str] = {}
+        self.latches: dict[str, WhenLatch] = {}
         self.standby = task.standby
         self.can_abort = any(s.on_failure.then == "abort" for s in task.subtasks)
 
@@ -242,7 +261,8 @@ class _Compiler:
         aborting = frozenset(t.id for t in self.transitions
                              if TASK_ABORTING in dict(t.inputs) or TASK_ABORTING in dict(t.outputs))
         return TaskNet(task, self.catalogue, net, self.subsystems, self.places, self.starts,
-                       self.start_of, self.stops, self.subtask_of, ends, aborting, self.version)
+                       self.start_of, self.stops, self.subtask_of, ends, aborting, self.version,
+                       self.latches)
 
     def _initial_states(self) -> dict:
         task, progress = self.task, self.progress
@@ -353,9 +373,14 @@ class _Compiler:
             self.start_of[s.name] = tid
         when = first.when
         names = " and ".join(s.name for s in group)
+        guard = None
+        if when:
+            latch = WhenLatch(when, when_condition(when, first.name),
+                              self.places[first.name].pending)
+            self.latches[tid] = latch
+            guard = f"{latch.condition} > 0.5"
         self.transition(tid, pre, post, f"start {names}" + (f" when {when}" if when else ""),
-                        guard=f"{when} > 0.5" if when else None, priority=PRIORITY_START,
-                        subtask=first.name)
+                        guard=guard, priority=PRIORITY_START, subtask=first.name)
         self.starts[tid] = tuple(requests)
 
     def _request(self, s: SubtaskSpec, sub: str) -> Request:

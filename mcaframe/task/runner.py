@@ -6,7 +6,8 @@ start transition fires it writes the action, the parameters and a new request co
 the task interfaces of the subsystems it starts. It reads back each subsystem's ``status`` and
 ``request_done`` and turns "done" and "failed" of the current request into the net's
 ``X.done`` / ``X.failed`` events; the catalogue's events are levels on its sensor inputs that
-``when`` conditions read.
+``when`` conditions read, latched: a rising edge that comes while the subtask waits holds its
+start's condition until the start fires.
 
 Its ports come from the catalogue, not from the net, so a new net (a replanned task, an
 operator's edit) replaces the running one without touching the compiled plan:
@@ -131,6 +132,8 @@ class TaskRunner(Module):
         self.replans = 0
         self.edits = 0
         self.failures: list[dict] = []
+        self._latched: set[str] = set()  # `when` conditions latched by an event's rising edge
+        self._levels: dict[str, float] = {}  # each event's level in the previous cycle
         self.co[:] = 0.0
         self._publish()
 
@@ -144,6 +147,8 @@ class TaskRunner(Module):
         self._aborted_bit = self._index.get(TASK_ABORTED)
         self._active = [(self.CO[element(sub, "active")], self._index.get(f"{sub}.active"))
                         for sub in self.subsystem_names]
+        self._latches = tuple((latch.event, latch.condition, self._index[latch.pending])
+                              for latch in task_net.latches.values())
 
     @property
     def net(self):
@@ -198,6 +203,7 @@ class TaskRunner(Module):
         values = si.tolist()
         for k, event in self._event_slots:
             conditions[event] = values[k]
+        self._latch_events(conditions)
         for k, sub in enumerate(self.subsystem_names):
             request = self.requests[sub]
             if not request or self._handled[sub] == request:
@@ -217,6 +223,19 @@ class TaskRunner(Module):
         key = (self.version, state.firings, state.missed_total)
         if key != self._published:
             self._publish()
+
+    def _latch_events(self, conditions: dict[str, float]) -> None:
+        """Each start's ``when`` condition: high while its event is, or from a rising edge of
+        the event that came while the subtask waited (pending) until the start fires."""
+        bits = self.net_state.bits
+        levels, latched = self._levels, self._latched
+        for event, condition, pending in self._latches:
+            high = conditions[event] > 0.5
+            if high and levels.get(event, 0.0) <= 0.5 and (bits >> pending) & 1:
+                latched.add(condition)
+            conditions[condition] = 1.0 if high or condition in latched else 0.0
+        for _, event in self._event_slots:
+            levels[event] = conditions[event]
 
     def _failed(self, sub: str, code: float) -> None:
         progress = self.progress()
@@ -307,6 +326,11 @@ class TaskRunner(Module):
     def _on_firing(self, firing: Firing) -> None:
         tid = firing.transition
         tn = self.task_net
+        latch = tn.latches.get(tid)
+        if latch is not None:  # the start consumed its latch; the level alone counts again
+            self._latched.discard(latch.condition)
+            conditions = self.net_state.conditions
+            conditions[latch.condition] = 1.0 if conditions[latch.event] > 0.5 else 0.0
         requests = tn.starts.get(tid, ())
         if len(requests) > 1:
             # one transition starts several subsystems: some were active already, the others
