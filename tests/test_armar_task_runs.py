@@ -95,3 +95,29 @@ def test_a_failed_grasp_is_replanned_verified_swapped_and_logged(capsys, tmp_pat
     assert all("replanned after 'grasp' failed" in s["reason"] for s in swaps)
     versions = {m["version"] for _, m in log.read_json("/task_world/tasks/firings")}
     assert versions == {1, 2, 3}
+
+
+def test_a_replan_in_the_background_lands_at_a_set_cycle_and_still_succeeds(capsys):
+    from mcaframe.groups.scenarios.tasks.run import BACKGROUND_SWAP_CYCLES
+
+    code, result = _run(capsys, "fetch_any_arm", "--slips", "1", "--replan",
+                        "--replan-in-background")
+    assert code == 0 and result["success"], result["reason"]
+    metrics = result["metrics"]
+    # the same decisions as replanned in the cycle; each swap a fixed number of cycles (10 ms
+    # each) after its failure, whatever the planner's thread took
+    assert [(d["subsystem"], d["choice"]) for d in metrics["replan_decisions"]] == [
+        ("right_arm", "other_arm"), ("left_arm", "reperceive")]
+    failed = [f["t"] for f in metrics["subsystem_failures"]]
+    swapped = [s["t"] for s in metrics["replan_swaps"]]
+    assert [(s["from"], s["to"]) for s in metrics["replan_swaps"]] == [(1, 2), (2, 3)]
+    assert [round(s - f, 6) for f, s in zip(failed, swapped, strict=True)] == \
+        [round(BACKGROUND_SWAP_CYCLES * 0.01, 6)] * 2
+    assert metrics["bottle_holder"] == "support" and metrics["placement_error_m"] <= 0.03
+
+
+def test_background_replanning_needs_replanning(capsys):
+    code = main(["run", "armar", "--task", str(task_file("fetch_any_arm")), "--sim", "--json",
+                 "--replan-in-background"])
+    assert code != 0
+    assert "--replan-in-background needs --replan" in capsys.readouterr().err

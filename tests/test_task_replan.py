@@ -231,6 +231,36 @@ def test_a_replan_in_the_background_swaps_in_after_the_failing_cycle():
         ["cup", "bottle"]
 
 
+def test_a_background_replan_lands_a_set_number_of_cycles_after_the_failure():
+    import time
+
+    def slow(context):  # slower than the simulated cycles: the runner waits for it
+        time.sleep(0.2)
+        return bottle_instead(context)
+
+    task = fetch_task()
+    root, runner, interfaces = build_world(plan_task(task, CATALOGUE).task_net,
+                                           fail={"a": [1]}, replanner=slow)
+    runner.replan_in_background = True
+    runner.replan_swap_cycles = 7
+    Executor(root.compile(), rates=100.0, clock="sim", print_table=False).run(duration=3.0)
+    assert runner.state == DONE_STATE and runner.replans == 1
+    (swap,) = [h for h in runner.history if h["kind"] == "swap"]
+    assert swap["t"] == pytest.approx(runner.failures[0]["t"] + 7 * 0.01)
+    assert [s[2]["object"] for s in interfaces["a"].started if s[1] == "grasp"] == \
+        ["cup", "bottle"]
+
+
+@pytest.mark.parametrize("cycles", [0, -1, 1.5, True])
+def test_the_swap_cycles_must_be_a_positive_whole_number(cycles):
+    from mcaframe.errors import ParameterError
+    from mcaframe.task.runner import TaskRunner
+
+    with pytest.raises(ParameterError, match="replan_swap_cycles"):
+        TaskRunner("tasks", plan_task(fetch_task(), CATALOGUE).task_net,
+                   replan_in_background=True, replan_swap_cycles=cycles)
+
+
 def test_a_replanner_that_raises_fails_safe():
     def broken(context):
         raise RuntimeError("planner crashed")

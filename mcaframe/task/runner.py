@@ -35,6 +35,7 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from mcaframe.errors import ParameterError
 from mcaframe.module import Module
 from mcaframe.parameter import Parameter
 from mcaframe.petri import Firing, NetState, PriorityPolicy
@@ -94,15 +95,22 @@ class TaskRunner(Module):
         64, range=(1, 100_000), doc="controllable firings (starts, stops, ends) per cycle")
 
     def __init__(self, name: str, task_net: TaskNet, *, replanner: Replanner | None = None,
-                 replan_in_background: bool = False, **parameters):
+                 replan_in_background: bool = False, replan_swap_cycles: int | None = None,
+                 **parameters):
         """``replan_in_background``: run the replanner and the verification of its task on a
         thread of their own instead of inside the cycle (for the real-time clock, where a
         verification of many subtasks would overrun the cycle); the failed subtask waits, the
         rest of the task goes on, and the new net is swapped in at the first cycle after it
-        is verified. The default keeps a simulated run deterministic."""
+        is verified. The default keeps a simulated run deterministic.
+
+        ``replan_swap_cycles=n`` (with ``replan_in_background``): swap in exactly n cycles
+        after the failing cycle, waiting for the thread then if it is not ready yet, so a
+        background replan on the simulated clock lands at a defined cycle whatever the
+        machine's speed."""
         self.catalogue: Catalogue = task_net.catalogue
         self.replanner = replanner
         self.replan_in_background = replan_in_background
+        self.replan_swap_cycles = _swap_cycles(replan_swap_cycles)
         cat = self.catalogue
         self.subsystem_names = cat.subsystem_names
         inputs, outputs = runner_ports(cat)
@@ -128,6 +136,7 @@ class TaskRunner(Module):
         self._queued: tuple | None = None
         self._deferred: dict[str, tuple] = {}
         self._replanning: _ReplanJob | None = None
+        self._cycle = 0  # cycles this runner has sensed (a background replan's due cycle)
         self.history: list[dict] = []  # every net, swap and refusal, in order
         self.replans = 0
         self.edits = 0
@@ -195,8 +204,10 @@ class TaskRunner(Module):
                 self._write_request(sub, number, values)
         if self._queued is not None:
             self._apply_queued()
-        if self._replanning is not None and self._replanning.finished:
-            self._finish_replan(self._replanning)
+        self._cycle += 1
+        job = self._replanning
+        if job is not None and self._replan_due(job):
+            self._finish_replan(job)
         si = self.si
         state = self.net_state
         conditions = state.conditions
@@ -250,6 +261,7 @@ class TaskRunner(Module):
             if self.replan_in_background:
                 if self._replanning is None:
                     self._replanning = _ReplanJob(self, context)
+                    self._replanning.due = self._cycle + (self.replan_swap_cycles or 1)
                     return
                 self._note("replan-busy", subtask=spec.name)  # one replan at a time
             else:
@@ -267,6 +279,17 @@ class TaskRunner(Module):
     def replanning(self) -> bool:
         """True while a background replan is being planned and verified."""
         return self._replanning is not None
+
+    def _replan_due(self, job: _ReplanJob) -> bool:
+        """Swap now? When the thread is done; with ``replan_swap_cycles``, exactly at the due
+        cycle (waiting for the thread if it is still planning)."""
+        n = _swap_cycles(self.replan_swap_cycles)
+        if n is None:
+            return job.finished
+        if self._cycle < job.due:
+            return False
+        job.join()
+        return True
 
     def wait_for_replan(self, timeout: float | None = None) -> bool:
         """Block until a background replan is ready (it is swapped in at the next cycle);
@@ -494,8 +517,19 @@ class TaskRunner(Module):
         self._recorder = None
 
 
+def _swap_cycles(n: int | None) -> int | None:
+    if n is None:
+        return None
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ParameterError(f"TaskRunner: replan_swap_cycles must be a whole number of "
+                             f"cycles >= 1 or None, got {n!r}")
+    return n
+
+
 class _ReplanJob:
     """A replanner call and the verification of its task, on a thread of its own."""
+
+    due = 0  # the runner cycle it is swapped in at (with replan_swap_cycles)
 
     def __init__(self, runner: TaskRunner, context: ReplanContext):
         self.context = context

@@ -20,18 +20,29 @@ from mcaframe.task.runner import Replanner
 
 DEFAULT_DURATION_S = 90.0
 SAFE_STATE_HOLD_S = 0.5
+BACKGROUND_SWAP_CYCLES = 10
+"""With --replan-in-background on the simulated clock, the replanned net is swapped in this
+many cycles after the failing cycle (0.1 s at 100 Hz: the time the planner is given)."""
 
 
 def run_task(task: str | Path | TaskSpec, *, sim: bool = True, record=None,
              duration: float | None = None, seed: int = 1, quiet: bool = False,
              slips: int = 0, replan: bool = False,
-             replanner: Replanner | None = None) -> dict:
+             replanner: Replanner | None = None,
+             replan_in_background: bool = False) -> dict:
     """Run the task (a file or a TaskSpec) and judge it; see the module docstring.
 
     `slips=n`: the first n closures of the right gripper slip. `replan`: a failure without an
-    `on_failure` is replanned by `ArmarReplanner` (or by `replanner`, if given)."""
+    `on_failure` is replanned by `ArmarReplanner` (or by `replanner`, if given).
+    `replan_in_background`: the replanner and the verification run on a thread off the
+    cycle while the rest of the task goes on; on the simulated clock the new net is swapped
+    in `BACKGROUND_SWAP_CYCLES` cycles after the failure (deterministic), on the real-time
+    clock at the first cycle after it is verified."""
     if not isinstance(slips, int) or isinstance(slips, bool) or not 0 <= slips <= 100:
         raise TargetError(f"slips must be a whole number in 0..100 (got {slips!r})")
+    if replan_in_background and not (replan or replanner is not None):
+        raise TargetError("--replan-in-background needs --replan (there is nothing to "
+                          "replan without it)")
     spec = task if isinstance(task, TaskSpec) else read_task(task)
     if replan and replanner is None:
         from mcaframe.groups.armar.tasks import catalogue
@@ -41,6 +52,9 @@ def run_task(task: str | Path | TaskSpec, *, sim: bool = True, record=None,
     root, parts = world.build(spec, seed, slips=slips, replanner=replanner)
     plan = compile_group(root)
     runner = parts["runner"]
+    if replan_in_background:
+        runner.replan_in_background = True
+        runner.replan_swap_cycles = BACKGROUND_SWAP_CYCLES if sim else None
     aborted_at: list[float] = []
     world_done = parts.get("done")
 
@@ -67,6 +81,10 @@ def run_task(task: str | Path | TaskSpec, *, sim: bool = True, record=None,
         from mcaframe.groups.armar.tasks.replan import ArmarReplanner
         if isinstance(replanner, ArmarReplanner):
             result["metrics"]["replan_decisions"] = replanner.decisions
+    if replan_in_background:
+        result["metrics"]["replan_swaps"] = [
+            {k: h[k] for k in ("t", "from", "to")} for h in runner.history
+            if h["kind"] == "swap"]
     return result
 
 
@@ -77,6 +95,10 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--replan", action="store_true",
                         help="replan a failure the task has no on_failure for (another arm, "
                              "or look again and approach from further away)")
+    parser.add_argument("--replan-in-background", action="store_true",
+                        help="with --replan: plan and verify on a thread while the rest of the "
+                             f"task goes on; swapped in {BACKGROUND_SWAP_CYCLES} cycles after "
+                             "the failure on the simulated clock, once verified in real time")
 
 
 run_task.add_arguments = _add_arguments  # type: ignore[attr-defined]
