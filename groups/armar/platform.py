@@ -54,7 +54,7 @@ from .model import (
     load_model,
     wheel_specs,
 )
-from .tasks.platform import PlatformTaskInterface
+from .tasks.platform import BASE, PERSON_INPUTS, PlatformTaskInterface
 
 
 def default_map() -> ObstacleMap:
@@ -108,14 +108,16 @@ def build_platform(
         goal = ("goal_x", "goal_y", "goal_theta", "goal_mode")
         task.control_edge(interface, navigator, {n: n for n in goal})
         task.sensor_edge(navigator, interface, {"nav_status": "nav_status"})
-        task.export("si", interface, ["fault"])
+        task.export("si", interface, ["fault", *BASE, *PERSON_INPUTS])
+        task.export("so", interface, ["turning"])
         platform.sensor_edge(driver, task, {"fault": "fault"})
 
     platform.sensor_edge(driver, wheels)
     platform.sensor_edge(wheels, odometry)
     for laser in (front, rear):
         platform.sensor_edge(odometry, laser, {n: n for n in ("base_x", "base_y", "base_theta")})
-    platform.sensor_edge(odometry, task, {n: n for n in ("base_x", "base_y", "base_theta")})
+    platform.sensor_edge(odometry, task, {n: n for n in ("base_x", "base_y", "base_theta")
+                                          + (("base_omega",) if tasks is not None else ())})
     platform.sensor_edge(front, task, {"cone_min": "front_cone_min"})
     platform.sensor_edge(rear, task, {"cone_min": "rear_cone_min"})
     platform.sensor_edge(odometry, mapper, {n: n for n in ("base_x", "base_y", "base_theta")})
@@ -128,6 +130,9 @@ def build_platform(
 
     if tasks is None:
         platform.export("ci", task, ["goal_x", "goal_y", "goal_theta", "goal_mode"])
+    else:
+        platform.export("si", task, list(PERSON_INPUTS))
+        platform.export("so", task, ["turning"])
     platform.export("ci", wheels, ["disable"])
     platform.export("so", odometry, list(POSE_ELEMENTS))
     platform.export("so", task, ["nav_status", "distance_to_goal", "path_length", "clearance",

@@ -1,5 +1,6 @@
-"""An arm's task interface: grasp, place, release, move_to and its half of
-lift_with_both_arms, on the arm's HandController; grasp and place are `HandSkills`."""
+"""An arm's task interface: grasp, place, release, move_to, its half of
+lift_with_both_arms and mimic_person, on the arm's HandController; grasp and place are
+`HandSkills`, mimic_person is `mimic.mimic_target` on the tracked person."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from mcaframe.modules.kinematics.hand_controller import TARGET_ELEMENTS
 from mcaframe.task.catalogue import Catalogue
 from mcaframe.task.interface import TaskInterface
 
-from .catalogue import OBJECT_HALF_HEIGHT, TRACKED
+from .catalogue import HANDS, OBJECT_HALF_HEIGHT, TRACKED
 from .driver_fault import FAIL_DRIVER_FAULT, FAULT_INPUT, fail_on_driver_fault
 from .hand_skills import (
     FAIL_NOT_HELD,
@@ -23,6 +24,7 @@ from .hand_skills import (
     HandSkillParameters,
     HandSkills,
 )
+from .mimic import mimic_target
 from .tracked import ObjectPositions, tracked_inputs
 
 FAIL_NOT_HOLDING, FAIL_CANCELLED = 5, 6
@@ -34,6 +36,9 @@ FAILURES = {FAIL_UNREACHABLE: "unreachable", FAIL_NOT_HELD: "nothing held",
 driver's fault)."""
 RETREAT = 0.08  # a released hand backs off this far towards the body (m)
 HAND = ("hand_status", "hand_x", "hand_y", "hand_z")
+ARM_OBJECTS = TRACKED + HANDS
+"""What an arm sees: the tracked objects and the person's hands."""
+TRACK_MODE = 2.0  # HandController target_mode: follow a moving position target
 SKILL_INPUTS = {"status": "hand_status", "hand_x": "hand_x", "hand_y": "hand_y",
                 "hand_z": "hand_z", "force": "ft_force", "base_x": "base_x", "base_y": "base_y"}
 
@@ -48,10 +53,11 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
     first step."""
 
     def __init__(self, name: str, catalogue: Catalogue, subsystem: str, *,
-                 objects: tuple[str, ...] = TRACKED, **parameters):
+                 objects: tuple[str, ...] = ARM_OBJECTS, **parameters):
         self.objects: ObjectPositions | None = None
+        self.side = subsystem.removesuffix("_arm")
         super().__init__(name, catalogue, subsystem,
-                         sensor_inputs=HAND + ("ft_force", "base_x", "base_y")
+                         sensor_inputs=HAND + ("ft_force", "base_x", "base_y", "base_theta")
                          + tracked_inputs(objects) + (FAULT_INPUT,),
                          sensor_outputs=("step", "grip"),
                          controller_outputs=TARGET_ELEMENTS + ("grip",), **parameters)
@@ -64,6 +70,7 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
         self.object = ""
         self.request_parameters: dict[str, object] = {}
         self._cancelled = False
+        self.mimic: list[float] | None = None  # the hand's target while mimicking
         if hasattr(self, "skills"):
             self.skills.reset()
 
@@ -97,12 +104,16 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
         elif action == "move_to":
             skills.go("move")
             skills.reach(list(parameters["target"][:3]))  # type: ignore[index]
+        elif action == "mimic_person":
+            self.object = str(parameters["hand"])
+            self.mimic = None
         elif action == "lift_with_both_arms":
             hand = skills.hand()
             skills.go("lift")
             skills.reach([hand[0], hand[1], hand[2] + float(parameters["height"])])
 
     def end(self) -> None:
+        self.mimic = None
         self.skills.hold()
         self.skills.step = ""
 
@@ -112,9 +123,12 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
         super().control()
         if fail_on_driver_fault(self):
             skills.hold()  # the arm no longer follows: hold where it is, the net decides
+            self.mimic = None
         elif self._cancelled:
             self._cancelled = False
             self.fail(FAIL_CANCELLED)
+        elif self.running and self.action == "mimic_person":
+            self._mimic()
         elif self.running:
             if self.action == "grasp":
                 result = skills.grasp()
@@ -171,9 +185,26 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
     def _in(self, name: str) -> float:
         return float(self.si[self.SI[name]])
 
+    def _mimic(self) -> None:
+        """Mirror the tracked hand while the person is seen (the last target while only the
+        hand is out of sight); done when the person is lost."""
+        assert self.objects is not None
+        head = self.objects.position("person")
+        if head is None:
+            self.succeed()
+            return
+        hand = self.objects.position(self.object)
+        if hand is not None:
+            base = (self._in("base_x"), self._in("base_y"), self._in("base_theta"))
+            self.mimic = mimic_target(self.side, head, hand, base)
+
     def _write_target(self) -> None:
         co, index, skills = self.co, self.CO, self.skills
-        if skills.target is None:
+        if self.mimic is not None:
+            co[index["target_x"]], co[index["target_y"]], co[index["target_z"]] = self.mimic
+            co[index["target_orient"]] = 0.0
+            co[index["target_mode"]] = TRACK_MODE
+        elif skills.target is None:
             co[index["target_mode"]] = 0.0
         else:
             x, y, z = skills.target

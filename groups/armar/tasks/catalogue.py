@@ -24,10 +24,13 @@ ROBOT = "armar"
 ARMS = ("left_arm", "right_arm")
 TRACKED = ("bottle", "person")
 """Objects whose live position the cameras deliver (``<object>_visible/_x/_y/_z`` inputs)."""
+HANDS = ("left_hand", "right_hand")
+"""The person's hands, which the cameras deliver to the arms (to mimic them)."""
 OBJECT_HALF_HEIGHT = 0.1  # the bottle
 SHOULDER_OFFSET = 0.22  # a shoulder sits this far to the side of the platform centre
-ARM_ACTIONS = ("grasp", "place", "release", "move_to", "lift_with_both_arms")
-HEAD_ACTIONS = ("look_at", "track_person")
+ARM_ACTIONS = ("grasp", "place", "release", "move_to", "lift_with_both_arms", "mimic_person")
+HEAD_ACTIONS = ("look_at", "track_person", "follow_person")
+PLATFORM_ACTIONS = ("drive_to", "turn_after_person", "turn_to_voice")
 TORSO_RANGE = (-0.5, 0.5)
 APPROACH_RANGE = (0.03, 0.3)
 
@@ -60,6 +63,33 @@ def _poses() -> tuple[PoseSpec, ...]:
     )
 
 
+def _person_actions() -> tuple[ActionSpec, ...]:
+    """Following a person by sight and sound (the seed paper's person tracking)."""
+    degrees = (1.0, 90.0)
+    return (
+        ActionSpec("follow_person", doc="keep the gaze on the person (the tracked head, or "
+                                        "the fused bearing the perception delivers); done "
+                                        "when the cameras lost them"),
+        ActionSpec("mimic_person", (ParameterSpec(
+            "hand", "object", doc="the person's hand to mirror (left_arm: right_hand)"),),
+            doc="the hand mirrors the person's hand (relative to their shoulder, mapped to "
+                "the robot's); done when the cameras lost the person"),
+        ActionSpec("turn_after_person", (
+            ParameterSpec("head_range", range=degrees, default=55.0,
+                          doc="head pan beyond which the platform turns after the person (deg)"),
+            ParameterSpec("centred", range=degrees, default=10.0,
+                          doc="head pan under which it stops turning (deg)")),
+            doc="stand, and turn on the spot after a person who leaves the head's pan range "
+                "until the head is near the middle again; done when the cameras lost them"),
+        ActionSpec("turn_to_voice", (
+            ParameterSpec("retarget", range=degrees, default=15.0,
+                          doc="a heading goal this far off the voice's bearing is renewed "
+                              "(deg)"),),
+            doc="turn on the spot until the cameras face the voice's bearing (perception's "
+                "search bearing); done when they see the person"),
+    )
+
+
 def catalogue() -> Catalogue:
     """ARMAR's catalogue (registered as the ``armar`` task catalogue)."""
     scene = fetch_scene()
@@ -73,7 +103,7 @@ def catalogue() -> Catalogue:
             _subsystem("left_arm", ARM_ACTIONS, "left arm and gripper"),
             _subsystem("right_arm", ARM_ACTIONS, "right arm and gripper"),
             _subsystem("torso", ("move_joints",), "waist yaw, pitch, roll"),
-            _subsystem("platform", ("drive_to",), "mobile platform"),
+            _subsystem("platform", PLATFORM_ACTIONS, "mobile platform"),
         ),
         actions=(
             ActionSpec("grasp", (obj, ParameterSpec(
@@ -104,17 +134,23 @@ def catalogue() -> Catalogue:
             ActionSpec("drive_to", (
                 ParameterSpec("goal", "pose", doc="x, y and yaw are used"),),
                 doc="collision-free drive to the goal on the occupancy grid"),
+            *_person_actions(),
         ),
         objects=(
             ObjectSpec("bottle", doc="the bottle (tracked by the cameras)"),
             ObjectSpec("person", doc="the person's head (tracked by the cameras)"),
             ObjectSpec("table", (table.x, table.y, table.top, 0.0, 0.0, 0.0),
                        doc="the table top's centre"),
+            ObjectSpec("left_hand", doc="the person's left hand (tracked by the cameras)"),
+            ObjectSpec("right_hand", doc="the person's right hand (tracked by the cameras)"),
         ),
         poses=_poses(),
         events=(
             EventSpec("person_detected", doc="a person is visible and close enough to hand "
                                              "something over"),
+            EventSpec("person_seen", doc="the cameras see the person (a debounced track)"),
+            EventSpec("voice_heard", doc="the microphones localise a voice while the cameras "
+                                         "do not see the person"),
         ),
         doc="ARMAR-like humanoid: head, two arms, torso, mobile platform",
     )

@@ -1,6 +1,7 @@
 """The head's task interface: look_at an object (done once the gaze is on it, or that long
-after with ``hold``, following the object meanwhile) and track_person (the gaze follows the
-person's head for a while), on the GazeController."""
+after with ``hold``, following the object meanwhile), track_person (the gaze follows the
+person's head for a while) and follow_person (it follows them until the cameras lost them),
+on the GazeController."""
 
 from __future__ import annotations
 
@@ -53,6 +54,9 @@ class HeadTaskInterface(TaskInterface):
             self.object = str(parameters["object"])
             self.duration = float(parameters["hold"])  # type: ignore[arg-type]
             self.on_target_at: float | None = None
+        elif action == "follow_person":
+            self.object = "person"
+            self.duration = 0.0
         else:
             self.object = "person"
             self.duration = float(parameters["duration"])  # type: ignore[arg-type]
@@ -86,6 +90,9 @@ class HeadTaskInterface(TaskInterface):
                 if self.on_target_at is not None \
                         and self.elapsed - self.on_target_at >= self.duration:
                     self.succeed()
+            elif self.action == "follow_person":
+                if seen is None:
+                    self.succeed()  # the track is lost (debounced by the tracker): done
             elif self.unseen_for > self.search_timeout:
                 self.fail(FAIL_NOT_SEEN)  # the person was lost for too long
             elif self.elapsed >= self.duration:

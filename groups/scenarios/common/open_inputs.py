@@ -45,3 +45,20 @@ def leave_disables_open(root: Group, robot: Module, subsystems: Iterable[str]) -
 def leave_orientation_open(root: Group, robot: Module, arms: Iterable[str]) -> None:
     root.leave_open("ci", robot, [f"{arm}_target_{a}" for arm in arms
                                   for a in ("roll", "pitch", "yaw")], why=POSITION_ONLY)
+
+
+def leave_person_following_open(root: Group, robot: Module, runner: Module) -> None:
+    """A world without person following: nobody feeds the arms the person's hands (to mimic)
+    or the platform the person's bearing and a voice's heading (to turn after them), nor the
+    task runner the events of person tracking."""
+    from mcaframe.groups.armar.tasks.catalogue import HANDS
+    from mcaframe.groups.armar.tasks.platform import PERSON_INPUTS
+    from mcaframe.groups.armar.tasks.tracked import tracked_inputs
+
+    hands = [f"{arm}_{e}" for arm in ("left_arm", "right_arm") for e in tracked_inputs(HANDS)]
+    root.leave_open("si", robot, hands + [f"platform_{e}" for e in PERSON_INPUTS],
+                    why="nobody is followed or mimicked here: the person-following actions "
+                        "(mimic_person, turn_after_person, turn_to_voice) get no perception")
+    root.leave_open("si", runner, ["person_seen", "voice_heard"],
+                    why="no person-tracking perception here: a task waiting for these events "
+                        "would wait forever")

@@ -1,6 +1,7 @@
 """The person-tracking verdict: gaze and mimic errors while the person is seen, how fast the
-cameras find the person again after the voice, and how the fused bearing compares with vision's
-and sound's alone; with the limits they are judged by."""
+cameras find the person again after the voice, how the fused bearing compares with vision's
+and sound's alone, and that the task went through its round (the platform turned after the
+person; lost, heard, reacquired); with the limits they are judged by."""
 
 from __future__ import annotations
 
@@ -15,7 +16,10 @@ REACQUIRE_LIMIT_S = 3.0
 MIMIC_LIMIT_M = 0.10
 FUSION_LIMIT = 1.1  # fused bearing p95 over the better sense's
 MIN_BOTH_SAMPLES = 100  # cycles with both senses needed for the fusion's verdict
-EXPECTED = ["seen", "out_of_range", "centred", "lost_tracking", "heard", "reacquired"]
+ROUND = ("sync.follow.start", "follow.completed", "find_voice.start", "find_voice.completed",
+         "task.restart", "sync.follow.start")
+"""The firings of one round of the task: seen, lost, heard, reacquired, seen again."""
+STATES = {1.0: "done", -1.0: "aborted"}
 
 
 def facts(parts, runs_here=lambda path: True) -> dict:
@@ -23,7 +27,7 @@ def facts(parts, runs_here=lambda path: True) -> dict:
     of a deployed run collects the facts of its own modules (`runs_here(path)`); the facts of
     all parts together are what one process collects."""
     monitor, referee = parts["monitor"], parts["bearing_monitor"]
-    coordination = parts["coordination"]
+    runner, phase = parts["runner"], parts["phase"]
     out: dict = {}
     if runs_here(monitor.path):
         out["monitor"] = {"gaze_errors": [float(e) for e in monitor.gaze_errors],
@@ -37,8 +41,11 @@ def facts(parts, runs_here=lambda path: True) -> dict:
             "acoustic_all": [float(e) for e in referee.acoustic_all],
             "unresolved": int(referee.unresolved), "cycles": int(referee.cycles),
             "fused_cycles": int(referee.fused_cycles)}
-    if runs_here(coordination.path):
-        out["net"] = {"missed_events": dict(coordination.missed_events)}
+    if runs_here(runner.path):
+        out["net"] = {"missed_events": dict(runner.net_state.missed_events),
+                      "state": STATES.get(runner.state, "running"), "version": runner.version}
+    if runs_here(phase.path):
+        out["phase"] = {"turns_ended": int(phase.turns_ended)}
     return out
 
 
@@ -65,6 +72,9 @@ def decide(outcome, known: dict) -> dict:
         "phase_time_s": {p: round(t, 2) for p, t in monitor.phase_time.items()},
         **_bearing_metrics(referee),
         "wall_s": round(outcome.wall_s, 3),
+        "turns_after_person": known["phase"]["turns_ended"],
+        "task_state": known["net"]["state"],
+        "net_version": known["net"]["version"],
         "missed_events": dict(known["net"]["missed_events"]),
     }
     failures = []
@@ -81,10 +91,21 @@ def decide(outcome, known: dict) -> dict:
     elif max(reacquired) > REACQUIRE_LIMIT_S:
         failures.append(f"reacquisition took {max(reacquired):.2f} s > {REACQUIRE_LIMIT_S} s")
     failures += _bearing_failures(referee)
-    for name in ("out_of_range", "centred", "lost_tracking", "heard", "reacquired"):
-        if name not in names:
-            failures.append(f"transition '{name}' never fired (firings: {names})")
+    if known["phase"]["turns_ended"] == 0:
+        failures.append("the platform never turned after the person until the head was "
+                        "centred again")
+    if not _in_order(names, ROUND):
+        failures.append(f"the task did not go round lost -> heard -> reacquired (firings: "
+                        f"{names})")
+    if known["net"]["state"] == "aborted":
+        failures.append("the task net ended in its safe state (task.aborted)")
     return verdict(SCENARIO, outcome, metrics, failures)
+
+
+def _in_order(names: list[str], wanted: tuple[str, ...]) -> bool:
+    """``wanted`` occurs in ``names`` as a subsequence."""
+    rest = iter(names)
+    return all(any(n == w for n in rest) for w in wanted)
 
 
 def _bearing_metrics(referee: BearingMonitor | SimpleNamespace) -> dict:

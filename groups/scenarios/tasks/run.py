@@ -3,7 +3,8 @@
 
 The task is read, checked against ARMAR's catalogue, compiled and verified before the world is
 built (a refused task raises TaskRejected with every reason); the run ends when the task net
-is done, or has aborted and held its safe state for half a second, or at `duration`."""
+is done, or has aborted and held its safe state for half a second, or when the world says so
+(its parts' ``done``, e.g. the person's script ended), or at `duration`."""
 
 from __future__ import annotations
 
@@ -13,7 +14,10 @@ from pathlib import Path
 from mcaframe.errors import TargetError
 from mcaframe.groups.scenarios.common.options import slip_count
 from mcaframe.groups.scenarios.common.run import compile_group, run_scenario
+from mcaframe.groups.scenarios.common.shares import share
 from mcaframe.groups.scenarios.tasks.worlds import world_for
+from mcaframe.parts import Deployment
+from mcaframe.parts.runtime import PartSpec
 from mcaframe.petri.pnml import write_pnml
 from mcaframe.task import TaskSpec, read_task
 from mcaframe.task.runner import Replanner
@@ -29,7 +33,8 @@ def run_task(task: str | Path | TaskSpec, *, sim: bool = True, record=None,
              duration: float | None = None, seed: int = 1, quiet: bool = False,
              slips: int = 0, replan: bool = False,
              replanner: Replanner | None = None,
-             replan_in_background: bool = False) -> dict:
+             replan_in_background: bool = False, deployment: Deployment | None = None,
+             part: PartSpec | None = None) -> dict:
     """Run the task (a file or a TaskSpec) and judge it; see the module docstring.
 
     `slips=n`: the first n closures of the right gripper slip. `replan`: a failure without an
@@ -37,7 +42,9 @@ def run_task(task: str | Path | TaskSpec, *, sim: bool = True, record=None,
     `replan_in_background`: the replanner and the verification run on a thread off the
     cycle while the rest of the task goes on; on the simulated clock the new net is swapped
     in `BACKGROUND_SWAP_CYCLES` cycles after the failure (deterministic), on the real-time
-    clock at the first cycle after it is verified."""
+    clock at the first cycle after it is verified. With a `deployment` the part boundaries
+    are one-cycle delays; with `part` too, this process runs that part only and returns its
+    share of the verdict (for a world with ``facts``, see worlds.py)."""
     if not isinstance(slips, int) or isinstance(slips, bool) or not 0 <= slips <= 100:
         raise TargetError(f"slips must be a whole number in 0..100 (got {slips!r})")
     if replan_in_background and not (replan or replanner is not None):
@@ -49,8 +56,13 @@ def run_task(task: str | Path | TaskSpec, *, sim: bool = True, record=None,
         from mcaframe.groups.armar.tasks.replan import ArmarReplanner
         replanner = ArmarReplanner(catalogue())
     world = world_for(spec)
+    if part is not None and deployment is None:
+        raise TargetError("a part needs its deployment")
+    if part is not None and world.facts is None:
+        raise TargetError(f"world '{world.name}' does not run as parts (its verdict reads "
+                          "the modules of one process)")
     root, parts = world.build(spec, seed, slips=slips, replanner=replanner)
-    plan = compile_group(root)
+    plan = compile_group(root, deployment=deployment)
     runner = parts["runner"]
     if replan_in_background:
         runner.replan_in_background = True
@@ -75,7 +87,11 @@ def run_task(task: str | Path | TaskSpec, *, sim: bool = True, record=None,
         duration=duration if duration is not None else parts.get("duration_s",
                                                                  DEFAULT_DURATION_S),
         config={"task": spec.name, "seed": seed, "slips": slips},
-        net_pnml=write_pnml(parts["report"].task_net.net))
+        net_pnml=write_pnml(parts["report"].task_net.net), part=part)
+    if part is not None:
+        assert world.facts is not None
+        local = set(outcome.part["local"]) if outcome.part else set()
+        return share(outcome, world.facts(parts, local.__contains__))
     result = world.judge(outcome, parts)
     if replanner is not None:  # ARMAR's needs the robot extra, as its worlds do
         from mcaframe.groups.armar.tasks.replan import ArmarReplanner

@@ -17,7 +17,10 @@ from mcaframe.groups.armar import build_robot
 from mcaframe.groups.armar.tasks import catalogue
 from mcaframe.groups.armar.tasks.events import PersonNearby
 from mcaframe.groups.armar.tasks.safe_state import AbortBrakes
-from mcaframe.groups.scenarios.common.open_inputs import leave_wrenches_open
+from mcaframe.groups.scenarios.common.open_inputs import (
+    leave_person_following_open,
+    leave_wrenches_open,
+)
 from mcaframe.groups.scenarios.common.perception import PointTracker
 from mcaframe.modules.world import (
     MovingShapes,
@@ -107,6 +110,7 @@ def build(task: TaskSpec, seed: int = 1, *, slips: int = 0,
     root.sensor_edge(person, field, body)
     root.sensor_edge(person, movers, body)
     leave_wrenches_open(root, robot)
+    leave_person_following_open(root, robot, runner)
     _brisk(robot)
     return root, {"scene": scene, "robot": robot, "bottle": bottle, "clearance": field,
                   "runner": runner, "report": report, "catalogue": cat, "task": task,

@@ -21,12 +21,15 @@ class TaskWorld:
     ``runner`` (the TaskRunner) and ``report`` (the planning report), and may hold ``done``
     (a predicate ending the run early, returning the reason: a repeating task never reaches
     ``task.done``) and ``duration_s`` (the default run length). ``judge(outcome, parts)``
-    gives the scenarios' verdict dict."""
+    gives the scenarios' verdict dict. A world that runs as parts also gives
+    ``facts(parts, runs_here)``: what the verdict reads from the modules of one part
+    (`mcaframe.groups.scenarios.common.shares`)."""
 
     name: str
     doc: str
     build: Callable[..., tuple]
     judge: Callable[..., dict]
+    facts: Callable[..., dict] | None = None
 
 
 def _fetch_and_place() -> TaskWorld:
@@ -36,7 +39,16 @@ def _fetch_and_place() -> TaskWorld:
                      "table behind two obstacles", build, judge)
 
 
+def _person_tracking() -> TaskWorld:
+    from mcaframe.groups.scenarios.person_tracking.verdict import facts, judge
+    from mcaframe.groups.scenarios.person_tracking.world import build
+    return TaskWorld("person-tracking", "the person-tracking room: a person walks out of the "
+                     "head's range, behind a divider and round the robot's back, and calls",
+                     build, judge, facts)
+
+
 WORLDS: dict[str, Callable[[], TaskWorld]] = {DEFAULT_WORLD: _fetch_and_place}
+WORLDS["person-tracking"] = _person_tracking
 
 
 def _table2() -> TaskWorld:
