@@ -54,7 +54,7 @@ from .model import (
     load_model,
     wheel_specs,
 )
-from .tasks.platform import BASE, PERSON_INPUTS, PlatformTaskInterface
+from .tasks.platform import BASE, HEAD_PAN, PERSON_INPUTS, PlatformTaskInterface
 
 
 def default_map() -> ObstacleMap:
@@ -108,7 +108,7 @@ def build_platform(
         goal = ("goal_x", "goal_y", "goal_theta", "goal_mode")
         task.control_edge(interface, navigator, {n: n for n in goal})
         task.sensor_edge(navigator, interface, {"nav_status": "nav_status"})
-        task.export("si", interface, ["fault", *BASE, *PERSON_INPUTS])
+        task.export("si", interface, ["fault", *BASE, HEAD_PAN, *PERSON_INPUTS])
         task.export("so", interface, ["turning"])
         platform.sensor_edge(driver, task, {"fault": "fault"})
 
@@ -131,7 +131,7 @@ def build_platform(
     if tasks is None:
         platform.export("ci", task, ["goal_x", "goal_y", "goal_theta", "goal_mode"])
     else:
-        platform.export("si", task, list(PERSON_INPUTS))
+        platform.export("si", task, [HEAD_PAN, *PERSON_INPUTS])
         platform.export("so", task, ["turning"])
     platform.export("ci", wheels, ["disable"])
     platform.export("so", odometry, list(POSE_ELEMENTS))

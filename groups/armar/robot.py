@@ -34,6 +34,7 @@ from .head import build_head
 from .model import SUBSYSTEMS, TORSO_JOINTS, load_model, subsystem_joints
 from .platform import build_platform
 from .tasks.catalogue import catalogue as task_catalogue
+from .tasks.platform import HEAD_PAN
 from .torso import build_torso
 
 TASK_GROUPS = {name: f"{name}/task" for name in SUBSYSTEMS}
@@ -75,6 +76,8 @@ def build_robot(
     for group in (head, left, right):
         root.sensor_edge(platform, group, base)
         root.sensor_edge(torso, group, torso_q)
+    if catalogue is not None:  # turn_after_person turns once the head is beyond its range
+        root.sensor_edge(head, platform, {"q_head_pan": HEAD_PAN})
     # the robot for a 3D viewer: URDF and transforms from the measured joints, when recorded
     state = root.add(RobotStatePublisher("state", robot))
     for group in (head, left, right, torso, platform):
@@ -86,7 +89,8 @@ def build_robot(
             root.export(vector, group, names, rename={n: f"{group.name}_{n}" for n in names})
         if catalogue is not None and group in (left, right):
             root.export("co", group, ["grip"], rename={"grip": f"{group.name}_grip"})
-        outside = [n for n in group.element_names("si") if n not in SHARED_INPUTS]
+        outside = [n for n in group.element_names("si") if n not in SHARED_INPUTS
+                   and not (group is platform and n == HEAD_PAN)]
         if outside:
             root.export("si", group, outside, rename={n: f"{group.name}_{n}" for n in outside})
     return root

@@ -20,6 +20,7 @@ from .mimic import wrap
 ARRIVED, NO_PATH = 3, -1  # NavStatus values
 FAIL_NO_PATH = 1
 BASE = ("base_x", "base_y", "base_theta", "base_omega")
+HEAD_PAN = "head_pan"  # the head's measured pan, which the robot wires to its platform
 PERSON_INPUTS = ("person_visible", "person_valid", "person_bearing", "search_valid",
                  "search_heading")
 """From perception: the cameras see the person; a bearing of the person (world azimuth from
@@ -39,7 +40,8 @@ class PlatformTaskInterface(TaskInterface):
 
     def __init__(self, name: str, catalogue, subsystem: str = "platform", **parameters):
         super().__init__(name, catalogue, subsystem,
-                         sensor_inputs=("nav_status", FAULT_INPUT) + BASE + PERSON_INPUTS,
+                         sensor_inputs=("nav_status", FAULT_INPUT) + BASE + (HEAD_PAN,)
+                         + PERSON_INPUTS,
                          sensor_outputs=("turning",),
                          controller_outputs=("goal_x", "goal_y", "goal_theta", "goal_mode"),
                          **parameters)
@@ -110,15 +112,15 @@ class PlatformTaskInterface(TaskInterface):
         self.goal = (self._in("base_x"), self._in("base_y"), wrap(heading))
 
     def _turn_after(self) -> None:
-        """Turn while the person is further off the platform's axis than the head's range,
-        until they are near the middle and the platform is still."""
+        """Turn once the head (following the person) is beyond its range, until it is near
+        the middle again and the platform is still."""
         if self._in("person_visible") <= 0.5:
             self.succeed()
             return
         if self._in("person_valid") <= 0.5:
             return
         bearing = self._in("person_bearing")
-        off_axis = abs(wrap(bearing - self._in("base_theta")))
+        off_axis = abs(self._in(HEAD_PAN))
         start, stop = self.limits
         if not self.turning and off_axis > start:
             self.turning = True
