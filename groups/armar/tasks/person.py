@@ -4,7 +4,9 @@ sound, and the events ``person_seen`` and ``voice_heard``.
 `PersonBearing` turns the cameras' track, the voice's bearing and the fused (vision + sound)
 bearing into what the head and platform actions read: the point the gaze follows (the fused
 bearing at the seen range and height), the person's world bearing, and the platform heading
-that faces the cameras (the head holds its pan while gated off) to a voice. A microphone pair
+that faces the cameras (the head holds its pan while gated off) to a voice, given in the
+cycles that bring something new (a confident fused bearing, a voice frame; the turn keeps its
+heading in between). A microphone pair
 cannot tell front from back until it has turned a little, so while the side is undecided the
 heading is towards the voice's side (90 deg from the pair's heading, where front and back
 meet); the resolver decides during that turn, and the heading follows the voice, then the
@@ -76,12 +78,13 @@ class PersonBearing(Module):
             return None
         if fused and self._in("fused_sigma") < math.radians(self.confident_deg):
             return self._in("fused_bearing")
-        if self._in("voice_valid") > 0.5:
-            heading, azimuth = self._in("voice_heading"), self._in("voice_azimuth")
-            if self._in("voice_resolved") > 0.5:
-                self.probe = heading + azimuth  # aimed: an undecided frame later keeps it
-            elif self.probe is None:
-                self.probe = heading + math.copysign(math.pi / 2.0, azimuth)
+        if self._in("voice_valid") <= 0.5:
+            return None  # nothing new: the search keeps the heading it has
+        heading, azimuth = self._in("voice_heading"), self._in("voice_azimuth")
+        if self._in("voice_resolved") > 0.5:
+            self.probe = heading + azimuth  # aimed: an undecided frame later keeps this aim
+        elif self.probe is None:
+            self.probe = heading + math.copysign(math.pi / 2.0, azimuth)
         return self.probe
 
 
