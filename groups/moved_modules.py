@@ -35,7 +35,8 @@ MOVED: dict[str, tuple[str, ...]] = {
                                  _NEW + "dual_arm.verdict"),
     _OLD + "scenario_tracking": (_NEW + "person_tracking.scenario",
                                  _NEW + "person_tracking.verdict"),
-    _OLD + "scenario_tracking_task": (_NEW + "person_tracking.task",),
+    _OLD + "scenario_tracking_task": (_NEW + "person_tracking.monitor",
+                                      "mcaframe.groups.armar.tasks.mimic"),
     _OLD + "scenario_tracking_bearing": (_NEW + "person_tracking.bearing",),
     _OLD + "scenario_tracking_bench": (_NEW + "person_tracking.bench",),
 }

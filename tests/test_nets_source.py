@@ -19,8 +19,9 @@ SHIPPED = resources.files("mcaframe.nets")
 def test_every_python_net_is_shipped_as_pnml_and_every_pnml_has_its_python():
     pnml = sorted(e.name[:-5] for e in SHIPPED.iterdir() if e.name.endswith(".pnml"))
     assert pnml == python_nets()
-    assert {"table2", "dual_arm", "dual_arm_no_sync", "person_tracking"} <= set(pnml)
+    assert {"table2", "dual_arm", "dual_arm_no_sync"} <= set(pnml)
     assert "fetch_and_place" not in pnml  # a task now: nets/tasks/fetch_and_place.toml
+    assert "person_tracking" not in pnml  # a task now: nets/tasks/person_tracking.toml
     assert available_nets() == pnml
 
 

@@ -11,7 +11,7 @@ from mcaframe.nets import available_nets, load_net
 from mcaframe.petri import analyse
 from mcaframe.petri.pnml import read_pnml
 
-SCENARIO_NETS = ("dual_arm", "person_tracking")  # fetch-and-place: a task (nets/tasks)
+SCENARIO_NETS = ("dual_arm",)  # fetch-and-place and person-tracking: tasks (nets/tasks)
 
 
 def _shape(net):
@@ -29,7 +29,7 @@ def test_pnml_file_and_python_are_the_same_net(name):
     assert _shape(from_file) == _shape(from_python)
 
 
-@pytest.mark.parametrize("name, states", [("dual_arm", 18), ("person_tracking", 4)])
+@pytest.mark.parametrize("name, states", [("dual_arm", 18)])
 def test_scenario_nets_are_deadlock_free_safe_live_and_reversible(name, states):
     report = analyse(load_net(name)).to_dict()
     assert report["deadlocks"] == []
@@ -51,14 +51,3 @@ def test_dual_arm_net_waits_for_both_arms_at_each_synchronisation_point():
     state.post_event("right_sync")
     assert state.step() == "t_start_grasp"
     assert state.is_marked("left_arm_active") and state.is_marked("right_arm_active")
-
-
-def test_person_tracking_voice_only_counts_while_lost():
-    state = load_net("person_tracking").new_state()
-    state.post_event("person_seen")
-    assert state.post_event("voice_heard") is None  # tracking: nothing to reorient
-    state.post_event("person_lost")
-    assert state.post_event("voice_heard") == "t6"
-    assert state.is_marked("platform_active") and not state.is_marked("head_active")
-    assert state.post_event("person_seen") == "t7"
-    assert state.is_marked("tracking") and state.is_marked("platform_ready")
