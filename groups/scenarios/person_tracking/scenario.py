@@ -17,6 +17,15 @@ became active); over the cycles where both senses have the person, the fused bea
 95th-percentile error at most 1.1 x the better sense's; a fused estimate in every cycle of
 the run; the platform turned after the person and the task went round lost -> heard ->
 reacquired.
+
+The hand-written net this replaces (four markings: lost, tracking, turning, orienting) is not
+kept as a fixture, because the generated net's reachability graph is not isomorphic to it
+under any mapping of places: turning after the person is a mode of the platform's
+`turn_after_person` action (the platform is active, standing, while the head alone can follow)
+rather than a marking of its own; the four subsystems of the follow complete one by one on
+their own done events, giving markings between "tracking" and "lost" that one transition
+skipped; a repeating task's round ends in an explicit restart; and every subtask has a
+failure path into the safe abort, which the hand-written net lacked.
 """
 
 from __future__ import annotations
