@@ -269,3 +269,21 @@ def test_a_replanner_that_raises_fails_safe():
     assert runner.state == ABORTED_STATE
     (note,) = runner.history
     assert note["kind"] == "replan-declined" and "planner crashed" in note["error"]
+
+
+def test_a_start_in_the_cycle_of_an_in_cycle_replan_fires_once_in_the_new_net():
+    def task():
+        return (TaskBuilder("watched")
+                .subtask("grab", "a", "grasp", parameters={"object": "cup", "duration": 0.2})
+                .subtask("watch", "b", "wait", parameters={"duration": 0.3},
+                         when="person_detected")
+                .build())
+
+    probe, _, _ = run(task(), fail={"a": [1]}, duration=0.5)  # when the grasp fails
+    failed_at = probe.failures[0]["t"]
+    # the event rises in the very cycle whose failure is replanned (inside the cycle)
+    runner, interfaces, fired = run(task(), fail={"a": [1]}, replanner=bottle_instead,
+                                    events={"person_detected": failed_at})
+    assert runner.replans == 1 and runner.state == DONE_STATE
+    assert [t for t, *_ in interfaces["b"].started] == [pytest.approx(failed_at + 0.01)]
+    assert [(v, t) for v, t in fired if t == "watch.start"] == [(2, "watch.start")]

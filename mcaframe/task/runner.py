@@ -208,13 +208,7 @@ class TaskRunner(Module):
         job = self._replanning
         if job is not None and self._replan_due(job):
             self._finish_replan(job)
-        si = self.si
-        state = self.net_state
-        conditions = state.conditions
-        values = si.tolist()
-        for k, event in self._event_slots:
-            conditions[event] = values[k]
-        self._latch_events(conditions)
+        values = self.si.tolist()
         for k, sub in enumerate(self.subsystem_names):
             request = self.requests[sub]
             if not request or self._handled[sub] == request:
@@ -224,9 +218,14 @@ class TaskRunner(Module):
                 continue
             self._handled[sub] = request
             if status == DONE:
-                state.post_event(done_event(sub))
+                self.net_state.post_event(done_event(sub))
             else:
                 self._failed(sub, values[3 * k + 2])
+        state = self.net_state  # after a replan inside this cycle: the new net
+        conditions = state.conditions
+        for k, event in self._event_slots:
+            conditions[event] = values[k]
+        self._latch_events(conditions)
         limit = self.max_firings_per_cycle
         fired = 0
         while fired < limit and state.step() is not None:
