@@ -1,8 +1,8 @@
 """The platform's task interface on the Navigator: drive_to a goal pose (done on arrival,
-failed when no path exists or the wheels' driver faults); turn_after_person (stand, and turn on the spot after a person
-who leaves the head's pan range, until they are near the middle again; done when the cameras
-lost them); turn_to_voice (turn on the spot until the cameras face the voice; done when they
-see the person).
+failed when no path exists or the wheels' driver faults); turn_after_person (stand, and turn
+on the spot after a person who leaves the head's pan range, until they are near the middle
+again; done when the cameras lost them); turn_to_voice (turn on the spot until the cameras
+face the voice; done when they see the person).
 
 The person's bearing and the heading that faces the cameras to a voice come from the robot's
 perception (`mcaframe.groups.armar.tasks.person`) on the inputs in ``PERSON_INPUTS``."""
