@@ -55,10 +55,15 @@ def test_the_scenarios_declare_why_and_the_structure_carries_it():
     assert plan.unconnected == []
     why = plan.left_open
     # the task runner drives every subsystem's interface and AbortBrakes every disable: only
-    # the contact wrenches the world does not model are left open
+    # the contact wrenches the world does not model are left open, and the perception of the
+    # person-following actions and events (nobody is followed here)
     wrenches = {f"fetch_and_place/armar.si.{arm}_ext_{axis}" for arm in ("left_arm", "right_arm")
                 for axis in ("fx", "fy", "fz", "tx", "ty", "tz")}
-    assert set(why) == wrenches
-    assert all("no contact wrench" in reason for reason in why.values())
+    following = {e for e, reason in why.items()
+                 if "nobody is followed" in reason or "no person-tracking" in reason}
+    assert set(why) == wrenches | following
+    assert "fetch_and_place/armar.si.platform_search_heading" in following
+    assert "fetch_and_place/coordination.si.voice_heard" in following
+    assert all("no contact wrench" in why[e] for e in wrenches)
     declared = {str(e.ref): e.declared_by for e in plan.structure().left_open}
     assert declared["fetch_and_place/armar.si.right_arm_ext_fz"] == "fetch_and_place"
