@@ -45,10 +45,15 @@ FETCH_TASK_REMOVED = (
     "the FetchTask state machine was removed: fetch-and-place runs as the task "
     "nets/tasks/fetch_and_place.toml (a TaskRunner and ARMAR's task interfaces); a log that "
     "recorded it replays with that module played from the log, or record the run anew")
+TRACKING_TASK_REMOVED = (
+    "the TrackingTask state machine was removed: person tracking runs as the task "
+    "nets/tasks/person_tracking.toml (a TaskRunner and ARMAR's task interfaces); a log that "
+    "recorded it replays with that module played from the log, or record the run anew")
 # removed module -> why, and what replaces it
 REMOVED: dict[str, str] = {
     _OLD + "scenario_fetch_task": FETCH_TASK_REMOVED,
     _NEW + "fetch_and_place.task": FETCH_TASK_REMOVED,
+    _NEW + "person_tracking.task": TRACKING_TASK_REMOVED,
 }
 
 
