@@ -84,7 +84,7 @@ def test_a_log_with_old_class_paths_and_target_replays(tmp_path, fresh_old_paths
 
 @pytest.mark.parametrize("removed", sorted(REMOVED))
 def test_a_removed_module_says_what_replaced_it(removed):
-    with pytest.raises(ModuleNotFoundError, match="fetch-and-place runs as the task"):
+    with pytest.raises(ModuleNotFoundError, match=r"runs as the task nets/tasks/\w+\.toml"):
         importlib.import_module(removed)
 
 
