@@ -6,8 +6,16 @@ one summary line says what was obtained. Nothing here raises when the OS says no
 
 Process-wide steps (once, on the thread that calls `Executor.run`): mlockall, the PM QoS
 wake-up latency request, the interpreter switch interval, gc.freeze() + gc.disable() after
-set-up. Per-thread steps (inside each
-container thread, because Linux applies them per task): SCHED_FIFO, CPU affinity, timer slack.
+set-up, and a low SCHED_FIFO priority for that thread itself while the containers run. Per-thread
+steps (inside each container thread, because Linux applies them per task): SCHED_FIFO, CPU
+affinity, timer slack.
+
+Why the calling thread gets a priority too: it wakes now and then (log lines, stop requests) and
+takes the GIL. As SCHED_OTHER, other load can preempt it while it holds the GIL, and the 1 kHz
+container waits behind it: priority inversion through the GIL. At a SCHED_FIFO priority below
+every container's it still yields the CPU to them, but nothing else preempts it mid-hold.
+Every SCHED_FIFO here carries SCHED_RESET_ON_FORK: a thread started from a real-time thread
+(a library's worker, e.g. Zenoh's) starts as SCHED_OTHER instead of inheriting the priority.
 """
 
 from __future__ import annotations
@@ -40,6 +48,9 @@ class RealtimeConfig:
     cpu_dma_latency_us: hold /dev/cpu_dma_latency at this value while running (PM QoS: keeps
       CPUs out of deep idle states whose exit latency shows up as wake-up latency; cyclictest
       does the same). None: leave power management alone.
+    supervisor_priority: SCHED_FIFO priority of the thread that calls `Executor.run` while the
+      containers run (it prints their lines and handles signals); keep it below every
+      container's. None: leave it as it is.
     """
 
     priority: int | None = 80
@@ -50,11 +61,13 @@ class RealtimeConfig:
     timer_slack_ns: int | None = 1
     switch_interval_s: float | None = 0.0002
     cpu_dma_latency_us: int | None = 0
+    supervisor_priority: int | None = 1
 
     @classmethod
     def off(cls) -> RealtimeConfig:
         return cls(priority=None, cpus=None, lock_memory=False, freeze_gc=False,
-                   timer_slack_ns=None, switch_interval_s=None, cpu_dma_latency_us=None)
+                   timer_slack_ns=None, switch_interval_s=None, cpu_dma_latency_us=None,
+                   supervisor_priority=None)
 
     def priority_for(self, name: str, rank: int) -> int | None:
         if name in self.priorities:
@@ -84,6 +97,12 @@ def _libc() -> ctypes.CDLL:
     return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
 
 
+def _set_fifo(priority: int) -> None:
+    """SCHED_FIFO for the calling thread; threads it starts begin as SCHED_OTHER."""
+    policy = os.SCHED_FIFO | getattr(os, "SCHED_RESET_ON_FORK", 0)
+    os.sched_setscheduler(0, policy, os.sched_param(priority))
+
+
 def _os_error_text(err: int | None) -> str:
     if err is None:  # an OSError raised without an errno
         return "unknown error"
@@ -102,6 +121,7 @@ class ProcessSetup:
         self._old_switch = sys.getswitchinterval()
         self._switch_changed = False
         self._dma_fd: int | None = None
+        self._old_policy: tuple[int, int] | None = None
 
     def apply_before_start(self) -> None:
         config = self.config
@@ -114,6 +134,19 @@ class ProcessSetup:
             self._switch_changed = True
             self.results.append(StepResult(
                 "switch interval", True, f"GIL switch {config.switch_interval_s * 1e6:g} us"))
+        if config.supervisor_priority is not None:
+            self.results.append(self._supervisor(config.supervisor_priority))
+
+    def _supervisor(self, priority: int) -> StepResult:
+        try:
+            old = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+            _set_fifo(priority)
+        except (OSError, AttributeError, ValueError) as error:
+            text = _os_error_text(error.errno) if isinstance(error, OSError) else str(error)
+            return StepResult("supervisor", False,
+                              f"supervisor SCHED_FIFO {priority} refused: {text}")
+        self._old_policy = old
+        return StepResult("supervisor", True, f"supervisor FIFO {priority}")
 
     def _mlockall(self) -> StepResult:
         try:
@@ -162,6 +195,16 @@ class ProcessSetup:
         if self._dma_fd is not None:
             os.close(self._dma_fd)
             self._dma_fd = None
+        if self._old_policy is not None:
+            policy, priority = self._old_policy
+            keep = getattr(os, "SCHED_RESET_ON_FORK", 0)  # only CAP_SYS_NICE may clear it
+            for flags in (0, keep):
+                try:
+                    os.sched_setscheduler(0, policy | flags, os.sched_param(priority))
+                    break
+                except OSError:
+                    continue
+            self._old_policy = None
         if self._switch_changed:
             sys.setswitchinterval(self._old_switch)
             self._switch_changed = False
@@ -179,7 +222,7 @@ def apply_thread_setup(config: RealtimeConfig, name: str, rank: int) -> list[Ste
     priority = config.priority_for(name, rank)
     if priority is not None:
         try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            _set_fifo(priority)
             results.append(StepResult("SCHED_FIFO", True, f"FIFO {priority}"))
         except (OSError, AttributeError, ValueError) as error:
             text = _os_error_text(error.errno) if isinstance(error, OSError) else str(error)

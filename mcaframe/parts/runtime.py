@@ -22,6 +22,13 @@ Without lockstep (the real clock) steps 3 waits for nothing: the latest sample a
 the consumer's next cycle reads, and a stale channel holds its dependents (the local modules
 downstream of its consumers) in their safe state (`Module.safe_state()`, the CAN drivers brake)
 for as long as it stays stale.
+
+Where Python runs: on the real clock the samples, ticks and liveliness changes wait in Zenoh's
+own (Rust) rings and the loop thread takes them at step 4 (`Transport.inbox`): no Python runs
+on Zenoh's threads, so nothing but the loop takes the GIL in a real-time part (a thread that
+holds the GIL while other load preempts it stalls the loop behind it). Lock-step waits for
+each cycle's samples, so it keeps callbacks (they wake the waiting loop). A death is seen at
+the first cycle boundary after Zenoh reports it.
 """
 
 from __future__ import annotations
@@ -38,13 +45,14 @@ import numpy as np
 from mcaframe.parts.boundary import BoundaryState, Channel, bind_monitors, channels
 from mcaframe.parts.errors import PartError
 from mcaframe.parts.messages import STOP, Stamp, decode_stamp, encode_stamp, payload_of
-from mcaframe.parts.transport import LinkConfig, Transport
+from mcaframe.parts.transport import Inbox, LinkConfig, LivelinessInbox, Transport
 
 log = logging.getLogger("mcaframe.parts")
 
 START_TIMEOUT_S = 60.0  # every peer part must be up by then
 CYCLE_TIMEOUT_S = 20.0  # lockstep: a peer that sends nothing for this long is gone
 DEATH_GRACE_S = 0.5  # lockstep: a dead peer's last ticks may still be on their way
+START_POLL_S = 0.01  # real clock: how often open() looks for the peers' liveliness tokens
 
 
 @dataclass
@@ -177,15 +185,21 @@ class PartRuntime:
         # (before this part declares itself alive) and before it closes
         self.on_open: list[Callable[[Transport], None]] = []
         self.before_close: list[Callable[[], None]] = []
+        self.polled = not lockstep  # real clock: the loop thread drains Zenoh's rings
+        self._inboxes: list[tuple[Inbox, Callable[[str, bytes, bytes], None]]] = []
+        self._alive_inbox: LivelinessInbox | None = None
 
     # -- set-up ----------------------------------------------------------------------------
     def open(self) -> None:
         """Open the session, subscribe, declare this part alive, wait for every peer."""
         transport = self._transport = self._make_transport(self.config)
-        for path in self.incoming:
-            transport.subscribe(transport.key("data", path), self._on_data)
-        for peer in self.peers:
-            transport.subscribe(transport.key("tick", peer), self._on_tick)
+        keys = [(transport.key("data", path), self._on_data) for path in self.incoming]
+        keys += [(transport.key("tick", peer), self._on_tick) for peer in self.peers]
+        for key, handler in keys:
+            if self.polled:  # only the latest of each matters on the real clock
+                self._inboxes.append((transport.inbox(key, depth=1), handler))
+            else:
+                transport.subscribe(key, handler)
         self._puts = [transport.publisher(transport.key("data", path))
                       for path, _ in self.outgoing]
         self._tick_put = transport.publisher(transport.key("tick", self.part))
@@ -195,11 +209,17 @@ class PartRuntime:
             self._publish_firings(transport)
         for hook in self.on_open:
             hook(transport)
-        transport.watch(transport.key("alive", "*"), self._on_alive)
+        if self.polled:
+            self._alive_inbox = transport.watch_inbox(transport.key("alive", "*"))
+        else:
+            transport.watch(transport.key("alive", "*"), self._on_alive)
         transport.token(transport.key("alive", self.part))
         deadline = time.monotonic() + self.start_timeout_s
-        with self._condition:
-            while not set(self.peers) <= self._alive:
+        while True:
+            self._poll()
+            with self._condition:
+                if set(self.peers) <= self._alive:
+                    break
                 left = deadline - time.monotonic()
                 if left <= 0 or self._dead & set(self.peers):
                     missing = sorted(set(self.peers) - self._alive)
@@ -207,7 +227,10 @@ class PartRuntime:
                                     f"come up within {self.start_timeout_s:g} s (prefix "
                                     f"'{self.config.prefix}', connect "
                                     f"{list(self.config.connect)})")
-                self._condition.wait(min(left, 0.1))
+                if not self.polled:
+                    self._condition.wait(min(left, 0.1))
+            if self.polled:
+                time.sleep(min(left, START_POLL_S))
         if self.lockstep:
             time.sleep(0.2)  # the peers' subscriptions reach us with their tokens; margin
 
@@ -238,6 +261,7 @@ class PartRuntime:
         self.cycles = cycle + 1
         if self.lockstep and not self._wait_for(cycle):
             return
+        self._poll()
         self._apply(cycle)
         # in lock-step a part gone after its last cycle is an end, not a fault (a fault there
         # fails the wait above)
@@ -371,13 +395,30 @@ class PartRuntime:
         with self._condition:
             self._firings.append(json.loads(payload))
 
-    # -- Zenoh callbacks (Zenoh's threads) ---------------------------------------------------
+    # -- what arrives (Zenoh's threads in lock-step, the loop thread on the real clock) ------
+    def _poll(self) -> None:
+        """Real clock: take what waits in Zenoh's rings (liveliness first: a part that died
+        after its last sample is dead at this boundary)."""
+        if not self.polled:
+            return
+        if self._alive_inbox is not None:
+            for key, alive in self._alive_inbox.drain():
+                self._on_alive(key, alive)
+        for inbox, handler in self._inboxes:
+            for key, payload, attachment in inbox.drain():
+                handler(key, payload, attachment)
+
     def part_of(self, path: str) -> str | None:
         """The part that runs the module at `path`."""
         return self.plan.assignment.part(path)
 
     def is_alive(self, part: str) -> bool:
-        """Whether part `part`'s liveliness token is up (as this part last heard)."""
+        """Whether part `part`'s liveliness token is up (as this part last heard; on the real
+        clock after taking the changes waiting in Zenoh's ring: after the loop, at close, no
+        boundary takes them any more)."""
+        if self.polled and self._alive_inbox is not None:
+            for key, alive in self._alive_inbox.drain():
+                self._on_alive(key, alive)
         with self._condition:
             return part in self._alive
 

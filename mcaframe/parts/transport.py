@@ -6,6 +6,15 @@ tcp/HOST:7447`); no router is needed. Keys live under one prefix per robot run, 
 one network (or two test runs on one machine) never see each other's traffic. Puts are
 reliable with congestion control BLOCK: a boundary sample is never dropped by Zenoh to make
 room, so what a consumer misses is a real fault (a dead or late part), never silent loss.
+
+Two ways to receive. `subscribe` and `watch` call Python on Zenoh's threads (zenoh-python
+runs each callback on a Python thread of its own, which takes the GIL): fine for parts that
+are not real time. `inbox` and `watch_inbox` keep the samples in a Zenoh (Rust) ring until
+the caller takes them with `drain()`: a real-time part drains them on its loop thread at the
+cycle boundary, so no other thread of its process runs Python and none can hold the GIL when
+the loop wakes (a non-real-time thread holding the GIL, preempted by other load, would stall
+the loop). `put` releases the GIL while Zenoh sends (zenoh-python's `wait` runs in
+`allow_threads`).
 """
 
 from __future__ import annotations
@@ -18,6 +27,7 @@ from typing import Any
 
 from mcaframe.parts.errors import PartError
 
+LIVELINESS_DEPTH = 256  # liveliness changes held between two drains (a ring: oldest go first)
 DEFAULT_LEASE_MS = 1000  # a peer that stops answering is declared gone after about this long
 KEY_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-/.")
 
@@ -56,9 +66,43 @@ class LinkConfig:
         return config
 
 
+class Inbox:
+    """Samples on one key expression, held by Zenoh until `drain()` takes them (no Python runs
+    when they arrive). A ring of `depth`: when full, the oldest sample is dropped."""
+
+    def __init__(self, subscriber: Any):
+        self._subscriber = subscriber
+
+    def drain(self) -> list[tuple[str, bytes, bytes]]:
+        """Every held sample, oldest first, as (key, payload, attachment)."""
+        out = []
+        try_recv = self._subscriber.try_recv
+        while (sample := try_recv()) is not None:
+            attachment = sample.attachment
+            out.append((str(sample.key_expr), sample.payload.to_bytes(),
+                        attachment.to_bytes() if attachment is not None else b""))
+        return out
+
+
+class LivelinessInbox:
+    """Liveliness changes on a key expression, held by Zenoh until `drain()` takes them."""
+
+    def __init__(self, subscriber: Any, put_kind: Any):
+        self._subscriber = subscriber
+        self._put = put_kind
+
+    def drain(self) -> list[tuple[str, bool]]:
+        """Every held change, oldest first, as (key, alive)."""
+        out = []
+        try_recv = self._subscriber.try_recv
+        while (sample := try_recv()) is not None:
+            out.append((str(sample.key_expr), sample.kind == self._put))
+        return out
+
+
 class Transport:
-    """A Zenoh session with what parts use: reliable publishers, callback subscribers and
-    liveliness tokens."""
+    """A Zenoh session with what parts use: reliable publishers, callback or polled
+    subscribers and liveliness tokens."""
 
     def __init__(self, config: LinkConfig):
         try:
@@ -102,6 +146,22 @@ class Transport:
                      attachment.to_bytes() if attachment is not None else b"")
 
         self._keep.append(self.session.declare_subscriber(key, on_sample))
+
+    def inbox(self, key: str, depth: int = 1) -> Inbox:
+        """The samples on `key`, the newest `depth` of them, kept until `Inbox.drain()`."""
+        if depth < 1:
+            raise PartError(f"inbox depth for '{key}' must be at least 1 (got {depth})")
+        subscriber = self.session.declare_subscriber(
+            key, self._zenoh.handlers.RingChannel(depth))
+        self._keep.append(subscriber)
+        return Inbox(subscriber)
+
+    def watch_inbox(self, key: str, depth: int = LIVELINESS_DEPTH) -> LivelinessInbox:
+        """Liveliness changes on `key` (tokens already there too), kept until drained."""
+        subscriber = self.session.liveliness().declare_subscriber(
+            key, self._zenoh.handlers.RingChannel(depth), history=True)
+        self._keep.append(subscriber)
+        return LivelinessInbox(subscriber, self._zenoh.SampleKind.PUT)
 
     def token(self, key: str) -> None:
         """Declare this session alive at `key` until it closes (or its process dies)."""
