@@ -3,7 +3,9 @@
 These runs use the real clock for a few cycles but assert nothing about time."""
 
 import gc
+import os
 import sys
+import threading
 
 from mcaframe import Group, Module
 from mcaframe.bench.rt import _histogram_percentiles, build_graph
@@ -44,12 +46,59 @@ def test_refused_steps_warn_and_the_run_goes_on():
 def test_process_state_is_restored_after_a_run():
     enabled = gc.isenabled()
     switch = sys.getswitchinterval()
+    policy = os.sched_getscheduler(0) & ~os.SCHED_RESET_ON_FORK
     config = RealtimeConfig(priority=None, lock_memory=False, cpu_dma_latency_us=None)
     Executor(plan(), 200.0, "real", realtime=config, log=lambda line: None,
              print_table=False).run(cycles=3)
     assert gc.isenabled() == enabled
     assert gc.get_freeze_count() == 0
     assert sys.getswitchinterval() == switch
+    assert os.sched_getscheduler(0) & ~os.SCHED_RESET_ON_FORK == policy  # the supervisor's
+
+
+def test_a_refused_supervisor_priority_warns():
+    lines = []
+    config = RealtimeConfig(priority=None, supervisor_priority=500, lock_memory=False,
+                            cpu_dma_latency_us=None)
+    result = Executor(plan(), 200.0, "real", realtime=config, log=lines.append,
+                      print_table=False).run(cycles=3)
+    assert result.exit_code == 0
+    assert any(line.startswith("warning: supervisor SCHED_FIFO 500 refused") for line in lines)
+
+
+class Spawner(Module):
+    """Starts a thread from the container thread (as a library's worker pool would) and
+    records the scheduling policy it starts with."""
+
+    sensor_outputs = ("n",)
+
+    def __init__(self, name):
+        super().__init__(name)
+        self.policies = []
+
+    def sense(self):
+        if not self.policies:
+            thread = threading.Thread(
+                target=lambda: self.policies.append(os.sched_getscheduler(0)))
+            thread.start()
+            thread.join()
+            self.policies.append(os.sched_getscheduler(0))  # the container's own
+
+
+def test_threads_started_by_a_real_time_container_do_not_inherit_its_priority():
+    root = Group("robot")
+    spawner = root.add(Spawner("spawner"))
+    lines = []
+    config = RealtimeConfig(priority=1, lock_memory=False, cpu_dma_latency_us=None,
+                            supervisor_priority=None)
+    Executor(root.compile(), 200.0, "real", realtime=config, log=lines.append,
+             print_table=False).run(cycles=2)
+    child, own = spawner.policies
+    if any("SCHED_FIFO 1 refused" in line for line in lines):  # no privilege here: said so
+        assert own == child == os.SCHED_OTHER
+    else:
+        assert own == os.SCHED_FIFO | os.SCHED_RESET_ON_FORK
+        assert child == os.SCHED_OTHER
 
 
 def test_priorities_are_rate_monotonic_by_default():

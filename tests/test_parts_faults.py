@@ -99,7 +99,8 @@ def _threaded_pair(text: str, producer_transport, duration_s: float):
                             log=lambda line: None)
         results[name] = executor.run(duration=duration_s)
 
-    threads = [threading.Thread(target=run, args=(n,), daemon=True) for n in ("fast", "slow")]
+    threads = [threading.Thread(target=run, args=(n,), daemon=True, name=f"part-{n}")
+               for n in ("fast", "slow")]
     for thread in threads:
         thread.start()
     for thread in threads:
@@ -134,3 +135,56 @@ def test_a_part_too_slow_for_its_rate_overruns_and_its_consumer_sees_it_stale():
     assert results["fast"].overloaded and results["fast"].overloaded[0]["container"] == "main"
     assert runtimes["slow"].state.stale_events >= 1
     assert any(e.kind == "stale" and e.part == "fast" for e in runtimes["slow"].events)
+
+
+def test_on_the_real_clock_only_the_loop_thread_handles_what_arrives(monkeypatch):
+    """Samples, ticks and liveliness wait in Zenoh's rings; the part takes them on its loop
+    thread (and on the thread that opens it, while it waits for its peers): no Python runs on
+    Zenoh's threads, so none can hold the GIL against the loop."""
+    from parts_targets import PAIR_DEPLOYMENT
+
+    seen: list[tuple[str, str]] = []
+    for name in ("_on_data", "_on_tick", "_on_alive"):
+        original = getattr(PartRuntime, name)
+
+        def wrapped(self, *args, _original=original, _name=name):
+            seen.append((_name, threading.current_thread().name))
+            return _original(self, *args)
+
+        monkeypatch.setattr(PartRuntime, name, wrapped)
+    runtimes, results = _threaded_pair(PAIR_DEPLOYMENT, Transport, 0.5)
+    assert {kind for kind, _ in seen} == {"_on_data", "_on_tick", "_on_alive"}
+    threads = {thread for _, thread in seen}
+    # the loop threads are the executors' containers; the openers are the test's part threads
+    assert threads <= {"mcaframe-main", "part-fast", "part-slow"}, threads
+    assert "mcaframe-main" in threads
+    assert not results["slow"].failed and runtimes["slow"].state.stale_events == 0
+
+
+def test_an_inbox_keeps_the_newest_samples_and_liveliness_changes_until_drained():
+    from mcaframe.parts.launch import free_port
+
+    prefix = f"test/{os.getpid()}/{time.monotonic_ns()}"
+    port = free_port()
+    sender = Transport(LinkConfig(prefix, listen=(f"tcp/127.0.0.1:{port}",)))
+    receiver = Transport(LinkConfig(prefix, connect=(f"tcp/127.0.0.1:{port}",)))
+    try:
+        # a subscriber of the publishing session gets each put before put returns
+        inbox = sender.inbox(sender.key("data", "x"), depth=2)
+        put = sender.publisher(sender.key("data", "x"))
+        for n in range(3, 6):
+            put(bytes([n]), b"a")
+        assert inbox.drain() == [(f"{prefix}/data/x", b"\x04", b"a"),
+                                 (f"{prefix}/data/x", b"\x05", b"a")]  # the newest two
+        assert inbox.drain() == []
+        alive = receiver.watch_inbox(receiver.key("alive", "*"))
+        sender.token(sender.key("alive", "sender"))
+        changes: list[tuple[str, bool]] = []
+        assert wait_until(lambda: changes.extend(alive.drain()) or changes, 10.0)
+        assert changes == [(f"{prefix}/alive/sender", True)]
+        sender.close()
+        assert wait_until(lambda: changes.extend(alive.drain()) or len(changes) > 1, 10.0)
+        assert changes == [(f"{prefix}/alive/sender", True), (f"{prefix}/alive/sender", False)]
+    finally:
+        sender.close()
+        receiver.close()
