@@ -207,7 +207,7 @@ def _executor(plan, rates, observers, duration, realtime: bool = True,
 
 
 def _latency_role(args) -> dict:
-    from mcaframe.parts.runtime import PartRuntime
+    from mcaframe.parts.runtime import LINK_PRIORITY, PartRuntime
 
     root, deployment = latency_group()
     plan = root.compile(deployment=deployment)
@@ -231,7 +231,8 @@ def _latency_role(args) -> dict:
         arrived.append(int(seq))
 
     runtime = PartRuntime(plan, args.role, _link(args), lockstep=False,
-                          on_sample=on_input if args.role == "consumer" else None)
+                          on_sample=on_input if args.role == "consumer" else None,
+                          link_priority=LINK_PRIORITY)
 
     class Raw:
         """The raw Zenoh put (producer) or callback (consumer), on the same session; the
@@ -263,7 +264,7 @@ def _latency_role(args) -> dict:
 
 
 def _isolation_role(args) -> dict:
-    from mcaframe.parts.runtime import PartRuntime
+    from mcaframe.parts.runtime import LINK_PRIORITY, PartRuntime
 
     loop_cpus, other_cpus = _cpus(args.loop_cpus), _cpus(args.other_cpus)
     threads: dict[str, int] = {}
@@ -282,7 +283,8 @@ def _isolation_role(args) -> dict:
         if mine:  # the whole process, before Zenoh starts its threads
             os.sched_setaffinity(0, mine)
         plan = root.compile(deployment=deployment)
-        runtime = PartRuntime(plan, args.role, _link(args), lockstep=False)
+        runtime = PartRuntime(plan, args.role, _link(args), lockstep=False,
+                              link_priority=LINK_PRIORITY if execution else None)
 
         class Threads:
             """Once the link is up: the policies of this process's threads (Zenoh's)."""

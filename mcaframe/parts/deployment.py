@@ -48,7 +48,7 @@ if TYPE_CHECKING:
 DEFAULT_STALE_AFTER_S = 0.1
 _NAME_CHARS = set("abcdefghijklmnopqrstuvwxyz0123456789_")
 _PART_KEYS = {"modules", "classes", "rest", "rate_hz", "realtime", "record", "stale_after_ms",
-              "doc"}
+              "doc", "cpus"}
 
 
 @dataclass(frozen=True)
@@ -66,6 +66,7 @@ class Part:
     record: bool = False
     stale_after_s: float = DEFAULT_STALE_AFTER_S
     doc: str = ""
+    cpus: tuple[int, ...] | None = None  # the CPUs this part's process may run on (all threads)
     where: Mapping[str, str] = field(default_factory=dict, compare=False, repr=False)
     """Pattern -> "file:line" for patterns read from a file (error messages)."""
 
@@ -87,6 +88,14 @@ class Part:
         if not self.stale_after_s > 0:
             raise DeploymentError(f"part '{self.name}': stale_after must be > 0 (got "
                                   f"{self.stale_after_s!r} s)", source=source)
+        if self.cpus is not None:
+            cpus = tuple(sorted(self.cpus)) if isinstance(self.cpus, list | tuple | set |
+                                                          frozenset) else ()
+            if not cpus or not all(isinstance(c, int) and not isinstance(c, bool) and c >= 0
+                                   for c in cpus):
+                raise DeploymentError(f"part '{self.name}': cpus must be a non-empty list of "
+                                      f"CPU numbers >= 0 (got {self.cpus!r})", source=source)
+            object.__setattr__(self, "cpus", cpus)
         if self.record and (self.modules or self.classes or self.rest):
             raise DeploymentError(f"part '{self.name}' records the run: it runs no modules "
                                   "(drop modules/classes/rest)", source=source)
@@ -339,6 +348,11 @@ def _part(name: str, entry: Any, lines: list[str], source: str) -> Part:
                              or not isinstance(entry[key], int | float)):
             raise DeploymentError(f"part '{name}': {key} must be a number",
                                   source=_line_of(lines, source, key, start))
+    if "cpus" in entry and not (isinstance(entry["cpus"], list) and entry["cpus"] and all(
+            isinstance(c, int) and not isinstance(c, bool) and c >= 0 for c in entry["cpus"])):
+        raise DeploymentError(f"part '{name}': cpus must be a non-empty list of CPU numbers "
+                              f">= 0 (got {entry['cpus']!r})",
+                              source=_line_of(lines, source, "cpus", start))
     stale_ms = entry.get("stale_after_ms", DEFAULT_STALE_AFTER_S * 1e3)
     try:
         return Part(name, modules=tuple(entry.get("modules", ())),
@@ -346,7 +360,7 @@ def _part(name: str, entry: Any, lines: list[str], source: str) -> Part:
                     rate_hz=float(entry["rate_hz"]) if "rate_hz" in entry else None,
                     realtime=entry.get("realtime", False), record=entry.get("record", False),
                     stale_after_s=float(stale_ms) / 1e3, doc=entry.get("doc", ""),
-                    where=where)
+                    cpus=entry.get("cpus"), where=where)
     except DeploymentError as error:
         if error.source:
             raise

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import os
 import sys
 
 from mcaframe.errors import TargetError
 from mcaframe.log.cli_options import record_output, recording_outcome
 from mcaframe.parts.launch import find_deployment, scenario_entry, write_share
-from mcaframe.parts.runtime import PartSpec
+from mcaframe.parts.runtime import PartSpec, part_priority
 from mcaframe.parts.side_topics import side_observers
 from mcaframe.parts.transport import LinkConfig, endpoints
 
@@ -24,12 +25,13 @@ def run_part(args) -> dict:
     if deployment is None:
         deployment = find_deployment(target, None)
     part = deployment.part(args.name)
+    pin_process(part.name, part.cpus)
     config = LinkConfig(prefix=args.prefix, listen=endpoints(args.listen),
                         connect=endpoints(args.connect))
     peers = tuple(p for p in args.peers.split(",") if p) if args.peers else None
     recorder = part.name if part.record else args.recorder
     spec = PartSpec(part.name, config, peers, recorder=recorder, rate_hz=part.rate_hz,
-                    realtime=part.realtime)
+                    realtime=part.realtime, priority=part_priority(deployment, part.name))
     output = record_output(args)
     if output is not None and not part.record:
         raise TargetError(f"part '{part.name}' does not record (the deployment's recording "
@@ -54,6 +56,23 @@ def run_part(args) -> dict:
     return _run_target(args, target, deployment, part, spec)
 
 
+def pin_process(part: str, cpus: tuple[int, ...] | None) -> list[int] | None:
+    """The deployment's CPUs for this part, for every thread of the process: done first, so
+    Zenoh's threads (started with the session) inherit them. A refusal (a CPU this machine or
+    container lacks) warns and leaves the affinity as it was."""
+    if cpus is None:
+        return None
+    try:
+        os.sched_setaffinity(0, cpus)
+    except (OSError, ValueError) as error:
+        print(f"part '{part}': warning: cpus {list(cpus)} refused ({error}); running on cpus "
+              f"{sorted(os.sched_getaffinity(0))}", file=sys.stderr, flush=True)
+        return None
+    got = sorted(os.sched_getaffinity(0))
+    print(f"part '{part}': on cpus {got}", file=sys.stderr, flush=True)
+    return got
+
+
 def _run_target(args, target, deployment, part, spec: PartSpec) -> dict:
     from mcaframe.executor import Executor, RealtimeConfig
     from mcaframe.targets import resolve_target
@@ -64,7 +83,7 @@ def _run_target(args, target, deployment, part, spec: PartSpec) -> dict:
     plan = group.compile(deployment=deployment)
     runtime = spec.runtime(plan, lockstep=args.sim)
     rate = args.rate or (SIM_RATE_HZ if args.sim else part.rate_hz or SIM_RATE_HZ)
-    realtime = RealtimeConfig() if part.realtime and not args.sim else RealtimeConfig.off()
+    realtime = spec.realtime_config() if not args.sim else RealtimeConfig.off()
     observers: list = [runtime]
     output = record_output(args)
     recorder = None

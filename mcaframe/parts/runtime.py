@@ -39,6 +39,7 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -47,12 +48,16 @@ from mcaframe.parts.errors import PartError
 from mcaframe.parts.messages import STOP, Stamp, decode_stamp, encode_stamp, payload_of
 from mcaframe.parts.transport import Inbox, LinkConfig, LivelinessInbox, Transport
 
+if TYPE_CHECKING:
+    from mcaframe.executor import RealtimeConfig
+
 log = logging.getLogger("mcaframe.parts")
 
 START_TIMEOUT_S = 60.0  # every peer part must be up by then
 CYCLE_TIMEOUT_S = 20.0  # lockstep: a peer that sends nothing for this long is gone
 DEATH_GRACE_S = 0.5  # lockstep: a dead peer's last ticks may still be on their way
 START_POLL_S = 0.01  # real clock: how often open() looks for the peers' liveliness tokens
+LINK_PRIORITY = 1  # real-time parts: Zenoh's threads above ordinary load, below every loop
 
 
 @dataclass
@@ -93,10 +98,22 @@ class PartSpec:
     recorder: str | None = None  # the recording part of the run, if one runs
     rate_hz: float | None = None  # on the real clock (lock-step runs every part at one rate)
     realtime: bool = False  # SCHED_FIFO, mlockall, ... on the real clock
+    priority: int | None = None  # its loop's SCHED_FIFO priority (default: RealtimeConfig's)
+
+    def realtime_config(self) -> RealtimeConfig:
+        """What this part asks the OS for on the real clock (nothing unless `realtime`)."""
+        from mcaframe.executor import RealtimeConfig
+
+        if not self.realtime:
+            return RealtimeConfig.off()
+        return RealtimeConfig() if self.priority is None else RealtimeConfig(
+            priority=self.priority)
 
     def runtime(self, plan, *, lockstep: bool) -> PartRuntime:
         return PartRuntime(plan, self.name, self.config, lockstep=lockstep, peers=self.peers,
-                           transport=self.transport, recorder=self.recorder)
+                           transport=self.transport, recorder=self.recorder,
+                           link_priority=LINK_PRIORITY if self.realtime and not lockstep
+                           else None)
 
 
 class PartRuntime:
@@ -108,7 +125,8 @@ class PartRuntime:
                  start_timeout_s: float = START_TIMEOUT_S,
                  cycle_timeout_s: float = CYCLE_TIMEOUT_S,
                  safe_state_on_stale: bool = True, recorder: str | None = None,
-                 on_sample: Callable[[str, bytes, int], None] | None = None):
+                 on_sample: Callable[[str, bytes, int], None] | None = None,
+                 link_priority: int | None = None):
         assignment = plan.assignment
         if assignment is None:
             raise PartError(f"the plan of '{plan.root.path}' has no deployment: compile it "
@@ -123,7 +141,11 @@ class PartRuntime:
         if recorder is not None and not deployment.part(recorder).record:
             raise PartError(f"part '{recorder}' of the deployment does not record")
         self.recorder_part = recorder
-        self.on_sample = on_sample  # (module path, payload, arrival ns): benchmarks time it
+        self.on_sample = on_sample  # (module path, payload, taken ns): benchmarks time it
+        # SCHED_FIFO of Zenoh's threads: a real-time part's samples must not wait behind
+        # ordinary load in Zenoh's rx/tx threads (its consumers' bound is tens of ms), and a
+        # priority below every loop's never delays a loop. None: leave them SCHED_OTHER.
+        self.link_priority = link_priority
         self.plan = plan
         self.part = part
         self.config = config
@@ -167,6 +189,8 @@ class PartRuntime:
         self._firings: list[dict] = []
         self._firing_put: Callable[[bytes, bytes], None] | None = None
         self.dependents = _dependents(plan, self.state.channels, self.local)
+        held = sorted({path for paths in self.dependents.values() for path in paths})
+        self._modules = {path: plan.find(path) for path in held}  # no lookups in the loop
         self.events: list[PartEvent] = []
         self.failure: str | None = None
         self.cycles = 0
@@ -186,6 +210,7 @@ class PartRuntime:
         self.on_open: list[Callable[[Transport], None]] = []
         self.before_close: list[Callable[[], None]] = []
         self.polled = not lockstep  # real clock: the loop thread drains Zenoh's rings
+        self.link_threads = 0  # Zenoh threads given link_priority
         self._inboxes: list[tuple[Inbox, Callable[[str, bytes, bytes], None]]] = []
         self._alive_inbox: LivelinessInbox | None = None
 
@@ -233,6 +258,12 @@ class PartRuntime:
                 time.sleep(min(left, START_POLL_S))
         if self.lockstep:
             time.sleep(0.2)  # the peers' subscriptions reach us with their tokens; margin
+        if self.link_priority is not None:  # the links are up: their threads exist now
+            done, refused = transport.prioritize_threads(self.link_priority)
+            for reason in refused:
+                log.warning("part '%s': Zenoh thread SCHED_FIFO %d refused (%s); SCHED_OTHER",
+                            self.part, self.link_priority, reason)
+            self.link_threads = done
 
     def on_start(self, executor) -> None:
         self._executor = executor
@@ -342,7 +373,7 @@ class PartRuntime:
         for channel in stale:
             held.update(self.dependents.get(channel.key, ()))
         for path in sorted(held):
-            module = self.plan.find(path)
+            module = self._modules[path]
             try:
                 module.safe_state()
             except Exception as error:  # noqa: BLE001 - the others still go safe
@@ -493,7 +524,26 @@ class PartRuntime:
         return {"part": self.part, "local": sorted(self.local), "cycles": self.cycles,
                 "failure": self.failure,
                 "stopped_by": self.stopped_by, "channels": self.state.summary(),
+                "link_threads": self.link_threads,
                 "events": [e.to_dict() for e in self.events]}
+
+
+def part_priority(deployment, name: str, top: int | None = None) -> int | None:
+    """Rate-monotonic across the deployment's real-time parts, as the executor ranks the
+    containers of one process: the fastest part's loop at `top` (RealtimeConfig's default
+    priority), each slower rate one less, so a slower real-time part (coordination at 100 Hz)
+    never delays a faster one's wake-up. None for a part that is not real time."""
+    from mcaframe.executor import RealtimeConfig
+
+    part = deployment.part(name)
+    if not part.realtime:
+        return None
+    top = RealtimeConfig().priority if top is None else top
+    assert top is not None
+    rate = part.rate_hz or 0.0
+    faster = {p.rate_hz or 0.0 for p in deployment.parts if p.realtime and (p.rate_hz or 0.0)
+              > rate}
+    return max(1, top - len(faster))
 
 
 def _unique(items) -> list:

@@ -5,7 +5,11 @@ endpoint (`--listen tcp/127.0.0.1:7447`) and connects to the others' (`--connect
 tcp/HOST:7447`); no router is needed. Keys live under one prefix per robot run, so two runs on
 one network (or two test runs on one machine) never see each other's traffic. Puts are
 reliable with congestion control BLOCK: a boundary sample is never dropped by Zenoh to make
-room, so what a consumer misses is a real fault (a dead or late part), never silent loss.
+room, so what a consumer misses is a real fault (a dead or late part), never silent loss. They
+are not "express": `put` queues the sample and Zenoh's transmit thread sends what is queued
+in one batch. An express put writes the socket itself: on loopback that ran the receiving
+side's TCP work inside the 1 kHz loop (`put` p50 26 us and p99 0.4 ms each, against 4 us
+queued, measured on a 2-core machine), while the delivery latency was no better.
 
 Two ways to receive. `subscribe` and `watch` call Python on Zenoh's threads (zenoh-python
 runs each callback on a Python thread of its own, which takes the GIL): fine for parts that
@@ -20,6 +24,7 @@ the loop). `put` releases the GIL while Zenoh sends (zenoh-python's `wait` runs 
 from __future__ import annotations
 
 import json
+import os
 import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -112,6 +117,7 @@ class Transport:
                             "(the eclipse-zenoh package)") from None
         self._zenoh = zenoh
         self.config = config
+        self._threads_before = _thread_ids()
         try:
             self.session = zenoh.open(config.zenoh_config())
         except zenoh.ZError as error:
@@ -125,11 +131,12 @@ class Transport:
         return "/".join((self.config.prefix, *parts))
 
     def publisher(self, key: str) -> Callable[[bytes, bytes], None]:
-        """`put(payload, attachment)` on `key`, reliable, blocking rather than dropping."""
+        """`put(payload, attachment)` on `key`, reliable, blocking rather than dropping,
+        batched by Zenoh's transmit thread."""
         zenoh = self._zenoh
         publisher = self.session.declare_publisher(
             key, congestion_control=zenoh.CongestionControl.BLOCK,
-            reliability=zenoh.Reliability.RELIABLE, express=True)
+            reliability=zenoh.Reliability.RELIABLE, express=False)
         self._keep.append(publisher)
 
         def put(payload: bytes, attachment: bytes) -> None:
@@ -177,6 +184,21 @@ class Transport:
         self._keep.append(self.session.liveliness().declare_subscriber(key, on_sample,
                                                                        history=True))
 
+    def prioritize_threads(self, priority: int) -> tuple[int, list[str]]:
+        """SCHED_FIFO `priority` for Zenoh's threads (those started since this session opened;
+        threads they start later inherit it): (threads set, refusals). Call it once the links
+        are up (their threads exist then) and before any other thread of the process starts."""
+        done, refused = 0, []
+        for tid in sorted(_thread_ids() - self._threads_before):
+            try:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+                done += 1
+            except ProcessLookupError:  # ended meanwhile
+                continue
+            except (OSError, ValueError) as error:
+                refused.append(f"thread {tid}: {error}")
+        return done, refused
+
     def close(self) -> None:
         with self._lock:
             if self.session.is_closed():
@@ -206,6 +228,13 @@ class DroppingTransport(Transport):
             put(payload, attachment)
 
         return maybe_put
+
+
+def _thread_ids() -> set[int]:
+    try:
+        return {int(tid) for tid in os.listdir("/proc/self/task")}
+    except OSError:  # no procfs: nothing to prioritize
+        return set()
 
 
 def endpoints(values: Sequence[str] | None) -> tuple[str, ...]:

@@ -18,7 +18,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from mcaframe.coordination import CoordinationModule
-from mcaframe.executor import Executor, RealtimeConfig, RunResult
+from mcaframe.executor import Executor, RunResult
 from mcaframe.parts import Deployment, PartError
 from mcaframe.parts.boundary import LocalBoundary
 from mcaframe.parts.runtime import PartSpec
@@ -124,7 +124,7 @@ def run_scenario(plan, *, nets: Sequence[CoordinationModule], done: Callable[[],
         observers.append(runtime)  # before the recorder: it writes the other parts' values
         if not sim:  # on the real clock each part keeps its own rate and scheduling
             rates = part.rate_hz or rates
-            realtime = RealtimeConfig() if part.realtime else RealtimeConfig.off()
+            realtime = part.realtime_config()
     elif plan.assignment is not None:
         observers.append(LocalBoundary(plan))
     if record:
