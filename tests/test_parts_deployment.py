@@ -91,6 +91,8 @@ def test_modules_no_part_takes_are_listed():
      "records the run: it runs no modules"),
     ("[parts.a]\nrest = true\n[deployment]\nname = 'x'\nsize = 2\n", 5, "unknown key 'size'"),
     ("[parts.a\nrest = true\n", 1, "not valid TOML"),
+    ("[parts.a]\nrest = true\ncpus = [-1]\n", 3, "cpus must be a non-empty list"),
+    ("[parts.a]\nrest = true\ncpus = 1\n", 3, "cpus must be a non-empty list"),
 ])
 def test_bad_files_are_refused_at_their_line(tmp_path, text, line, words):
     path = _write(tmp_path, text)
@@ -131,3 +133,16 @@ def test_armar_deployment_places_drivers_servos_tasks_and_world():
     assert where("fetch_and_place/bottle") == "world"
     assert where("fetch_and_place/person_track") == "world"
     assert assignment.parts == ["execution", "coordination", "world"]
+
+
+def test_a_part_names_its_cpus_and_real_time_parts_are_ranked_by_rate(tmp_path):
+    from mcaframe.parts.runtime import part_priority
+
+    path = _write(tmp_path, "[parts.fast]\nmodules = ['pd']\nrate_hz = 1000\nrealtime = true\n"
+                  "cpus = [1]\n[parts.slow]\nrest = true\nrate_hz = 100\nrealtime = true\n"
+                  "[parts.view]\nclasses = ['x.*']\nrate_hz = 30\n")
+    loaded = load_deployment(path)
+    assert loaded.part("fast").cpus == (1,) and loaded.part("slow").cpus is None
+    assert part_priority(loaded, "fast", top=80) == 80
+    assert part_priority(loaded, "slow", top=80) == 79  # below the faster real-time part
+    assert part_priority(loaded, "view", top=80) is None  # not real time

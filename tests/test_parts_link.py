@@ -109,6 +109,10 @@ def test_a_zenoh_subscriber_reads_a_running_part(pair_file, capsys):
     # the real-time part asks for SCHED_FIFO and locked memory (or says why it could not)
     assert "[fast] mcaframe: realtime: main: FIFO" in err or "[fast] mcaframe: warning" in err
     assert "[slow] mcaframe: realtime: main: defaults" in err
+    # the real-time part's Zenoh threads run above ordinary load (or it says why not)
+    reports = {share["part"]["part"]: share["part"] for share in launcher.shares()}
+    assert reports["fast"]["link_threads"] > 0 or "Zenoh thread SCHED_FIFO 1 refused" in err
+    assert reports["slow"]["link_threads"] == 0  # not real time: left alone
     assert len(received) >= 20
     payload, attachment = received[-1]
     assert payload[:4] == CDR_HEADER
