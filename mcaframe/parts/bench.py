@@ -194,6 +194,7 @@ def _cpus(text: str) -> frozenset[int] | None:
 
 def _executor(plan, rates, observers, duration, realtime: bool = True,
               cpus: dict[str, frozenset[int]] | None = None):
+    """Run; the executor and its set-up lines (what the OS granted, the warnings)."""
     from mcaframe.executor import Executor, RealtimeConfig
 
     config = RealtimeConfig(cpus=cpus) if realtime else RealtimeConfig.off()
@@ -201,9 +202,7 @@ def _executor(plan, rates, observers, duration, realtime: bool = True,
     executor = Executor(plan, rates, "real", observers=observers, realtime=config,
                         print_table=False, log=lines.append)
     executor.run(duration=duration)
-    executor.realtime_lines = [line for line in lines if line.startswith(("realtime:",
-                                                                          "warning:"))]
-    return executor
+    return executor, [line for line in lines if line.startswith(("realtime:", "warning:"))]
 
 
 def _latency_role(args) -> dict:
@@ -275,8 +274,8 @@ def _isolation_role(args) -> dict:
         cpus = {"main": loop_cpus, "perception": other_cpus} if loop_cpus and other_cpus \
             else None
         plan = root.compile()
-        executor = _executor(plan, {"main": 1000.0, "perception": 30.0}, [], args.duration,
-                             cpus=cpus)
+        executor, lines = _executor(plan, {"main": 1000.0, "perception": 30.0}, [],
+                                    args.duration, cpus=cpus)
     else:
         execution = args.role == "execution"  # perception is no real-time part
         mine = loop_cpus if execution else other_cpus
@@ -295,15 +294,15 @@ def _isolation_role(args) -> dict:
             def on_cycle(self, partition, t) -> None:
                 pass
 
-        executor = _executor(plan, 1000.0 if execution else 30.0, [runtime, Threads()],
-                             args.duration, realtime=execution)
+        executor, lines = _executor(plan, 1000.0 if execution else 30.0,
+                                    [runtime, Threads()], args.duration, realtime=execution)
         runtime.close()
     summary = executor.stats()["containers"]["main"]
     return {"cycles": summary["cycles"], "overruns": summary["overruns"],
             "modules": len(plan.partitions["main"].modules),
             "exec_p50_us": summary["exec"]["p50_us"], "exec_p99_us": summary["exec"]["p99_us"],
             "exec": summary["exec"], "latency": summary["latency"],
-            "threads_at_start": threads, "realtime": executor.realtime_lines}
+            "threads_at_start": threads, "realtime": lines}
 
 
 def _floor_role(args) -> dict:
@@ -316,7 +315,7 @@ def _floor_role(args) -> dict:
     root = Group("floor")
     root.add(Spin("spin", args.spin_ns))
     plan = root.compile()
-    executor = _executor(plan, 1000.0, [], args.duration)
+    executor, _ = _executor(plan, 1000.0, [], args.duration)
     summary = executor.stats()["containers"]["main"]
     return {"cycles": summary["cycles"], "overruns": summary["overruns"],
             "exec": summary["exec"], "latency": summary["latency"]}
