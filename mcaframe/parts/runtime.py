@@ -225,9 +225,12 @@ class PartRuntime:
                 self._inboxes.append((transport.inbox(key, depth=1), handler))
             else:
                 transport.subscribe(key, handler)
-        self._puts = [transport.publisher(transport.key("data", path))
+        # lock-step (a simulation) sends at once: a part's last tick then cannot be overtaken
+        # by the end of its liveliness token; a real-time loop only queues (transport.py)
+        express = self.lockstep
+        self._puts = [transport.publisher(transport.key("data", path), express=express)
                       for path, _ in self.outgoing]
-        self._tick_put = transport.publisher(transport.key("tick", self.part))
+        self._tick_put = transport.publisher(transport.key("tick", self.part), express=express)
         if self.recording:
             transport.subscribe(transport.key("firing"), self._on_firing)
         elif self.recorder_part is not None:

@@ -180,7 +180,8 @@ class SideSender:
         if transport is None:
             return
         if self._put is None:
-            self._put = transport.publisher(transport.key("side", self.runtime.part))
+            self._put = transport.publisher(transport.key("side", self.runtime.part),
+                                            express=self.runtime.lockstep)  # as the runtime
         self._put(self.proxy.take(), encode_stamp(Stamp(self._cycle, 0.0, time.time_ns(),
                                                         flags)))
 

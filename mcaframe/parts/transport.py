@@ -130,13 +130,14 @@ class Transport:
     def key(self, *parts: str) -> str:
         return "/".join((self.config.prefix, *parts))
 
-    def publisher(self, key: str) -> Callable[[bytes, bytes], None]:
+    def publisher(self, key: str, *, express: bool = False) -> Callable[[bytes, bytes], None]:
         """`put(payload, attachment)` on `key`, reliable, blocking rather than dropping,
-        batched by Zenoh's transmit thread."""
+        batched by Zenoh's transmit thread (`express`: written at once by the caller, in
+        order with the session's own declarations, e.g. the end of its liveliness token)."""
         zenoh = self._zenoh
         publisher = self.session.declare_publisher(
             key, congestion_control=zenoh.CongestionControl.BLOCK,
-            reliability=zenoh.Reliability.RELIABLE, express=False)
+            reliability=zenoh.Reliability.RELIABLE, express=express)
         self._keep.append(publisher)
 
         def put(payload: bytes, attachment: bytes) -> None:
@@ -216,8 +217,8 @@ class DroppingTransport(Transport):
         self._drop = drop
         self.dropped = 0
 
-    def publisher(self, key: str) -> Callable[[bytes, bytes], None]:
-        put = super().publisher(key)
+    def publisher(self, key: str, *, express: bool = False) -> Callable[[bytes, bytes], None]:
+        put = super().publisher(key, express=express)
         count = [0]
 
         def maybe_put(payload: bytes, attachment: bytes) -> None:
