@@ -41,6 +41,7 @@ if TYPE_CHECKING:
     from mcaframe.batch import Batch
     from mcaframe.group import Group
     from mcaframe.log.recorder import Recorder
+    from mcaframe.operator_command import OperatorCommand
     from mcaframe.plan import Plan
 
 
@@ -308,11 +309,13 @@ class Module:
     def safe_state(self) -> None:
         """Called when the executor escalates overruns: bring hardware to a safe state."""
 
-    def operator_commands(self) -> dict[str, Callable[[], object]]:
+    def operator_commands(self) -> dict[str, Callable[[], object] | OperatorCommand]:
         """Commands an operator may give this module, run between two of its cycles (a live
         view offers each as the service `/mcaframe/task/<name>`): e.g. cancel or restart the
-        current subtask. A command that cannot act now raises CommandRefused saying why; what
-        it returns is the answer (JSON-able). Default: none."""
+        current subtask. A plain callable takes no arguments; an `OperatorCommand`
+        (mcaframe.operator_command) declares JSON arguments, checked before it runs. A command
+        that cannot act now raises CommandRefused saying why; what it returns is the answer
+        (JSON-able). Default: none."""
         return {}
 
     def record_side_topics(self, recorder: Recorder) -> SideRecording | None:

@@ -169,11 +169,14 @@ def start_live(args, plan, recorder=None):
     if args.live is None:
         return None
     from mcaframe.live import Live, announce, parse_address
+    from mcaframe.live.server import DEFAULT_RATE_HZ
 
     host, port = parse_address(args.live)
+    rate = DEFAULT_RATE_HZ if args.live_rate is None else args.live_rate
     live = Live(plan, host, port, readonly=args.live_readonly,
                 allow_any_address=args.live_any_address, recorder=recorder,
-                max_rate_hz=args.live_rate)
+                max_rate_hz=None if rate == math.inf else rate,
+                start_epoch=getattr(args, "log_epoch", "auto"))
     print(f"mcaframe: {announce(live)}", file=sys.stderr, flush=True)
     return live
 
@@ -192,6 +195,17 @@ def live_address_refused(args, command: str) -> bool:
     return False
 
 
+def _live_rate(text: str) -> float:
+    """--live-rate's value: Hz, or 'full' (every cycle: infinity)."""
+    if text.strip().lower() == "full":
+        return math.inf
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of Hz or 'full', got '{text}'") \
+            from None
+
+
 def add_live_arguments(parser) -> None:
     """--live and its safety flags (run and replay share them)."""
     parser.add_argument("--live", nargs="?", const="", default=None, metavar="[HOST:]PORT",
@@ -200,9 +214,9 @@ def add_live_arguments(parser) -> None:
     parser.add_argument("--live-any-address", action="store_true",
                         help="let --live listen on an address other than loopback (anyone "
                         "reaching it can change parameters and stop the run)")
-    parser.add_argument("--live-rate", type=float, default=None, metavar="HZ",
+    parser.add_argument("--live-rate", type=_live_rate, default=None, metavar="HZ|full",
                         help="send at most HZ cycles a second per container to the live view "
-                        "(default: every cycle; the recording keeps every cycle)")
+                        "(default 50; 'full': every cycle; the recording keeps every cycle)")
     parser.add_argument("--live-readonly", action="store_true",
                         help="the live view shows and reads parameters but sets none and "
                         "offers no operator services")
@@ -411,9 +425,9 @@ def _checked(args) -> int:
         print("mcaframe run: --live-any-address, --live-readonly and --live-rate go with "
               "--live", file=sys.stderr)
         return 2
-    if args.live_rate is not None and not (math.isfinite(args.live_rate)
-                                           and args.live_rate > 0):
-        print(f"mcaframe run: --live-rate must be a number of Hz > 0 (got {args.live_rate:g})",
+    if args.live_rate is not None and not (args.live_rate > 0 and not math.isnan(args.live_rate)):
+        print(f"mcaframe run: --live-rate must be a number of Hz > 0 or 'full' "
+              f"(got {args.live_rate:g})",
               file=sys.stderr)
         return 2
     if args.live is not None and live_address_refused(args, "run"):

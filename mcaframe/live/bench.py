@@ -7,10 +7,14 @@
   the rest before the next plain block; its own CPU per cycle is `publisher_cpu_us`.
 - overruns_plain / overruns_live: `--rt-modules` (default 20) of the same modules at 1 kHz in
   real time with a live view and no client, and with three clients subscribed to everything,
-  same length, alternated in rounds; and `overruns_live_rate_100hz` with three clients and the
-  view capped at 100 cycles a second. (100 of them can take longer than 1 ms a cycle on a busy
-  2-core machine: their overruns would measure the plan, not the view.)
-- dropped: cycles the live view's queues dropped in the runs with clients.
+  same length, alternated in rounds, the view at its default rate (DEFAULT_RATE_HZ); and
+  `overruns_live_full_rate` with three clients and every cycle sent (`--live-rate full`).
+  (100 of them can take longer than 1 ms a cycle on a busy 2-core machine: their overruns
+  would measure the plan, not the view.)
+- dropped: messages lost in the default-rate runs with clients: cycles the live view's rings
+  dropped, plus what the SDK dropped from a client's backlog (handed to the SDK for a client,
+  `Live.sent_per_client`, minus what that client received); `dropped_full_rate` the same at
+  full rate. Cycles left out by the rate cap are `decimated`, not dropped.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ import time
 
 from mcaframe.bench.record import _plan, _Runner
 from mcaframe.live import probe
+from mcaframe.live.server import DEFAULT_RATE_HZ
 
 
 class _Clients:
@@ -39,6 +44,7 @@ class _Clients:
                 raise RuntimeError(f"a benchmark client did not subscribe (said {line!r})")
 
     def close(self) -> list[int]:
+        """Each client's count of message-data frames received (after the server closed)."""
         counts = []
         for process in self.processes:
             out, _ = process.communicate(timeout=30)
@@ -124,17 +130,22 @@ def realtime(n_modules: int, seconds: float, clients: int,
         executor = Executor(plan, 1000.0, "real", observers=[live], print_table=False,
                             handle_signals=False, log=lambda line: None)
         executor.run(duration=seconds)
-        stats = live.stats()
         container = executor.stats()["containers"]
+        _drained(live)
+        time.sleep(0.5)  # what the SDK still holds for a client reaches it
+        stats = live.stats()
     finally:
         live.close()
         received = probes.close() if probes is not None else []
     overruns = sum(c["overruns"] for c in container.values())
+    sent = sum(stats["sent_per_client"].values())
     return {"overruns": overruns, "cycles": sum(c["cycles"] for c in container.values()),
-            "dropped": stats["dropped"], "received": received}
+            "dropped": stats["dropped"] + max(0, sent - sum(received)),
+            "decimated": stats["decimated"], "received": received}
 
 
-CASES = ((0, None), (3, None), (3, 100.0))  # (clients, live rate cap in Hz)
+# (clients, live rate cap in Hz): no client and three at the default rate, three at full rate
+CASES = ((0, DEFAULT_RATE_HZ), (3, DEFAULT_RATE_HZ), (3, None))
 
 
 def _rounds(n_modules: int, seconds: float, rounds: int) -> list[dict]:
@@ -148,7 +159,7 @@ def _rounds(n_modules: int, seconds: float, rounds: int) -> list[dict]:
             clients, rate = CASES[case]
             row = realtime(n_modules, seconds / rounds, clients, rate)
             total = totals[case]
-            for key in ("overruns", "cycles", "dropped"):
+            for key in ("overruns", "cycles", "dropped", "decimated"):
                 total[key] = total.get(key, 0) + row[key]
             total["received"] = [a + b for a, b in zip(total.get("received", [0] * clients),
                                                        row["received"], strict=True)]
@@ -157,16 +168,17 @@ def _rounds(n_modules: int, seconds: float, rounds: int) -> list[dict]:
 
 def run(args) -> int:
     cost = per_cycle(args.modules, args.cycles)
-    alone, watched, capped = _rounds(args.rt_modules, args.seconds, args.rounds)
+    alone, watched, full = _rounds(args.rt_modules, args.seconds, args.rounds)
     result = {
         "modules": args.modules, "clients": 3, "dropped": watched["dropped"],
-        "rt_modules": args.rt_modules,
+        "rt_modules": args.rt_modules, "live_rate_hz": DEFAULT_RATE_HZ,
         "plain_us": cost["plain_us"], "live_us": cost["live_us"],
         "overhead_us": cost["overhead_us"], "overhead_cpu_us": cost["overhead_cpu_us"],
         "publisher_cpu_us": cost["publisher_cpu_us"],
         "overruns_plain": alone["overruns"], "overruns_live": watched["overruns"],
-        "overruns_live_rate_100hz": capped["overruns"],
-        "realtime_cycles": [alone["cycles"], watched["cycles"], capped["cycles"]],
+        "overruns_live_full_rate": full["overruns"], "dropped_full_rate": full["dropped"],
+        "decimated": watched["decimated"],
+        "realtime_cycles": [alone["cycles"], watched["cycles"], full["cycles"]],
         "on_cycle_p50_us": cost["on_cycle_p50_us"], "on_cycle_p99_us": cost["on_cycle_p99_us"],
         "messages_received_per_client": watched["received"],
     }
@@ -183,10 +195,12 @@ def run(args) -> int:
           "µs (loop thread)")
     print(f"  {args.rt_modules} modules at 1 kHz, {args.seconds:g} s each: "
           f"{result['overruns_plain']} overruns "
-          f"without clients, {result['overruns_live']} with 3 clients "
+          f"without clients, {result['overruns_live']} with 3 clients at "
+          f"{DEFAULT_RATE_HZ:g} Hz "
           f"(dropped {result['dropped']}, "
           f"received {result['messages_received_per_client']} messages per client); "
-          f"{result['overruns_live_rate_100hz']} with 3 clients and --live-rate 100")
+          f"{result['overruns_live_full_rate']} with 3 clients and --live-rate full "
+          f"(dropped {result['dropped_full_rate']})")
     return 0
 
 

@@ -40,6 +40,7 @@ class JsonTopics:
         self.epoch0_ns = epoch0_ns
         self.dropped = 0
         self.sent = 0
+        self.sent_on: dict[int, int] = {}  # channel id -> messages logged on it
         self.closed = False
         self.firings = 0  # the recorder's log_firing counts on its owner
 
@@ -149,5 +150,8 @@ class JsonTopics:
         while queue:
             topic, t_ns, obj, encoded = queue.popleft()
             data = obj if encoded else js.encode(obj)  # as recorded: non-finite floats as null
-            self.channels[topic].log(data, log_time=t_ns)
+            channel = self.channels[topic]
+            channel.log(data, log_time=t_ns)
             self.sent += 1
+            key = channel.id()
+            self.sent_on[key] = self.sent_on.get(key, 0) + 1

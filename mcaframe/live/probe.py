@@ -87,7 +87,7 @@ class Probe:
         try:
             while True:
                 opcode, payload = self._frame()
-                if opcode == 2:
+                if opcode == 2 and payload[:1] == b"\x01":  # message data (not time)
                     self.messages += 1
                 elif opcode == 1:
                     message = json.loads(payload)

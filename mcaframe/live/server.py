@@ -49,6 +49,7 @@ from mcaframe.log.recorder import (
     port_layouts,
 )
 from mcaframe.log.schema import encode_cdr_rows
+from mcaframe.log.timebase import SIM_EPOCH_NS, TimeBase, clock_kind
 
 if TYPE_CHECKING:
     from mcaframe.coordination import CoordinationModule
@@ -57,7 +58,17 @@ if TYPE_CHECKING:
     from mcaframe.plan import Plan
 
 STATS_TOPIC = "/mcaframe/stats"
-_SLICE_ROWS = 2  # rows the publisher encodes and sends between two hand-overs of the GIL
+# Cycles a second each partition sends by default: what a person can follow in a plot or a 3D
+# view (Foxglove draws at most at the display's rate); every cycle costs the loop's process
+# one SDK call per topic, so a 1 kHz plan sent in full takes a core's worth of GIL time from it.
+# The recording keeps every cycle; `max_rate_hz=None` (`--live-rate full`) sends every cycle.
+DEFAULT_RATE_HZ = 50.0
+# Messages the SDK queues for one client; when a client reads slower than that, the SDK drops
+# its oldest queued messages without telling (foxglove-sdk's send_lossy). `sent_per_client`
+# says what the live view handed over for each client, so a client's loss is that minus what
+# it received.
+SDK_BACKLOG = 1024
+_SLICE_MESSAGES = 16  # messages the publisher sends between two hand-overs of the GIL
 
 
 def load_sdk() -> Any:
@@ -89,8 +100,10 @@ class Live:
       offered. recorder: the run's Recorder, if any: operator requests are logged there too
       (parameter changes it logs itself). queue_cycles: rows each partition's ring holds for
       the publisher. publish_period_s: how often the publisher sends what is queued.
-      max_rate_hz: send at most this many cycles a second per partition (None: every cycle;
-      the recording always has every cycle).
+      max_rate_hz: send at most this many cycles a second per partition, on the cycle grid
+      (default DEFAULT_RATE_HZ; None: every cycle; the recording always has every cycle); the
+      cycles between are counted in `stats()["decimated"]`. start_epoch: where log times
+      start without a recorder ("auto", "wall" or ns, as `Recorder`'s); with one, its own.
     """
 
     def __init__(self, plan: Plan, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, *,
@@ -98,8 +111,8 @@ class Live:
                  allow_any_address: bool = False, recorder: Recorder | None = None,
                  queue_cycles: int = 1024, json_queue: int = 4096,
                  publish_period_s: float = 0.02, stats_period_s: float = 1.0,
-                 answer_timeout_s: float = 5.0, max_rate_hz: float | None = None,
-                 name: str = "mcaframe") -> None:
+                 answer_timeout_s: float = 5.0, max_rate_hz: float | None = DEFAULT_RATE_HZ,
+                 start_epoch: str | int = "auto", name: str = "mcaframe") -> None:
         check_host(host, allow_any_address)
         if queue_cycles < 1 or json_queue < 1:
             raise LiveError(f"queue sizes must be >= 1 (got queue_cycles={queue_cycles}, "
@@ -117,9 +130,14 @@ class Live:
         self.readonly = bool(readonly)
         self.recorder = recorder
         self.publish_period_s = float(publish_period_s)
+        self.max_rate_hz = max_rate_hz
         self.stats_period_s = float(stats_period_s)
         self.structure = plan.structure()
-        self.epoch0_ns = time.time_ns()  # log time 0 of the run, set again at on_start
+        # log time = start epoch + run time, from the recorder's TimeBase when the run is
+        # recorded (so the stream and the log of one run carry the same times), else from one
+        # of its own with the recorder's rules (timebase.py); fixed when the run starts
+        self.time_base = TimeBase(start_epoch)
+        self.epoch0_ns = SIM_EPOCH_NS
         self._executor: Executor | None = None
         self._context = foxglove.Context()
         self._lock = threading.Lock()
@@ -135,6 +153,12 @@ class Live:
         self._tap_of: dict[int, LiveTap] = {}
         self._channels: dict[str, list[Any]] = {}
         self._subscribers: dict[int, int] = {}  # channel id -> clients subscribed
+        # what was handed to the SDK for each client (the SDK drops a slow client's oldest
+        # messages without telling): channel id -> messages logged on it; per client, the
+        # channel's count when it subscribed, and what its ended subscriptions got
+        self._sent_on: dict[int, int] = {}
+        self._client_marks: dict[int, dict[int, int]] = {}
+        self._client_sent: dict[int, int] = {}
         self._tap_of_channel: dict[int, LiveTap] = {}
         self._clock_channels: dict[str, Any] = {}
         layouts = port_layouts(plan, self.structure, granularity)
@@ -161,7 +185,7 @@ class Live:
         self.server = start_server(
             foxglove, host, port, name=name, context=self._context,
             capabilities=capabilities, server_listener=_listener(self),
-            supported_encodings=["json"],
+            supported_encodings=["json"], message_backlog_size=SDK_BACKLOG,
             services=self.services.sdk_services() if self.services is not None else None)
         self.port = self.server.port
         self._nets = coordination_modules(plan)
@@ -209,7 +233,16 @@ class Live:
     # ---- observer ----------------------------------------------------------------------------
     def on_start(self, executor: Executor) -> None:
         self._executor = executor
-        self.epoch0_ns = self.json.epoch0_ns = time.time_ns()
+        if clock_kind(executor) == "simulated":  # a real clock has its t0 only once it runs
+            self._resolve_time()
+
+    def _resolve_time(self) -> None:
+        """Fix the start epoch: the recorder's when there is one (the same object, resolved
+        once for both), else the live view's own by the same rules."""
+        base = self.recorder.time_base if self.recorder is not None else self.time_base
+        base.resolve(self._executor)
+        self.time_base = base
+        self.epoch0_ns = self.json.epoch0_ns = base.start_epoch_ns
 
     def _running(self) -> bool:
         executor = self._executor
@@ -238,6 +271,7 @@ class Live:
         if tap is None:
             raise LiveError(f"partition '{partition.name}' is not part of the live plan "
                             f"(partitions: {', '.join(self._taps)})")
+        self._resolve_time()  # the run has its t0 by its first cycle
         self._tap_of[id(partition)] = tap
         return tap
 
@@ -259,9 +293,17 @@ class Live:
         if parameter is not None:
             self._parameter_updates.append([parameter])
 
-    def subscription_changed(self, channel_id: int, delta: int) -> None:
+    def subscription_changed(self, channel_id: int, delta: int, client_id: int = 0) -> None:
         """A client (un)subscribed (SDK thread): the loop copies a partition's rows only
         while one of its channels has a subscriber."""
+        with self._lock:
+            marks = self._client_marks.setdefault(client_id, {})
+            sent = self.json.sent_on.get(channel_id, 0) + self._sent_on.get(channel_id, 0)
+            if delta > 0:
+                marks[channel_id] = sent
+            elif channel_id in marks:
+                self._client_sent[client_id] = (self._client_sent.get(client_id, 0)
+                                                + sent - marks.pop(channel_id))
         tap = self._tap_of_channel.get(channel_id)
         if tap is None:
             return
@@ -344,26 +386,34 @@ class Live:
 
     def _send_rows(self, tap: LiveTap, channels: list, sinks: list[bool], clock: Any,
                    clock_sinks: bool, taken: int, written: int) -> None:
-        """Encode and send rows [taken, written) of one ring (publisher thread), a few rows at
-        a time: the GIL is handed back between slices, so a loop thread waiting for it waits
-        for one slice, never for a whole backlog."""
+        """Encode and send rows [taken, written) of one ring (publisher thread). The SDK holds
+        the GIL in each `log` call, so the GIL is handed back every _SLICE_MESSAGES messages:
+        a loop thread waking up waits for one slice, never for a whole pass."""
         capacity = tap.capacity
         targets = [(channel, a, b) for channel, wanted, (a, b)
                    in zip(channels, sinks, tap.columns, strict=True) if wanted]
         if clock_sinks:
             targets.append((clock, *tap.clock_columns))
-        for start in range(taken, written, _SLICE_ROWS):
-            slots = [k % capacity for k in range(start, min(written, start + _SLICE_ROWS))]
-            times = [self.epoch0_ns + int(round(tap.times[slot] * 1e9)) for slot in slots]
-            rows = tap.values[slots]
-            for channel, a, b in targets:
-                payload = encode_cdr_rows(rows[:, a:b]).tobytes()  # one copy for the slice
-                size = len(payload) // len(slots)
-                log = channel.base.log  # the SDK's channel itself: bytes, log time, sink
-                for i, t_ns in enumerate(times):
-                    log(payload[i * size:(i + 1) * size], t_ns, None)
-            self.published += len(targets) * len(slots)
-            time.sleep(0)  # hand the GIL to a waiting loop thread
+        if not targets:
+            return
+        slots = [k % capacity for k in range(taken, written)]
+        times = [self.epoch0_ns + int(round(tap.times[slot] * 1e9)) for slot in slots]
+        rows = tap.values[slots]  # one copy of the pass: the loop may refill the slots now
+        tap.taken = written
+        budget = _SLICE_MESSAGES
+        for channel, a, b in targets:
+            payload = encode_cdr_rows(rows[:, a:b]).tobytes()  # one encoding per topic and pass
+            size = len(payload) // len(slots)
+            log = channel.base.log  # the SDK's channel itself: bytes, log time, sink
+            for i, t_ns in enumerate(times):
+                log(payload[i * size:(i + 1) * size], t_ns, None)
+                budget -= 1
+                if budget == 0:
+                    budget = _SLICE_MESSAGES
+                    time.sleep(0)  # hand the GIL to a waiting loop thread
+            key = channel.id()
+            self._sent_on[key] = self._sent_on.get(key, 0) + len(times)
+        self.published += len(targets) * len(slots)
 
     def _publish_stats(self) -> None:
         if not self.json.wants(STATS_TOPIC) and STATS_TOPIC in self.json.channels:
@@ -374,6 +424,17 @@ class Live:
         self.json.log_stats(self.now(), document)
 
     # ---- reporting and end -------------------------------------------------------------------
+    def sent_per_client(self) -> dict[int, int]:
+        """Messages handed to the SDK for each client that subscribed so far (by client id):
+        what it would have received had the SDK's backlog for it never overflowed."""
+        with self._lock:
+            out = dict(self._client_sent)
+            for client, marks in self._client_marks.items():
+                for channel_id, mark in marks.items():
+                    now = self.json.sent_on.get(channel_id, 0) + self._sent_on.get(channel_id, 0)
+                    out[client] = out.get(client, 0) + now - mark
+        return out
+
     def stats(self) -> dict:
         """Messages sent, cycles and JSON messages dropped, clients' subscriptions so far."""
         return {
@@ -381,8 +442,12 @@ class Live:
             "published": self.published + self.json.sent,
             "copied": sum(tap.written for tap in self._taps.values()),
             "dropped": sum(tap.dropped for tap in self._taps.values()),
+            "decimated": sum(tap.decimated for tap in self._taps.values()),
+            "max_rate_hz": self.max_rate_hz,
             "dropped_json": self.json.dropped,
             "queued": sum(tap.written - tap.taken for tap in self._taps.values()),
+            "sent_per_client": {str(k): v for k, v in sorted(self.sent_per_client().items())},
+            "sdk_backlog": SDK_BACKLOG,
             "subscribed_partitions": sorted(n for n, tap in self._taps.items() if tap.wanted),
             "readonly": self.readonly,
         }
@@ -430,10 +495,10 @@ def _listener(live: Live) -> Any:
 
     class _Listener(ServerListener):
         def on_subscribe(self, client: Any, channel: Any) -> None:
-            live.subscription_changed(channel.id, +1)
+            live.subscription_changed(channel.id, +1, client.id)
 
         def on_unsubscribe(self, client: Any, channel: Any) -> None:
-            live.subscription_changed(channel.id, -1)
+            live.subscription_changed(channel.id, -1, client.id)
 
         def on_get_parameters(self, client: Any, param_names: list[str],
                               request_id: str | None = None) -> list[Any]:

@@ -9,8 +9,10 @@
 - `/mcaframe/group/hold`, `/mcaframe/group/release` `{"group": PATH}`: hold a group's control
   pass off whatever its gate says (as a closed gate does: its modules' safe outputs, then
   nothing), and hand it back to its gate.
-- `/mcaframe/task/<command>` `{"module": PATH?}`: a module's own operator commands
-  (`operator_commands()`, e.g. cancel or restart the current subtask), where a plan has them.
+- `/mcaframe/task/<command>` `{"module": PATH?, ...arguments}`: a module's own operator
+  commands (`operator_commands()`, e.g. cancel or restart the current subtask, a task runner's
+  edits), where a plan has them; a command's arguments (`OperatorCommand`) are checked before
+  it runs, and an unknown, missing or mistyped one is refused naming it.
 - `/mcaframe/run/stop` `{}`: stop the run into its safe state (every safe_state() hook, then
   the stop hooks).
 
@@ -26,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 from mcaframe.errors import CommandRefused
 from mcaframe.live.errors import LiveError
+from mcaframe.operator_command import OperatorCommand, as_command
 
 if TYPE_CHECKING:
     from mcaframe.coordination import CoordinationModule
@@ -52,9 +55,11 @@ class OperatorServices:
         plan = live.plan
         self.nets: dict[str, CoordinationModule] = {m.path: m for m in coordination_modules(plan)}
         self.commands: dict[str, dict[str, Any]] = {}
+        offers: dict[str, list[OperatorCommand]] = {}
         for node in plan.nodes:
-            for command in node.operator_commands():
+            for command, offered in node.operator_commands().items():
                 self.commands.setdefault(command, {})[node.path] = node
+                offers.setdefault(command, []).append(as_command(offered))
         self.handlers: dict[str, tuple[dict, Callable[[int, dict], dict]]] = {
             "/mcaframe/run/stop": (_object_schema({"reason": "why (logged)"}), self.stop),
             "/mcaframe/group/hold": (_object_schema({"group": "group path"}, ("group",)),
@@ -70,9 +75,8 @@ class OperatorServices:
                 _object_schema({"transition": "transition id or name", "net": _NET},
                                ("transition",)), self.fire)
         for command in self.commands:
-            self.handlers[f"/mcaframe/task/{command}"] = (
-                _object_schema({"module": "module path (when several offer it)"}),
-                self._task_handler(command))
+            self.handlers[f"/mcaframe/task/{command}"] = (_command_schema(offers[command]),
+                                                          self._task_handler(command))
 
     def _task_handler(self, command: str) -> Callable[[int, dict], dict]:
         return lambda client, request: self.task(client, request, command)
@@ -205,10 +209,15 @@ class OperatorServices:
             raise LiveError(f"no module '{path}' offers '{command}' (offered by: "
                             f"{', '.join(offering)})")
 
+        offered = as_command(node.operator_commands()[command])
+        arguments = offered.checked(command, {k: v for k, v in request.items() if k != "module"})
+
         def run() -> dict:
-            result = node.operator_commands()[command]()
+            result = offered(**arguments)
             return {"module": node.path, "command": command, "result": result}
 
+        if not offered.at_boundary:  # thread-safe by itself (a task edit verifies a net)
+            return run()
         return self.live.run_at_boundary(self._container(node), run)
 
     def stop(self, client: int, request: dict) -> dict:
@@ -217,6 +226,25 @@ class OperatorServices:
             reason += f": {request['reason']}"
         self.live.stop_run(reason)
         return {"stopping": True, "reason": reason}
+
+
+def _command_schema(offers: list[OperatorCommand]) -> dict:
+    """The request schema of `/mcaframe/task/<command>`: "module", and the arguments of every
+    module that offers it (required where all of them require it)."""
+    properties: dict[str, dict] = {"module": {"type": "string", "description":
+                                              "module path (when several offer it)"}}
+    required: set[str] | None = None
+    for offer in offers:
+        for key, argument in offer.arguments.items():
+            properties.setdefault(key, argument.schema())
+        mine = {key for key, argument in offer.arguments.items() if argument.required}
+        required = mine if required is None else required & mine
+    schema: dict = {"type": "object", "properties": properties,
+                    "required": sorted(required or ())}
+    docs = [offer.doc for offer in offers if offer.doc]
+    if docs:
+        schema["description"] = docs[0]
+    return schema
 
 
 def _marking(module: CoordinationModule) -> dict[str, int]:

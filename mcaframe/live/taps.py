@@ -59,6 +59,7 @@ class LiveTap:
         self.written = 0  # producer only
         self.taken = 0  # consumer only
         self.dropped = 0  # producer only
+        self.decimated = 0  # producer only: cycles between two sent ones at max_rate_hz
         self.wanted = False  # some client subscribes to one of this partition's topics
         self.frozen: np.ndarray | None = None  # columns NaN from a module failure on
         self.min_interval_s = 0.0 if max_rate_hz is None else 1.0 / max_rate_hz
@@ -67,7 +68,8 @@ class LiveTap:
     def push(self, partition: Partition, t_intended: float) -> None:
         """Copy this cycle (loop thread); a full ring drops it, never waits."""
         if t_intended < self.next_t:
-            return  # between two sent cycles at max_rate_hz
+            self.decimated += 1  # between two sent cycles at max_rate_hz (counted, not lost)
+            return
         self.next_t = t_intended + self.min_interval_s - 1e-9
         written = self.written
         if written - self.taken >= self.capacity:

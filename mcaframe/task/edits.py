@@ -18,6 +18,7 @@ from mcaframe.task.compile import Progress
 from mcaframe.task.errors import TaskEditError
 from mcaframe.task.runner import Edit
 from mcaframe.task.spec import SubtaskSpec, TaskSpec
+from mcaframe.task.subtasks import without_subtask
 
 
 def _pending(task: TaskSpec, progress: Progress, name: str, what: str) -> SubtaskSpec:
@@ -36,22 +37,12 @@ def cancel(name: str) -> Edit:
     """Drop pending subtask ``name``; what waited for it waits for what it waited for."""
 
     def edit(task: TaskSpec, progress: Progress) -> TaskSpec:
-        subtask = _pending(task, progress, name, "cancel")
+        _pending(task, progress, name, "cancel")
         owner = task.alternative_of(name)
         if owner is not None:
             raise TaskEditError(f"task '{task.name}': cannot cancel '{name}': it is the "
                                 f"alternative of '{owner}' (change '{owner}' instead)")
-        kept = []
-        for s in task.subtasks:
-            if s.name == name:
-                continue
-            if name in s.after:
-                after = [a for a in s.after if a != name]
-                after += [a for a in subtask.after if a not in after]
-                s = SubtaskSpec(s.name, s.subsystems, s.action, s.parameters, tuple(after),
-                                s.sync, s.when, s.on_failure, s.doc)
-            kept.append(s)
-        return task.with_subtasks(kept)
+        return without_subtask(task, name)
 
     return edit
 

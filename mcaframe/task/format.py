@@ -63,6 +63,12 @@ def parse_task(source: str, *, file: str | None = None) -> TaskSpec:
     return _Reader(Locator(source, file), file).task(data)
 
 
+def subtask_from_table(name: str, table: dict, *, where: str = "the subtask") -> SubtaskSpec:
+    """Subtask ``name`` from the fields a ``[subtasks.<name>]`` table of a task file holds
+    (an operator's insert request, say); errors name ``where`` and the field."""
+    return _Reader(Locator("", where), None).subtask(name, table, {})
+
+
 class _Reader:
     def __init__(self, locator: Locator, file: str | None):
         self.locator = locator

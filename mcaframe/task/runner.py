@@ -59,6 +59,7 @@ from mcaframe.task.compile import (
 from mcaframe.task.errors import TaskEditError, TaskRejected
 from mcaframe.task.planner import examine
 from mcaframe.task.spec import TaskSpec
+from mcaframe.task.subtasks import without_subtask
 
 log = logging.getLogger("mcaframe.task")
 
@@ -125,7 +126,7 @@ class TaskRunner(Module):
         self._published: tuple = ()
         self._listeners: list[Callable[[Firing], None]] = []
         self._lock = threading.Lock()
-        self._recorder = None
+        self._recorders: list = []  # every recording of this run (a log, a live view)
         self.reset()
 
     # ---------------------------------------------------------------- state
@@ -364,10 +365,11 @@ class TaskRunner(Module):
             self._write_request(request.subsystem, request.number, request.values)
         for sub in tn.stops.get(tid, ()):
             self._write_request(sub, 0, ())
-        if self._recorder is not None:
-            self._recorder.log_json(f"/{self.path}/firings", self.time.now, {
-                "transition": tid, "event": firing.event, "version": tn.version,
-                "subtask": tn.subtask_of.get(tid), "marked": list(firing.marking.marked)})
+        if self._recorders:
+            record = {"transition": tid, "event": firing.event, "version": tn.version,
+                      "subtask": tn.subtask_of.get(tid), "marked": list(firing.marking.marked)}
+            for recorder in tuple(self._recorders):
+                recorder.log_json(f"/{self.path}/firings", self.time.now, record)
         for listener in tuple(self._listeners):
             listener(firing)
 
@@ -407,6 +409,62 @@ class TaskRunner(Module):
         the current progress and verified here, in the caller's thread; `TaskRejected` (or
         `TaskEditError`) leaves the running task as it is. A sound edit replaces the net at
         the runner's next cycle. Returns the new net's `TaskReport`."""
+        return self.queue_edit(change, reason=reason).report
+
+    def cancel_running(self, name: str | None = None, *, reason: str | None = None):
+        """Drop the running subtask ``name`` (the only running one when None): its subsystems
+        are stopped and what waited for it waits for what it waited for (see
+        `edits.cancel`). Verified as an edit; returns the new net's `TaskReport`."""
+        return self.queue_running(name, restart=False, reason=reason).report
+
+    def restart_running(self, name: str | None = None, *, reason: str | None = None):
+        """Start the running subtask ``name`` (the only running one when None) over: its
+        subsystems are stopped and it is started again with a new request, as when it first
+        started (its retries left stay). Verified as an edit; returns the `TaskReport`."""
+        return self.queue_running(name, restart=True, reason=reason).report
+
+    def running_subtask(self, name: str | None = None) -> str:
+        """``name`` if it runs now, the only running subtask when None, else TaskEditError."""
+        running = self.progress().subtasks_in("running")
+        if name is None:
+            if len(running) != 1:
+                raise TaskEditError(f"{self.path}: {len(running)} subtasks run now "
+                                    f"({', '.join(running) or 'none'}): name one")
+            return running[0]
+        if name not in running:
+            state = self.progress().states.get(name)
+            known = "no such subtask" if state is None else f"it is {state}"
+            raise TaskEditError(f"{self.path}: '{name}' is not running ({known}; running: "
+                                f"{', '.join(running) or 'none'})")
+        return name
+
+    def queue_running(self, name: str | None, *, restart: bool,
+                      reason: str | None = None) -> QueuedEdit:
+        """`cancel_running` or `restart_running`, returning the queued edit (`queue_edit`)."""
+        subtask = self.running_subtask(name)
+        what = "restart" if restart else "cancel"
+        if not restart and self.task_net.task.alternative_of(subtask) is not None:
+            raise TaskEditError(f"{self.path}: cannot cancel '{subtask}': it stands in for "
+                                f"'{self.task_net.task.alternative_of(subtask)}'")
+
+        def change(task: TaskSpec, progress: Progress) -> TaskSpec:
+            return task if restart else without_subtask(task, subtask)
+
+        def start(progress: Progress) -> Progress:
+            if progress.states.get(subtask) != "running":
+                raise TaskEditError(f"{self.path}: '{subtask}' no longer runs "
+                                    f"(it is {progress.states.get(subtask, 'gone')})")
+            return _stopped(progress, subtask, restart)
+
+        return self.queue_edit(change, reason=reason or f"{what} running '{subtask}'",
+                               start=start)
+
+    def queue_edit(self, change: Edit | TaskSpec, *, reason: str = "operator edit",
+                   start: Callable[[Progress], Progress] | None = None) -> QueuedEdit:
+        """`edit`, returning the queued edit itself: its `report`, and `wait(timeout)` for the
+        runner's next cycle to apply it (or to refuse it, when the task moved on meanwhile
+        and the edit no longer fits). ``start``: the progress the new net starts from, made
+        from the current one (default: the current one)."""
         with self._lock:
             if TASK_RUNNING not in self.marked:
                 raise TaskEditError(f"{self.path}: the task is no longer running (done or "
@@ -414,33 +472,48 @@ class TaskRunner(Module):
             progress = self.progress()
             task = change if isinstance(change, TaskSpec) else change(self.task_net.task,
                                                                        progress)
-            problems, report, _ = examine(task, self.catalogue, progress=progress,
+            begin = progress if start is None else start(progress)
+            problems, report, _ = examine(task, self.catalogue, progress=begin,
                                           version=self.version + 1)
             if problems:
                 self._note("edit-refused", reason=reason, problems=[p.message for p in problems])
                 raise TaskRejected(problems, report)
-            self._queued = (report, progress, task, reason)
-        return report
+            if self._queued is not None:  # a later edit replaces one not yet applied
+                self._queued.settle(False, [f"replaced by the later edit '{reason}'"])
+            self._queued = QueuedEdit(report, progress, task, reason, start)
+            return self._queued
 
     def _apply_queued(self) -> None:
         with self._lock:
-            report, snapshot, task, reason = self._queued  # type: ignore[misc]
+            queued = self._queued
             self._queued = None
+        assert queued is not None
+        report = queued.report
         progress = self.progress()
-        if progress != snapshot:  # the task moved on meanwhile: plan again from where it is
+        if progress != queued.progress:  # the task moved on meanwhile: plan again from here
             try:
-                problems, report, _ = examine(task, self.catalogue, progress=progress,
+                begin = progress if queued.start is None else queued.start(progress)
+                problems, report, _ = examine(queued.task, self.catalogue, progress=begin,
                                               version=self.version + 1)
             except TaskEditError as error:
                 problems = [str(error)]
             if problems:
-                self._note("edit-refused", reason=reason,
-                           problems=[getattr(p, "message", p) for p in problems])
+                messages = [getattr(p, "message", p) for p in problems]
+                self._note("edit-refused", reason=queued.reason, problems=messages)
                 log.warning("%s: edit '%s' no longer fits the running task; not applied",
-                            self.path, reason)
+                            self.path, queued.reason)
+                queued.settle(False, messages)
                 return
         self.edits += 1
-        self._swap(report.task_net, reason)
+        self._swap(report.task_net, queued.reason)
+        queued.settle(True)
+
+    def operator_commands(self) -> dict:
+        """A live view's `/mcaframe/task/...` services for this task (see `task/operator.py`):
+        cancel_current, restart_current, cancel, reorder, insert; each verified first."""
+        from mcaframe.task.operator import runner_commands
+
+        return runner_commands(self)
 
     def _swap(self, task_net: TaskNet, reason: str) -> None:
         old = self.task_net
@@ -455,8 +528,8 @@ class TaskRunner(Module):
                  "to": task_net.version, "reason": reason}
         self.history.append(entry)
         self._log_net(reason)
-        if self._recorder is not None:
-            self._recorder.log_json(f"/{self.path}/swaps", self.time.now, entry)
+        for recorder in tuple(self._recorders):
+            recorder.log_json(f"/{self.path}/swaps", self.time.now, entry)
         log.info("%s: net %d replaced by net %d (%s)", self.path, old.version,
                  task_net.version, reason)
         self._publish()
@@ -464,34 +537,39 @@ class TaskRunner(Module):
     def _note(self, kind: str, **fields) -> None:
         entry = {"t": self.time.now, "kind": kind, **fields}
         self.history.append(entry)
-        if self._recorder is not None:
-            self._recorder.log_json(f"/{self.path}/swaps", self.time.now, entry)
+        for recorder in tuple(self._recorders):
+            recorder.log_json(f"/{self.path}/swaps", self.time.now, entry)
 
     # ---------------------------------------------------------------- recording
     def _log_net(self, reason: str) -> None:
-        if self._recorder is None:
+        self._log_net_to(tuple(self._recorders), reason)
+
+    def _log_net_to(self, recorders: tuple, reason: str) -> None:
+        if not recorders:
             return
         tn = self.task_net
-        self._recorder.log_json(f"/{self.path}/task_net", self.time.now, {
-            "version": tn.version, "reason": reason, "task": tn.task.name,
-            "subtasks": [s.name for s in tn.task.subtasks],
-            "marked": sorted(self.marked), "pnml": write_pnml(tn.net)})
+        record = {"version": tn.version, "reason": reason, "task": tn.task.name,
+                  "subtasks": [s.name for s in tn.task.subtasks],
+                  "marked": sorted(self.marked), "pnml": write_pnml(tn.net)}
+        for recorder in recorders:
+            recorder.log_json(f"/{self.path}/task_net", self.time.now, record)
 
     def record_side_topics(self, recorder):
         """Nets (``/<path>/task_net``, PNML plus the marking it starts from), swaps and
         refusals (``/<path>/swaps``) and firings (``/<path>/firings``) go into the log, with
-        their JSON schemas (`mcaframe.task.log_schemas`), and
-        the structure graph with the groups this runner gates off greyed (``/<path>/structure``,
-        a PNG whenever the gating changes; `mcaframe.render.structure_image`)."""
+        their JSON schemas (`mcaframe.task.log_schemas`), and into every other recording of the
+        run (a live view) alike; and the structure graph with the groups this runner gates off
+        greyed (``/<path>/structure``, a PNG whenever the gating changes;
+        `mcaframe.render.structure_image`)."""
         from mcaframe.render.structure_image import StructureImages
         from mcaframe.task.log_schemas import declare
 
         declare(recorder, self.path)
-        self._recorder = recorder
-        self._log_net("initial")
+        self._recorders.append(recorder)
+        self._log_net_to((recorder,), "initial")
         images = StructureImages(self, recorder, f"/{self.path}/structure",
                                  gatings=self._reachable_gatings(recorder.structure))
-        return _RunnerRecording(self, images)
+        return _RunnerRecording(self, recorder, images)
 
     def _reachable_gatings(self, structure) -> list[set[str]] | None:
         """The sets of groups the initial net can have active together (from its reachability
@@ -511,9 +589,35 @@ class TaskRunner(Module):
                 for k in range(graph.n_states)}
         return [set(active) for active in seen]
 
-    def detach_recorder(self) -> None:
-        """The recorder is closing: log nothing more to it."""
-        self._recorder = None
+    def detach_recorder(self, recorder=None) -> None:
+        """``recorder`` (every one when None) is closing: log nothing more to it."""
+        self._recorders = [r for r in self._recorders
+                           if recorder is not None and r is not recorder]
+
+
+class QueuedEdit:
+    """A verified edit waiting for the runner's next cycle (see `TaskRunner.queue_edit`)."""
+
+    def __init__(self, report, progress: Progress, task: TaskSpec, reason: str,
+                 start: Callable[[Progress], Progress] | None):
+        self.report = report
+        self.progress = progress
+        self.task = task
+        self.reason = reason
+        self.start = start
+        self.applied: bool | None = None  # None until the runner's cycle applied or refused it
+        self.problems: list[str] = []
+        self._done = threading.Event()
+
+    def settle(self, applied: bool, problems: list[str] | None = None) -> None:
+        self.applied = applied
+        self.problems = list(problems or [])
+        self._done.set()
+
+    def wait(self, timeout: float | None = None) -> bool | None:
+        """True once applied, False if refused at the cycle, None if still waiting."""
+        self._done.wait(timeout)
+        return self.applied
 
 
 def _swap_cycles(n: int | None) -> int | None:
@@ -567,8 +671,9 @@ class _RunnerRecording:
     """The nets, swaps and firings are written with `Recorder.log_json` as they happen; the
     structure images are drawn when the gating changes (`flush`, once per cycle)."""
 
-    def __init__(self, runner: TaskRunner, images):
+    def __init__(self, runner: TaskRunner, recorder, images):
         self.runner = runner
+        self.recorder = recorder
         self.images = images
 
     def flush(self) -> None:
@@ -576,7 +681,22 @@ class _RunnerRecording:
 
     def close(self) -> None:
         self.images.close()
-        self.runner.detach_recorder()
+        self.runner.detach_recorder(self.recorder)
+
+
+def _stopped(progress: Progress, subtask: str, restart: bool) -> Progress:
+    """The progress a net starts from after an operator stopped running ``subtask``: pending
+    again (restart) or gone (cancel), its parts and pending failure cleared."""
+    states = dict(progress.states)
+    if restart:
+        states[subtask] = "pending"
+    else:
+        states.pop(subtask, None)
+    parts = {k: dict(v) for k, v in progress.parts.items() if k != subtask}
+    retries = dict(progress.retries_left)
+    if not restart:
+        retries.pop(subtask, None)
+    return Progress(states, parts, retries, set(progress.failing) - {subtask})
 
 
 def _without_failed(progress: Progress, subtask: str, new_task: TaskSpec) -> Progress:
@@ -593,5 +713,5 @@ def _without_failed(progress: Progress, subtask: str, new_task: TaskSpec) -> Pro
     return Progress(states, parts, retries, set(progress.failing) - {subtask})
 
 
-__all__ = ["ABORTED_STATE", "DONE_STATE", "RUNNING_STATE", "ReplanContext", "TaskRunner",
-           "element"]
+__all__ = ["ABORTED_STATE", "DONE_STATE", "RUNNING_STATE", "QueuedEdit", "ReplanContext",
+           "TaskRunner", "element"]
