@@ -145,14 +145,15 @@ def test_readonly_view_refuses_sets_but_shows_changes_and_timing():
     group = build_example()
     group.add(PeriodChanger("changer", group.find("example/setpoints")))
     plan = group.compile()
-    live = Live(plan, port=0, readonly=True, stats_period_s=0.1)
+    live = Live(plan, port=0, readonly=True, stats_period_s=0.1, max_rate_hz=None)
     steps = [{"op": "subscribe", "topics": ["/example/setpoints", "/mcaframe/stats"]},
              {"op": "subscribe_parameters", "names": ["/example/setpoints/period_s"]},
              {"op": "wait", "topic": "/mcaframe/stats", "count": 2},
              {"op": "set", "parameters": [{"name": "/example/setpoints/high", "value": 0.5}]},
              {"op": "get", "names": []},
              {"op": "wait", "topic": "/example/setpoints", "count": 250}]
-    client, _ = run_with_client(plan, live, steps, duration=5.0)
+    # the run lasts until the client has its messages (node may take seconds to start)
+    client, _ = run_with_client(plan, live, steps, duration=30.0)
     assert "services" not in client["serverInfo"]["capabilities"]
     assert client["services"] == {}
     assert client["results"][3][0]["value"] == SetpointGenerator.high.default
@@ -179,7 +180,8 @@ def test_a_stalled_client_and_a_full_queue_drop_cycles_never_block_one():
     group = build_example()
     plan = group.compile()
     queue_cycles, cycles = 16, 3000
-    live = Live(plan, port=0, queue_cycles=queue_cycles, publish_period_s=3600.0)
+    live = Live(plan, port=0, queue_cycles=queue_cycles, publish_period_s=3600.0,
+                max_rate_hz=None)  # every cycle: what the ring cannot hold is dropped
     stalled = subprocess.Popen(
         [node(), str(JS_DIR / "live_client.mjs"), live.url,
          json.dumps([{"op": "subscribe", "topics": "all"}, {"op": "stall"}])],

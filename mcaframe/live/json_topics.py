@@ -144,6 +144,11 @@ class JsonTopics:
     def log_stats(self, t: float, stats: dict) -> None:
         Recorder.log_stats(self.as_recorder(), t, stats)
 
+    @property
+    def pending(self) -> bool:
+        """Something waits to be sent."""
+        return bool(self._queue)
+
     def send_queued(self) -> None:
         """Encode and send what is queued (publisher thread)."""
         queue = self._queue

@@ -68,7 +68,8 @@ DEFAULT_RATE_HZ = 50.0
 # says what the live view handed over for each client, so a client's loss is that minus what
 # it received.
 SDK_BACKLOG = 1024
-_SLICE_MESSAGES = 16  # messages the publisher sends between two hand-overs of the GIL
+_SLICE_MESSAGES = 16
+_IDLE_WAKE_S = 0.25  # the publisher's own period when no cycle wakes it
 
 
 def load_sdk() -> Any:
@@ -200,6 +201,8 @@ class Live:
         self._thread = threading.Thread(target=self._publisher, name="mcaframe-live",
                                         daemon=True)
         self._wake = threading.Event()
+        # monotonic time from which a cycle may wake the publisher again
+        self._next_pass = time.monotonic() + self.publish_period_s
         self._thread.start()
 
     # ---- channels ----------------------------------------------------------------------------
@@ -263,8 +266,13 @@ class Live:
             frozen = self._failures.note(self.plan.errors, tap.name, t_intended, self.log_json)
             for name, columns in frozen.items():
                 self._taps[name].frozen = columns
-        if tap.wanted:
-            tap.push(partition, t_intended)
+        if (tap.wanted and tap.push(partition, t_intended) or self.json.pending
+                or self._parameter_updates) and time.monotonic() >= self._next_pass:
+            # the publisher sends right after a cycle, while this partition sleeps: the SDK
+            # holds the GIL in each call and its first send of a pass wakes the SDK's sender
+            # thread (hundreds of µs on a loaded machine), which then falls into the slack
+            self._next_pass = time.monotonic() + self.publish_period_s
+            self._wake.set()
 
     def _tap_for(self, partition: Partition) -> LiveTap:
         tap = self._taps.get(partition.name)
@@ -351,7 +359,9 @@ class Live:
         stats_due = time.monotonic() + self.stats_period_s
         while True:
             stopping = self._stopping
-            self._wake.wait(self.publish_period_s)
+            # woken by a cycle with something to send (on_cycle); on its own only for what
+            # other threads queue (statistics, a module's side topics outside the loop)
+            self._wake.wait(max(self.publish_period_s, min(_IDLE_WAKE_S, self.stats_period_s)))
             self._wake.clear()
             started = time.thread_time()
             try:

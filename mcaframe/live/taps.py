@@ -65,16 +65,16 @@ class LiveTap:
         self.min_interval_s = 0.0 if max_rate_hz is None else 1.0 / max_rate_hz
         self.next_t = -1.0  # the next cycle at or after this log time is sent (max_rate_hz)
 
-    def push(self, partition: Partition, t_intended: float) -> None:
-        """Copy this cycle (loop thread); a full ring drops it, never waits."""
+    def push(self, partition: Partition, t_intended: float) -> bool:
+        """Copy this cycle (loop thread); a full ring drops it, never waits. True if copied."""
         if t_intended < self.next_t:
             self.decimated += 1  # between two sent cycles at max_rate_hz (counted, not lost)
-            return
+            return False
         self.next_t = t_intended + self.min_interval_s - 1e-9
         written = self.written
         if written - self.taken >= self.capacity:
             self.dropped += 1
-            return
+            return False
         slot = written % self.capacity
         self.copiers[slot]()
         row = self.values[slot]
@@ -88,6 +88,7 @@ class LiveTap:
         row[base + 3] = clock.cycle
         self.times[slot] = t_intended
         self.written = written + 1
+        return True
 
     def pending(self) -> tuple[int, int]:
         """[taken, written) as the consumer sees it now."""
