@@ -274,3 +274,80 @@ def test_max_rate_sends_every_kth_cycle_on_the_cycle_grid():
     times = [int(m["logTime"]) for m in clock]  # ns since 1970: a decimal string
     assert [b - a for a, b in zip(times, times[1:], strict=False)] == \
         [20_000_000] * (len(times) - 1)
+
+
+def test_live_and_recorded_times_of_one_run_are_the_same(tmp_path: Path):
+    """One time base for both: a simulated run's stream starts at the recording's fixed
+    epoch (2000-01-01), not at the live view's wall-clock start, message for message."""
+    from mcaframe.log import open as open_log
+    from mcaframe.log.timebase import SIM_EPOCH_NS
+
+    plan = build_example().compile()
+    path = tmp_path / "run.mcap"
+    recorder = Recorder(str(path), plan)
+    live = Live(plan, port=0, recorder=recorder)
+    steps = [{"op": "subscribe", "topics": ["/mcaframe/clock/main", "/example/axis_a"]},
+             {"op": "wait", "topic": "/example/axis_a", "count": 20}]
+    client, _ = run_with_client(plan, live, steps, observers=[recorder])
+    recorder.close()
+    assert live.time_base is recorder.time_base
+    with open_log(str(path)) as log:
+        recorded = {topic: {t for t, _, _ in log.messages(topic)}
+                    for topic in ("/mcaframe/clock/main", "/example/axis_a")}
+    for topic, times in recorded.items():
+        streamed = [int(m["logTime"]) for m in client["messages"][topic]]
+        assert len(streamed) >= 20 and set(streamed) <= times, topic
+        assert SIM_EPOCH_NS <= min(streamed) < SIM_EPOCH_NS + 3600 * 10**9
+
+
+class WideSource(Module):
+    """2000 outputs (16 kB a message): enough traffic to overflow a paused client's buffers."""
+
+    controller_outputs = tuple(f"x{i}" for i in range(2000))
+
+    def control(self) -> None:
+        self.co[:] = self.time.cycle
+
+
+def test_what_the_sdk_drops_for_a_client_that_fell_behind_is_accounted_for():
+    """The SDK drops the oldest messages queued for a client that reads too slowly, without
+    telling; `sent_per_client` says what was handed over for each client, so a client's loss
+    is that minus what it received: zero for one that keeps up, more than zero for one that
+    stopped reading for a while."""
+    from mcaframe import Group
+
+    root = Group("wide")
+    root.add(WideSource("source"))
+    plan = root.compile()
+    live = Live(plan, port=0, max_rate_hz=None)
+    steps = {
+        "behind": [{"op": "subscribe", "topics": ["/wide/source"], "decode": False},
+                   {"op": "wait_count", "topic": "/wide/source", "count": 1},
+                   {"op": "pause", "ms": 2500}, {"op": "quiet", "ms": 1500}],
+        "keeping_up": [{"op": "subscribe", "topics": ["/wide/source"], "decode": False},
+                       {"op": "sleep", "ms": 200}, {"op": "quiet", "ms": 1500}],
+    }
+    clients, ids = {}, {}
+    executor = Executor(plan, 1000.0, PacedSimClock(1.0), observers=[live], print_table=False,
+                        handle_signals=False, log=lambda line: None)
+    try:
+        for name, client_steps in steps.items():
+            clients[name] = subprocess.Popen(
+                [node(), str(JS_DIR / "live_client.mjs"), live.url, json.dumps(client_steps)],
+                cwd=JS_DIR, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            _wait_until(lambda: len(live.sent_per_client()) == len(ids) + 1, 30.0)
+            ids[name] = next(c for c in live.sent_per_client() if c not in ids.values())
+        executor.run(duration=2.0)
+        outputs = {name: process.communicate(timeout=60) for name, process in clients.items()}
+        sent = live.sent_per_client()
+    finally:
+        live.close()
+        for process in clients.values():
+            process.kill()
+    received = {}
+    for name, (out, err) in outputs.items():
+        assert clients[name].returncode == 0, err
+        received[name] = json.loads(out)["counts"].get("/wide/source", 0)
+    assert sent[ids["keeping_up"]] == received["keeping_up"] > 1000
+    assert sent[ids["behind"]] == sent[ids["keeping_up"]]
+    assert 0 < received["behind"] < sent[ids["behind"]]  # the SDK dropped the rest

@@ -7,10 +7,14 @@
 //
 //   node live_client.mjs URL STEPS_JSON
 //
-// Steps: {"op": "subscribe", "topics": [...] | "all"}, {"op": "wait", "topic": T, "count": N},
+// Steps: {"op": "subscribe", "topics": [...] | "all", "decode"?: false (only count them)}, {"op": "wait", "topic": T, "count": N},
 // {"op": "get", "names": [...]}, {"op": "set", "parameters": [{"name", "value"}]},
 // {"op": "subscribe_parameters", "names": [...]}, {"op": "call", "service": S, "request": {}},
 // {"op": "sleep", "ms": N}, {"op": "stall"} (stop reading, forever: a stuck client),
+// {"op": "pause", "ms": N} (stop reading for N ms, then read on: a client that fell behind),
+// {"op": "wait_count", "topic": T, "count": N} (messages received, decoded or not),
+// {"op": "quiet", "ms": N} (until no message came for N ms), {"op": "wait", "topic": T,
+// "count": N, "match": {...}} counts only messages whose data has these fields' values,
 // {"op": "playback", "command": "play" | "pause", "speed": X, "seek": NS | null}. Exits 1 with the reason on stderr on a protocol error or timeout.
 import wsProtocol from "@foxglove/ws-protocol";
 import { parse } from "@foxglove/rosmsg";
@@ -26,8 +30,9 @@ const TIMEOUT_MS = Number(process.env.LIVE_CLIENT_TIMEOUT_MS ?? 20000);
 
 const out = {
   serverInfo: null, channels: {}, services: {}, messages: {}, results: [], statuses: [],
-  parameterUpdates: [],
+  parameterUpdates: [], counts: {},
 };
+let lastMessageAt = Date.now();
 const channelsById = new Map();
 const readers = new Map();
 const waiters = [];
@@ -110,8 +115,15 @@ client.on("advertiseServices", (services) => {
   for (const service of services) out.services[service.name] = service;
   poke();
 });
+const countOnly = new Set();  // subscriptions made with "decode": false
 client.on("message", ({ subscriptionId, timestamp, data }) => {
   const channel = subscriptions.get(subscriptionId);
+  if (countOnly.has(subscriptionId)) {
+    out.counts[channel.topic] = (out.counts[channel.topic] ?? 0) + 1;
+    lastMessageAt = Date.now();
+    poke();
+    return;
+  }
   let decode = readers.get(channel.id);
   if (!decode) {
     if (channel.encoding === "cdr" && channel.schemaEncoding === "ros2msg") {
@@ -124,6 +136,8 @@ client.on("message", ({ subscriptionId, timestamp, data }) => {
     }
     readers.set(channel.id, decode);
   }
+  out.counts[channel.topic] = (out.counts[channel.topic] ?? 0) + 1;
+  lastMessageAt = Date.now();
   const list = (out.messages[channel.topic] ??= []);
   const decoded = decode(new Uint8Array(data.buffer, data.byteOffset, data.byteLength));
   if (list.length < MAX_PER_TOPIC) {
@@ -166,13 +180,17 @@ async function run() {
       for (const topic of topics) {
         const channel = out.channels[topic];
         if (!channel) fail(`no channel ${topic}; advertised: ${Object.keys(out.channels)}`);
-        subscriptions.set(client.subscribe(channel.id), channelsById.get(channel.id));
+        const id = client.subscribe(channel.id);
+        subscriptions.set(id, channelsById.get(channel.id));
+        if (step.decode === false) countOnly.add(id);
       }
       result = topics;
     } else if (step.op === "wait") {
       const from = step.after ?? 0;
-      await waitFor(() => (out.messages[step.topic] ?? []).filter((m) => m.step >= from).length
-        >= step.count, `messages on ${step.topic}`);
+      const matches = (m) => Object.entries(step.match ?? {}).every(
+        ([key, value]) => JSON.stringify(m.data?.[key]) === JSON.stringify(value));
+      await waitFor(() => (out.messages[step.topic] ?? []).filter(
+        (m) => m.step >= from && matches(m)).length >= step.count, `messages on ${step.topic}`);
     } else if (step.op === "get") {
       const id = `get-${callId++}`;
       const pending = answer(id);
@@ -217,6 +235,19 @@ async function run() {
       ws._socket.pause();
       process.stderr.write("stalled\n");
       await new Promise(() => {});
+    } else if (step.op === "wait_count") {
+      await waitFor(() => (out.counts[step.topic] ?? 0) >= step.count, `count on ${step.topic}`);
+    } else if (step.op === "pause") {
+      ws._socket.pause();
+      await new Promise((resolve) => setTimeout(resolve, step.ms));
+      ws._socket.resume();
+    } else if (step.op === "quiet") {
+      lastMessageAt = Date.now();
+      await new Promise((resolve) => {
+        const check = () => (Date.now() - lastMessageAt >= step.ms ? resolve()
+          : setTimeout(check, 50));
+        check();
+      });
     } else if (step.op === "sleep") {
       await new Promise((resolve) => setTimeout(resolve, step.ms));
     } else {
