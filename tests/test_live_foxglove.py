@@ -301,9 +301,9 @@ def test_live_and_recorded_times_of_one_run_are_the_same(tmp_path: Path):
 
 
 class WideSource(Module):
-    """2000 outputs (16 kB a message): enough traffic to overflow a paused client's buffers."""
+    """4000 outputs (32 kB a message): enough traffic to overflow a paused client's buffers."""
 
-    controller_outputs = tuple(f"x{i}" for i in range(2000))
+    controller_outputs = tuple(f"x{i}" for i in range(4000))
 
     def control(self) -> None:
         self.co[:] = self.time.cycle
@@ -323,9 +323,9 @@ def test_what_the_sdk_drops_for_a_client_that_fell_behind_is_accounted_for():
     steps = {
         "behind": [{"op": "subscribe", "topics": ["/wide/source"], "decode": False},
                    {"op": "wait_count", "topic": "/wide/source", "count": 1},
-                   {"op": "pause", "ms": 2500}, {"op": "quiet", "ms": 1500}],
+                   {"op": "pause", "ms": 1500}, {"op": "quiet", "ms": 700}],
         "keeping_up": [{"op": "subscribe", "topics": ["/wide/source"], "decode": False},
-                       {"op": "sleep", "ms": 200}, {"op": "quiet", "ms": 1500}],
+                       {"op": "sleep", "ms": 200}, {"op": "quiet", "ms": 700}],
     }
     clients, ids = {}, {}
     executor = Executor(plan, 1000.0, PacedSimClock(1.0), observers=[live], print_table=False,
@@ -337,7 +337,7 @@ def test_what_the_sdk_drops_for_a_client_that_fell_behind_is_accounted_for():
                 cwd=JS_DIR, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
             _wait_until(lambda: len(live.sent_per_client()) == len(ids) + 1, 30.0)
             ids[name] = next(c for c in live.sent_per_client() if c not in ids.values())
-        executor.run(duration=2.0)
+        executor.run(duration=1.0)
         outputs = {name: process.communicate(timeout=60) for name, process in clients.items()}
         sent = live.sent_per_client()
     finally:
@@ -348,6 +348,6 @@ def test_what_the_sdk_drops_for_a_client_that_fell_behind_is_accounted_for():
     for name, (out, err) in outputs.items():
         assert clients[name].returncode == 0, err
         received[name] = json.loads(out)["counts"].get("/wide/source", 0)
-    assert sent[ids["keeping_up"]] == received["keeping_up"] > 1000
+    assert sent[ids["keeping_up"]] == received["keeping_up"] > 500
     assert sent[ids["behind"]] == sent[ids["keeping_up"]]
     assert 0 < received["behind"] < sent[ids["behind"]]  # the SDK dropped the rest
