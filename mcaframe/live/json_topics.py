@@ -41,6 +41,10 @@ class JsonTopics:
         self.dropped = 0
         self.sent = 0
         self.sent_on: dict[int, int] = {}  # channel id -> messages logged on it
+        # the latest message of each side topic (add_topic) and its channel, for a client
+        # that subscribes later: a robot description or static transforms are sent once
+        self._latest: dict[str, tuple[int, bytes]] = {}
+        self._side_of_channel: dict[int, str] = {}
         self.closed = False
         self.firings = 0  # the recorder's log_firing counts on its owner
 
@@ -115,14 +119,32 @@ class JsonTopics:
                 message_encoding=message_encoding, context=self._context,
                 metadata={"kind": "side"})
             self._schemas[topic] = declared
+            self._side_of_channel[self.channels[topic].id()] = topic
 
     def log_message(self, topic: str, t: float, data: bytes) -> None:
-        """One encoded message on a topic declared with `add_topic`, for its subscribers."""
+        """One encoded message on a topic declared with `add_topic`, for its subscribers; the
+        latest is kept for a client that subscribes later (`resend_latest`)."""
         if topic not in self._schemas:
             raise LiveError(f"topic '{topic}' is not declared in the live view (add_topic first)")
+        data = bytes(data)
+        self._latest[topic] = (self.log_time_ns(t), data)
         if self.closed or not self.channels[topic].has_sinks():
             return
-        self._enqueue(topic, t, bytes(data), True)
+        self._enqueue(topic, t, data, True)
+
+    def resend_latest(self, channel_id: int) -> None:
+        """A client subscribed to channel `channel_id` (SDK thread): a side topic's latest
+        message goes out again, as a ROS latched topic's would, so a viewer that connects
+        after the start still gets the robot description, the static transforms and the
+        current scene (the channel's other subscribers get it twice: the same message)."""
+        topic = self._side_of_channel.get(channel_id)
+        latest = self._latest.get(topic) if topic is not None else None
+        if latest is None or self.closed:
+            return
+        if len(self._queue) >= self._capacity:
+            self.dropped += 1
+            return
+        self._queue.append((topic, latest[0], latest[1], True))
 
     def as_recorder(self) -> Recorder:
         """The recorder's helpers use log_json alone: run on this object they log here."""

@@ -309,6 +309,7 @@ class Live:
             sent = self.json.sent_on.get(channel_id, 0) + self._sent_on.get(channel_id, 0)
             if delta > 0:
                 marks[channel_id] = sent
+                self.json.resend_latest(channel_id)
             elif channel_id in marks:
                 self._client_sent[client_id] = (self._client_sent.get(client_id, 0)
                                                 + sent - marks.pop(channel_id))

@@ -7,14 +7,16 @@
 //
 //   node live_client.mjs URL STEPS_JSON
 //
-// Steps: {"op": "subscribe", "topics": [...] | "all", "decode"?: false (only count them)}, {"op": "wait", "topic": T, "count": N},
+// Steps: {"op": "subscribe", "topics": [...] | "all", "decode"?: false (only count them),
+// "await"?: true (wait for topics advertised later)}, {"op": "wait", "topic": T, "count": N},
 // {"op": "get", "names": [...]}, {"op": "set", "parameters": [{"name", "value"}]},
 // {"op": "subscribe_parameters", "names": [...]}, {"op": "call", "service": S, "request": {}},
 // {"op": "sleep", "ms": N}, {"op": "stall"} (stop reading, forever: a stuck client),
 // {"op": "pause", "ms": N} (stop reading for N ms, then read on: a client that fell behind),
 // {"op": "wait_count", "topic": T, "count": N} (messages received, decoded or not),
 // {"op": "quiet", "ms": N} (until no message came for N ms), {"op": "wait", "topic": T,
-// "count": N, "match": {...}} counts only messages whose data has these fields' values,
+// "count": N, "match": {...}} counts only messages whose data has these fields' values (a key
+// "a.b" is field b of field a),
 // {"op": "playback", "command": "play" | "pause", "speed": X, "seek": NS | null}. Exits 1 with the reason on stderr on a protocol error or timeout.
 import wsProtocol from "@foxglove/ws-protocol";
 import { parse } from "@foxglove/rosmsg";
@@ -178,6 +180,7 @@ async function run() {
     if (step.op === "subscribe") {
       const topics = step.topics === "all" ? Object.keys(out.channels) : step.topics;
       for (const topic of topics) {
+        if (step.await) await waitFor(() => topic in out.channels, `channel ${topic}`);
         const channel = out.channels[topic];
         if (!channel) fail(`no channel ${topic}; advertised: ${Object.keys(out.channels)}`);
         const id = client.subscribe(channel.id);
@@ -187,8 +190,9 @@ async function run() {
       result = topics;
     } else if (step.op === "wait") {
       const from = step.after ?? 0;
+      const field = (data, path) => path.split(".").reduce((v, k) => v?.[k], data);
       const matches = (m) => Object.entries(step.match ?? {}).every(
-        ([key, value]) => JSON.stringify(m.data?.[key]) === JSON.stringify(value));
+        ([key, value]) => JSON.stringify(field(m.data, key)) === JSON.stringify(value));
       await waitFor(() => (out.messages[step.topic] ?? []).filter(
         (m) => m.step >= from && matches(m)).length >= step.count, `messages on ${step.topic}`);
     } else if (step.op === "get") {

@@ -78,6 +78,7 @@ function take(channel, schema, message) {
   if (out.messages[topic].length < maxPerTopic) {
     out.messages[topic].push({
       logTime: Number(message.logTime),
+      logTimeNs: String(message.logTime),  // exact: ns since 1970 exceed a double's precision
       publishTime: Number(message.publishTime),
       sequence: message.sequence,
       data: plain(decoded),
