@@ -138,9 +138,9 @@ class JsonTopics:
         after the start still gets the robot description, the static transforms and the
         current scene (the channel's other subscribers get it twice: the same message)."""
         topic = self._side_of_channel.get(channel_id)
-        latest = self._latest.get(topic) if topic is not None else None
-        if latest is None or self.closed:
+        if topic is None or self.closed or topic not in self._latest:
             return
+        latest = self._latest[topic]
         if len(self._queue) >= self._capacity:
             self.dropped += 1
             return

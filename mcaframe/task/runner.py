@@ -134,7 +134,7 @@ class TaskRunner(Module):
         self._install(self._initial)
         self.requests = dict.fromkeys(self.subsystem_names, 0)  # last request per subsystem
         self._handled = dict.fromkeys(self.subsystem_names, 0.0)
-        self._queued: tuple | None = None
+        self._queued: QueuedEdit | None = None
         self._deferred: dict[str, tuple] = {}
         self._replanning: _ReplanJob | None = None
         self._cycle = 0  # cycles this runner has sensed (a background replan's due cycle)
