@@ -17,6 +17,7 @@ import sys
 import xml.etree.ElementTree as ET
 
 import cantools
+import numpy as np
 import pytest
 from foxglove_readers import JS_DIR, node, read_mcap
 
@@ -140,6 +141,53 @@ def test_tf_and_the_robot_description_agree_and_match_the_recording(run):
             assert abs(sum(q[k] ** 2 for k in "xyzw") - 1.0) < 1e-9
             assert int(transform["header"]["stamp"]["sec"]) * 10**9 + int(
                 transform["header"]["stamp"]["nanosec"]) == t  # stamped with its log time
+
+
+def _rotation(q) -> np.ndarray:
+    x, y, z, w = (q[k] for k in "xyzw")
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def _rpy(text: str | None) -> np.ndarray:
+    r, p, y = (float(v) for v in (text or "0 0 0").split())
+    rx = np.array([[1, 0, 0], [0, np.cos(r), -np.sin(r)], [0, np.sin(r), np.cos(r)]])
+    ry = np.array([[np.cos(p), 0, np.sin(p)], [0, 1, 0], [-np.sin(p), 0, np.cos(p)]])
+    rz = np.array([[np.cos(y), -np.sin(y), 0], [np.sin(y), np.cos(y), 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def test_a_moving_joints_transform_is_its_urdf_origin_turned_about_its_axis(run):
+    """Read against the URDF alone: a revolute joint's transform keeps the joint origin's
+    translation, and what it adds to the origin's rotation is a turn about the joint's axis
+    (which leaves the axis where it is), by the angle the joint is at."""
+    client, _, _, _ = run
+    urdf = ET.fromstring(client["messages"]["/robot_description"][0]["data"]["data"])
+    revolute = {}
+    for joint in urdf.iter("joint"):
+        if joint.get("type") in ("revolute", "continuous"):
+            origin = joint.find("origin")
+            axis = joint.find("axis")
+            revolute[joint.find("child").get("link")] = (
+                np.array([float(v) for v in (origin.get("xyz") if origin is not None
+                                             else "0 0 0").split()]),
+                _rpy(origin.get("rpy") if origin is not None else None),
+                np.array([float(v) for v in (axis.get("xyz") if axis is not None
+                                             else "1 0 0").split()]))
+    checked = turned = 0
+    for message in client["messages"]["/tf"]:
+        for transform in message["data"]["transforms"]:
+            if transform["child_frame_id"] not in revolute:
+                continue
+            xyz, origin, axis = revolute[transform["child_frame_id"]]
+            t = transform["transform"]["translation"]
+            np.testing.assert_allclose([t["x"], t["y"], t["z"]], xyz, atol=1e-9)
+            turn = origin.T @ _rotation(transform["transform"]["rotation"])
+            np.testing.assert_allclose(turn @ axis, axis, atol=1e-9)
+            checked += 1
+            turned += not np.allclose(turn, np.eye(3), atol=1e-6)
+    assert checked >= 20 and turned > 0  # the arms and the head are not all at zero
 
 
 def test_a_scene_update_decodes_to_the_recorded_entities(run):
