@@ -46,7 +46,7 @@ STEPS = [
     {"op": "wait", "topic": SCENE, "count": 1},
     {"op": "wait", "topic": BUS, "count": 5},
     _service("/mcaframe/task/insert", {"subtask": GLANCE, "before": ["drive"]}),  # 5
-    _service("/mcaframe/task/cancel", {"name": "watch_hand_over"}),  # 6
+    _service("/mcaframe/task/cancel", {"name": "watch_hand_over", "module": f"{WORLD}/tasks"}),
     _service("/mcaframe/task/reorder", {"name": "drive", "after": ["drive"]}),  # 7
     _service("/mcaframe/task/cancel_current", {"name": "nope"}),  # 8
     # "look" (the only subtask that waits for nothing but an event) runs
