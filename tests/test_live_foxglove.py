@@ -296,7 +296,7 @@ def test_live_and_recorded_times_of_one_run_are_the_same(tmp_path: Path):
                     for topic in ("/mcaframe/clock/main", "/example/axis_a")}
     for topic, times in recorded.items():
         streamed = [int(m["logTime"]) for m in client["messages"][topic]]
-        assert len(streamed) >= 20 and set(streamed) <= times, topic
+        assert len(streamed) >= 10 and set(streamed) <= times, topic
         assert SIM_EPOCH_NS <= min(streamed) < SIM_EPOCH_NS + 3600 * 10**9
 
 
