@@ -40,6 +40,7 @@ from mcaframe.task.catalogue import Catalogue
 from .bus import joint_driver
 from .model import TORSO_JOINTS, arm_joints, arm_rest_posture, joint_specs, load_model
 from .tasks.arm import ArmTaskInterface
+from .tasks.bar import OTHER_HAND
 from .tasks.tracked import tracked_inputs
 
 CONTEXT = tuple(f"q_{j}" for j in TORSO_JOINTS) + BASE_COORDINATES
@@ -79,7 +80,7 @@ def build_arm(
         task.sensor_edge(hand, interface, {"status": "hand_status", "hand_x": "hand_x",
                                            "hand_y": "hand_y", "hand_z": "hand_z"})
         task.export("si", interface, ["ft_force", "base_x", "base_y", *tracked_inputs(),
-                                      "fault"])
+                                      "fault", *OTHER_HAND])
         task.export("co", interface, ["grip"])
     ft = arm.add(WristForceTorque("ft", robot, f"{side}_ft_sensor", f"{side}_tcp",
                                   contacts=contacts))
@@ -97,7 +98,7 @@ def build_arm(
     else:
         arm.sensor_edge(ft, task, {"force": "ft_force"})
         arm.sensor_edge(driver, task, {"fault": "fault"})
-        arm.export("si", task, list(tracked_inputs()))
+        arm.export("si", task, list(tracked_inputs()) + list(OTHER_HAND))
         arm.export("co", task, ["grip"])
     arm.export("ci", servo, ["disable"])
     arm.export("so", task, list(STATUS_ELEMENTS) + pose_elements("hand"))

@@ -33,6 +33,7 @@ from .arm import build_arm
 from .head import build_head
 from .model import SUBSYSTEMS, TORSO_JOINTS, load_model, subsystem_joints
 from .platform import build_platform
+from .tasks.bar import OTHER_HAND
 from .tasks.catalogue import catalogue as task_catalogue
 from .torso import build_torso
 
@@ -72,6 +73,10 @@ def build_robot(
                                        start=start, driver_options=options, tasks=catalogue))
     base = {n: n for n in BASE_COORDINATES}
     torso_q = {f"q_{j}": f"q_{j}" for j in TORSO_JOINTS}
+    if catalogue is not None:  # each arm's task interface sees the other hand (bar actions)
+        for arm, other in ((left, right), (right, left)):
+            root.sensor_edge(other, arm, {f"hand_{a}": f"other_hand_{a}" for a in "xyz"})
+            root.cross_edge(other, "co", arm, "si", {"grip": "other_grip"})
     for group in (head, left, right):
         root.sensor_edge(platform, group, base)
         root.sensor_edge(torso, group, torso_q)
@@ -86,7 +91,8 @@ def build_robot(
             root.export(vector, group, names, rename={n: f"{group.name}_{n}" for n in names})
         if catalogue is not None and group in (left, right):
             root.export("co", group, ["grip"], rename={"grip": f"{group.name}_grip"})
-        outside = [n for n in group.element_names("si") if n not in SHARED_INPUTS]
+        outside = [n for n in group.element_names("si")
+                   if n not in SHARED_INPUTS and n not in OTHER_HAND]
         if outside:
             root.export("si", group, outside, rename={n: f"{group.name}_{n}" for n in outside})
     return root

@@ -1,5 +1,6 @@
-"""An arm's task interface: grasp, place, release, move_to and its half of
-lift_with_both_arms, on the arm's HandController; grasp and place are `HandSkills`."""
+"""An arm's task interface: grasp, place, release, move_to, its half of lift_with_both_arms and
+its share of a two-handed bar (approach_bar, grasp_bar, carry_bar), on the arm's
+HandController; grasp and place are `HandSkills`, the bar actions a `BarSkill`."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from mcaframe.modules.kinematics.hand_controller import TARGET_ELEMENTS
 from mcaframe.task.catalogue import Catalogue
 from mcaframe.task.interface import TaskInterface
 
+from .bar import BAR_ACTIONS, MOVE, OTHER_HAND, BarParameters, BarSkill
 from .catalogue import OBJECT_HALF_HEIGHT, TRACKED
 from .driver_fault import FAIL_DRIVER_FAULT, FAULT_INPUT, fail_on_driver_fault
 from .hand_skills import (
@@ -38,8 +40,9 @@ SKILL_INPUTS = {"status": "hand_status", "hand_x": "hand_x", "hand_y": "hand_y",
                 "hand_z": "hand_z", "force": "ft_force", "base_x": "base_x", "base_y": "base_y"}
 
 
-class ArmTaskInterface(HandSkillParameters, TaskInterface):
-    """The arm's actions on its hand controller; `grip` goes to the gripper (the world).
+class ArmTaskInterface(HandSkillParameters, BarParameters, TaskInterface):
+    """The arm's actions on its hand controller; `grip` goes to the gripper (the world). The
+    OTHER_HAND inputs (the other arm's hand and gripper, wired by the robot) serve the bar.
 
     Operator commands (the live view's ``/mcaframe/task/cancel`` and ``/restart``, naming this
     module): cancel the running action (it fails with `FAIL_CANCELLED`, a grasp backs off with
@@ -52,11 +55,12 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
         self.objects: ObjectPositions | None = None
         super().__init__(name, catalogue, subsystem,
                          sensor_inputs=HAND + ("ft_force", "base_x", "base_y")
-                         + tracked_inputs(objects) + (FAULT_INPUT,),
+                         + tracked_inputs(objects) + (FAULT_INPUT,) + OTHER_HAND,
                          sensor_outputs=("step", "grip"),
                          controller_outputs=TARGET_ELEMENTS + ("grip",), **parameters)
         self.objects = ObjectPositions(self, catalogue, objects)
         self.skills = HandSkills(self, SKILL_INPUTS, self._seen, half_height=OBJECT_HALF_HEIGHT)
+        self.bar = BarSkill(self, self.skills, subsystem.split("_")[0])
 
     def reset(self) -> None:
         super().reset()
@@ -64,8 +68,10 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
         self.object = ""
         self.request_parameters: dict[str, object] = {}
         self._cancelled = False
+        self.mode = MOVE
         if hasattr(self, "skills"):
             self.skills.reset()
+            self.bar.reset()
 
     def _seen(self) -> list[float] | None:
         if not self.object or self.objects is None:
@@ -77,7 +83,15 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
         skills = self.skills
         self.action = action
         self.request_parameters = dict(parameters)
-        if action == "grasp":
+        self.mode = MOVE
+        if action in BAR_ACTIONS:
+            self.object = str(parameters.get("object") or "")
+            centre = self._seen() if self.object else None
+            if centre is None and action != "carry_bar":
+                self.fail(FAIL_NOT_SEEN)
+                return
+            self.bar.begin(action, parameters, centre)
+        elif action == "grasp":
             self.object = str(parameters["object"])
             skills.start_grasp(float(parameters["approach"]))  # type: ignore[arg-type]
         elif action == "place":
@@ -116,7 +130,15 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
             self._cancelled = False
             self.fail(FAIL_CANCELLED)
         elif self.running:
-            if self.action == "grasp":
+            if self.action in BAR_ACTIONS:
+                done, self.mode = self.bar.control()
+                if self._in("hand_status") == UNREACHABLE:
+                    self.fail(FAIL_UNREACHABLE)
+                elif done:
+                    self.succeed()
+                elif skills.t_step > self.step_timeout:
+                    self.fail(FAIL_TIMEOUT)
+            elif self.action == "grasp":
                 result = skills.grasp()
                 if result == HELD:
                     self.succeed()
@@ -181,5 +203,5 @@ class ArmTaskInterface(HandSkillParameters, TaskInterface):
             co[index["target_y"]] = y
             co[index["target_z"]] = z
             co[index["target_orient"]] = 0.0
-            co[index["target_mode"]] = 1.0
+            co[index["target_mode"]] = self.mode
         co[index["grip"]] = skills.grip

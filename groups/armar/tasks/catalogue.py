@@ -9,7 +9,7 @@ its global model pose. Paths are relative to the group holding the robot group `
 
 from __future__ import annotations
 
-from mcaframe.modules.world import fetch_scene
+from mcaframe.modules.world import dumbbell_scene, fetch_scene
 from mcaframe.task.catalogue import (
     ActionSpec,
     Catalogue,
@@ -26,10 +26,13 @@ TRACKED = ("bottle", "person")
 """Objects whose live position the cameras deliver (``<object>_visible/_x/_y/_z`` inputs)."""
 OBJECT_HALF_HEIGHT = 0.1  # the bottle
 SHOULDER_OFFSET = 0.22  # a shoulder sits this far to the side of the platform centre
-ARM_ACTIONS = ("grasp", "place", "release", "move_to", "lift_with_both_arms")
+ARM_ACTIONS = ("grasp", "place", "release", "move_to", "lift_with_both_arms", "approach_bar",
+               "grasp_bar", "carry_bar")
 HEAD_ACTIONS = ("look_at", "track_person")
 TORSO_RANGE = (-0.5, 0.5)
 APPROACH_RANGE = (0.03, 0.3)
+BAR_WIDTH = 0.30  # the dumbbell's distance between its grasp points (m)
+BAR_REST_HEIGHT = 0.03  # its centre lies this far above the stand (m)
 
 
 def _subsystem(name: str, actions: tuple[str, ...], doc: str) -> SubsystemSpec:
@@ -57,6 +60,30 @@ def _poses() -> tuple[PoseSpec, ...]:
                  doc="in front of the chest at the start pose, where one hand passes an "
                      "object to the other"),
         PoseSpec("home", (0.0, 0.0, 0.0, 0.0, 0.0, 0.0), doc="the start pose of the platform"),
+    )
+
+
+def _dumbbell() -> ObjectSpec:
+    stand = dumbbell_scene().table
+    return ObjectSpec("dumbbell", (stand.x, stand.y, stand.top + BAR_REST_HEIGHT, 0.0, 0.0, 0.0),
+                      doc="a two-handled bar on its stand, along the world y axis (its centre)")
+
+
+def _bar_actions(pose: ParameterSpec, obj: ParameterSpec) -> tuple[ActionSpec, ...]:
+    """One arm's share of a bar held by both hands (tasks/bar.py); the task's sync points start
+    both arms' shares together."""
+    width = ParameterSpec("width", range=(0.05, 1.0), default=BAR_WIDTH,
+                          doc="distance between the bar's grasp points (m)")
+    return (
+        ActionSpec("approach_bar", (obj, width, ParameterSpec(
+            "clearance", range=(0.0, 0.4), default=0.10, doc="above the handle (m)")),
+            doc="move the hand above its handle of the bar"),
+        ActionSpec("grasp_bar", (obj, width),
+                   doc="move the hand onto its handle and close the gripper"),
+        ActionSpec("carry_bar", (pose, width, ParameterSpec(
+            "duration", range=(0.1, 60.0), default=2.0, doc="s")),
+            doc="carry the bar's centre to target (position) on a minimum-jerk path, the "
+                "hands under object-level control once both hold it"),
     )
 
 
@@ -90,6 +117,7 @@ def catalogue() -> Catalogue:
             ActionSpec("lift_with_both_arms", (
                 ParameterSpec("height", range=(0.0, 0.4), default=0.1, doc="m"),),
                 subsystems=ARMS, doc="both hands lift by height from where they are"),
+            *_bar_actions(pose, obj),
             ActionSpec("look_at", (obj, ParameterSpec(
                 "hold", range=(0.0, 600.0), default=0.0,
                 doc="then keep the gaze on the (moving) object this long (s)")),
@@ -110,6 +138,7 @@ def catalogue() -> Catalogue:
             ObjectSpec("person", doc="the person's head (tracked by the cameras)"),
             ObjectSpec("table", (table.x, table.y, table.top, 0.0, 0.0, 0.0),
                        doc="the table top's centre"),
+            _dumbbell(),
         ),
         poses=_poses(),
         events=(

@@ -1,14 +1,20 @@
 """The dual-arm verdict: the referee of the lift (`LiftMonitor`: stretch and tilt of the bar),
-the cycles each arm waited at each synchronisation point, and the limits they are judged by."""
+the cycles each arm waited at each synchronisation point, and the limits they are judged by.
+
+Success: the dumbbell held up by both hands (not dropped), hand distance within 5 mm of the
+grasp width while both carry it, tilt <= 2 deg from the first grip to the end, the goal height
+(the last carry's target) within 1 cm, the task net done, every phase ended by both arms, and
+at least one arm waited for the other at a synchronisation point (`sync_waits`: cycles each
+arm was held after its share of a phase), so the run exercised the synchronisation rather
+than arms that happen to run in step."""
 
 from __future__ import annotations
 
 from mcaframe import Module
 from mcaframe.groups.scenarios.common.run import verdict
-from mcaframe.groups.scenarios.dual_arm.task import SIDES
-from mcaframe.nets.dual_arm import SEGMENTS
 
 SCENARIO = "dual-arm"
+ARMS = ("left_arm", "right_arm")
 STRETCH_LIMIT_M = 0.005
 TILT_LIMIT_DEG = 2.0
 HEIGHT_TOLERANCE_M = 0.01
@@ -40,89 +46,95 @@ class LiftMonitor(Module):
         self.so[:] = (self.max_stretch, self.max_tilt, self.lifted_for)
 
 
-def sync_waits(firings, period: float) -> dict[str, dict[str, int]]:
-    """Cycles each arm was held at each synchronisation point: from its own `<side>_sync` to
-    the firing that set it moving again (the next segment's start, or the finish)."""
+def arm_phases(task, arm: str) -> list[str]:
+    """The subtasks ``arm`` runs, in order (the task's subtasks named ``<side>_<phase>``)."""
+    return [s.name for s in task.regular if s.subsystems == (arm,)]
+
+
+def phase(subtask: str) -> str:
+    """``left_approach`` -> ``approach``: the phase both arms' subtasks share."""
+    return subtask.split("_", 1)[1] if "_" in subtask else subtask
+
+
+def sync_waits(firings, task_net, period: float) -> dict[str, dict[str, int]]:
+    """Cycles each arm was held after each of its subtasks: from the firing that completed it
+    to the one that set the arm moving again (the start of its next subtask, or the end of the
+    task). Only phases both arms ended are listed."""
+    times: dict[str, float] = {}
+    for firing in firings:
+        times.setdefault(firing.transition, firing.t)
     waits: dict[str, dict[str, int]] = {}
-    for side in SIDES:
-        releases = {"finish"} | {f"start_{s}" for s in SEGMENTS} \
-            | {f"{side}_start_{s}" for s in SEGMENTS}
-        point, arrived = 0, None
-        for firing in firings:
-            if firing.transition == f"{side}_sync":
-                arrived = firing.t
-            elif arrived is not None and firing.transition in releases:
-                waits.setdefault(SEGMENTS[point], {})[side] = round((firing.t - arrived) / period)
-                point, arrived = point + 1, None
-                if point == len(SEGMENTS):
-                    break
-    return {segment: waits[segment] for segment in SEGMENTS
-            if len(waits.get(segment, {})) == len(SIDES)}
+    for arm in ARMS:
+        names = arm_phases(task_net.task, arm)
+        for k, name in enumerate(names):
+            ended = times.get(f"{name}.completed")
+            release = task_net.start_of[names[k + 1]] if k + 1 < len(names) else "task.finish"
+            moved = times.get(release)
+            if ended is not None and moved is not None:
+                waits.setdefault(phase(name), {})[arm.split("_")[0]] = \
+                    round((moved - ended) / period)
+    return {p: w for p, w in waits.items() if len(w) == len(ARMS)}
 
 
-def facts(parts, runs_here=lambda path: True) -> dict:
-    """What the verdict reads from the modules, each fact from one module (JSON-able). A part
-    of a deployed run collects the facts of its own modules (`runs_here(path)`); the facts of
-    all parts together are what one process collects."""
-    dumbbell, monitor, coordination = parts["dumbbell"], parts["monitor"], parts["coordination"]
-    out: dict = {}
-    if runs_here(dumbbell.path):
-        so, names = dumbbell.so, dumbbell.SO
-        out["dumbbell"] = {"z": float(so[names.z]), "lifted": bool(so[names.lifted] > 0.5),
-                           "dropped": bool(so[names.dropped] > 0.5),
-                           "grasp_width": float(so[names.grasp_width])}
-    if runs_here(monitor.path):
-        out["monitor"] = {"max_stretch": float(monitor.max_stretch),
-                          "max_tilt": float(monitor.max_tilt),
-                          "lifted_for": float(monitor.lifted_for)}
-    if runs_here(coordination.path):
-        out["net"] = {"missed_events": dict(coordination.missed_events)}
-    return out
+def goal_of(task) -> tuple[float, float, float] | None:
+    """The last carry's target: where the bar's centre should end."""
+    carries = [s for s in task.regular if s.action == "carry_bar"]
+    if not carries:
+        return None
+    target = carries[-1].parameter_dict["target"]
+    return (float(target[0]), float(target[1]), float(target[2]))
 
 
-def settings(parts, *, period: float) -> dict:
-    """What the verdict takes from the scenario's set-up (the same in every part)."""
-    return {"period": period, "goal_z": float(parts["plan"].goal[2]),
-            "sync": parts["net"].name == "dual_arm"}
-
-
-def judge(outcome, parts, *, period: float) -> dict:
-    return decide(outcome, facts(parts), **settings(parts, period=period))
-
-
-def decide(outcome, known: dict, *, period: float, goal_z: float, sync: bool) -> dict:
-    """The verdict from the facts (`facts`) and the set-up (`settings`)."""
-    bar, monitor = known["dumbbell"], known["monitor"]
-    z, lifted = bar["z"], bar["lifted"]
-    waits = sync_waits(outcome.firings, period)
+def judge(outcome, parts) -> dict:
+    """The lift's verdict (see the module docstring): the scenario's keys and metrics."""
+    dumbbell, monitor, runner = parts["dumbbell"], parts["monitor"], parts["runner"]
+    task_net = runner.task_net
+    task = task_net.task
+    goal = goal_of(task)
+    z = float(dumbbell.so[dumbbell.SO.z])
+    lifted = bool(dumbbell.so[dumbbell.SO.lifted] > 0.5)
+    waits = sync_waits(outcome.firings, task_net, runner.time.period)
+    state = {1.0: "done", -1.0: "aborted"}.get(runner.state, "running")
+    phases = {phase(name) for arm in ARMS for name in arm_phases(task, arm)}
     metrics = {
-        "max_stretch_mm": round(monitor["max_stretch"] * 1000.0, 3),
-        "max_tilt_deg": round(monitor["max_tilt"], 3),
-        "height_error_m": round(abs(z - goal_z), 4),
+        "max_stretch_mm": round(monitor.max_stretch * 1000.0, 3),
+        "max_tilt_deg": round(monitor.max_tilt, 3),
+        "height_error_m": round(abs(z - goal[2]), 4) if goal else None,
         "final_height_m": round(z, 4),
-        "grasp_width_m": round(bar["grasp_width"], 4),
+        "grasp_width_m": round(float(dumbbell.so[dumbbell.SO.grasp_width]), 4),
         "lifted": lifted,
-        "dropped": bar["dropped"],
-        "sync": sync,
+        "dropped": bool(dumbbell.so[dumbbell.SO.dropped] > 0.5),
+        "sync": any(s.sync for s in task.subtasks),
         "sync_points": len(waits),
         "sync_waits": waits,
-        "lifted_for_s": round(monitor["lifted_for"], 3),
+        "lifted_for_s": round(monitor.lifted_for, 3),
+        "task_state": state,
+        "subtasks_done": sorted(runner.progress().subtasks_in("done")),
+        "subsystem_failures": [dict(f) for f in runner.failures],
         "wall_s": round(outcome.wall_s, 3),
-        "missed_events": dict(known["net"]["missed_events"]),
     }
     failures = []
     if not lifted or metrics["dropped"]:
         failures.append("the dumbbell is not held up by both hands")
-    if monitor["max_stretch"] > STRETCH_LIMIT_M:
+    if monitor.max_stretch > STRETCH_LIMIT_M:
         failures.append(f"hand distance strayed {metrics['max_stretch_mm']} mm from the grasp "
                         f"width (> {STRETCH_LIMIT_M * 1000:.0f} mm)")
-    if monitor["max_tilt"] > TILT_LIMIT_DEG:
+    if monitor.max_tilt > TILT_LIMIT_DEG:
         failures.append(f"dumbbell tilted {metrics['max_tilt_deg']} deg (> {TILT_LIMIT_DEG})")
-    if abs(z - goal_z) > HEIGHT_TOLERANCE_M:
-        failures.append(f"dumbbell at {z:.3f} m, goal {goal_z:.3f} m "
+    if goal is None:
+        failures.append(f"task '{task.name}' carries the dumbbell nowhere (no carry_bar)")
+    elif abs(z - goal[2]) > HEIGHT_TOLERANCE_M:
+        failures.append(f"dumbbell at {z:.3f} m, goal {goal[2]:.3f} m "
                         f"(> {HEIGHT_TOLERANCE_M * 100:.0f} cm off)")
-    if len(waits) < len(SEGMENTS):
-        failures.append(f"only {len(waits)} of {len(SEGMENTS)} synchronisation points "
+    if state == "aborted":
+        last = runner.failures[-1] if runner.failures else None
+        why = (f"subtask '{last['subtask']}' failed on {last['subsystem']} with code "
+               f"{last['failure']:g}") if last else "aborted"
+        failures.append(f"the task net ended in its safe state (task.aborted): {why}")
+    elif state == "running":
+        failures.append("the task did not finish")
+    if len(waits) < len(phases):
+        failures.append(f"only {len(waits)} of {len(phases)} synchronisation points "
                         "passed by both arms")
     elif not any(cycles > 0 for point in waits.values() for cycles in point.values()):
         failures.append("no arm waited for the other at any synchronisation point: the arms "
