@@ -1,3 +1,3 @@
-"""Scenario ``dual-arm``: a dumbbell lifted by both arms, synchronised by the net (``scenario``:
-build and run; ``task``: the object trajectory and each hand's follower; ``verdict``: the lift's
-referee and the pass criteria)."""
+"""Scenario ``dual-arm``: a dumbbell lifted by both arms, run by the planning level
+(``scenario``: the shipped task, with or without its sync points; ``world``: the task world;
+``verdict``: the lift's referee and the pass criteria)."""

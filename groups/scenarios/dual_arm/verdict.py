@@ -140,4 +140,4 @@ def judge(outcome, parts) -> dict:
         failures.append("no arm waited for the other at any synchronisation point: the arms "
                         "ran in step by themselves, so the run does not exercise the "
                         "synchronisation")
-    return verdict(SCENARIO, outcome, metrics, failures)
+    return verdict(task.name, outcome, metrics, failures)
