@@ -31,7 +31,7 @@ MOVED: dict[str, tuple[str, ...]] = {
     _OLD + "scenario_fetch": (_NEW + "fetch_and_place.scenario", _NEW + "fetch_and_place.verdict"),
     _OLD + "scenario_fetch_faults": (_NEW + "fetch_and_place.faults",),
     _OLD + "scenario_fetch_bench": (_NEW + "fetch_and_place.bench",),
-    _OLD + "scenario_dual_arm": (_NEW + "dual_arm.scenario", _NEW + "dual_arm.task",
+    _OLD + "scenario_dual_arm": (_NEW + "dual_arm.scenario", _NEW + "dual_arm.world",
                                  _NEW + "dual_arm.verdict"),
     _OLD + "scenario_tracking": (_NEW + "person_tracking.scenario",
                                  _NEW + "person_tracking.verdict"),

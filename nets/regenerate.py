@@ -3,7 +3,7 @@ mcaframe.nets.regenerate`` after editing a net's Python (``--check`` only report
 that differ, and exits 1 if any does).
 
 The Python is the source: the scenarios import its names (groups, segments, place names), and
-variants such as ``dual_arm_no_sync`` are built from the same description. The PNML files are
+a variant of a net can be built from the same description. The PNML files are
 its export for other PNML tools, so they carry a note saying where they come from.
 """
 

@@ -109,6 +109,7 @@ def test_every_name_follows_ros2_rules_and_names_one_layout(granularity):
 
 
 def test_the_robot_has_one_type_in_every_shipped_scenario():
+    from mcaframe.groups.scenarios.dual_arm.scenario import build as dual_arm
     from mcaframe.groups.scenarios.fetch_and_place.scenario import build as fetch_and_place
     from mcaframe.groups.scenarios.tasks.world import build as task_world
     from mcaframe.nets.tasks import task_file
@@ -120,11 +121,11 @@ def test_the_robot_has_one_type_in_every_shipped_scenario():
     seen = []
     logging.disable(logging.WARNING)
     try:
-        for build in (fetch_and_place, hand_over):
+        for build in (fetch_and_place, hand_over, dual_arm):
             root, _ = build()
             layouts = topic_layouts(root.compile().structure(), "group")
             [robot] = [lay for lay in layouts if lay.topic.endswith("/armar")]
             seen.append((robot.schema_name, robot.schema_text))
     finally:
         logging.disable(logging.NOTSET)
-    assert seen[0][0] == "mcaframe/msg/Armar" and seen[0] == seen[1]
+    assert seen[0][0] == "mcaframe/msg/Armar" and seen[0] == seen[1] == seen[2]

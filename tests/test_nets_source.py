@@ -19,8 +19,9 @@ SHIPPED = resources.files("mcaframe.nets")
 def test_every_python_net_is_shipped_as_pnml_and_every_pnml_has_its_python():
     pnml = sorted(e.name[:-5] for e in SHIPPED.iterdir() if e.name.endswith(".pnml"))
     assert pnml == python_nets()
-    assert {"table2", "dual_arm", "dual_arm_no_sync", "person_tracking"} <= set(pnml)
-    assert "fetch_and_place" not in pnml  # a task now: nets/tasks/fetch_and_place.toml
+    assert {"table2", "person_tracking"} <= set(pnml)
+    # tasks now: nets/tasks/fetch_and_place.toml, nets/tasks/dual_arm.toml
+    assert not {"fetch_and_place", "dual_arm", "dual_arm_no_sync"} & set(pnml)
     assert available_nets() == pnml
 
 

@@ -11,7 +11,7 @@ from mcaframe.nets import available_nets, load_net
 from mcaframe.petri import analyse
 from mcaframe.petri.pnml import read_pnml
 
-SCENARIO_NETS = ("dual_arm", "person_tracking")  # fetch-and-place: a task (nets/tasks)
+SCENARIO_NETS = ("person_tracking",)  # fetch-and-place, dual-arm: tasks (nets/tasks)
 
 
 def _shape(net):
@@ -29,7 +29,7 @@ def test_pnml_file_and_python_are_the_same_net(name):
     assert _shape(from_file) == _shape(from_python)
 
 
-@pytest.mark.parametrize("name, states", [("dual_arm", 18), ("person_tracking", 4)])
+@pytest.mark.parametrize("name, states", [("person_tracking", 4)])
 def test_scenario_nets_are_deadlock_free_safe_live_and_reversible(name, states):
     report = analyse(load_net(name)).to_dict()
     assert report["deadlocks"] == []
@@ -38,19 +38,6 @@ def test_scenario_nets_are_deadlock_free_safe_live_and_reversible(name, states):
     assert report["reversible"] is True
     assert report["dead_transitions"] == []
     assert report["states"] == states
-
-
-def test_dual_arm_net_waits_for_both_arms_at_each_synchronisation_point():
-    state = load_net("dual_arm").new_state()
-    state.post_event("go")
-    assert state.is_marked("seg_approach")
-    state.post_event("left_sync")
-    assert state.step() is None  # left is at its point, right is not: nothing may start
-    assert state.is_marked("left_arm_ready") and state.is_marked("right_arm_active")
-    assert state.post_event("left_sync") is None  # the left arm cannot report twice
-    state.post_event("right_sync")
-    assert state.step() == "t_start_grasp"
-    assert state.is_marked("left_arm_active") and state.is_marked("right_arm_active")
 
 
 def test_person_tracking_voice_only_counts_while_lost():
