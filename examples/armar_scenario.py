@@ -1,8 +1,9 @@
 """Run an ARMAR scenario from Python and read its verdict.
 
 The dual-arm lift: both arms of the 23-DOF ARMAR-like robot hold a dumbbell, and an
-object-level controller lifts it. The right arm is slower; the coordination net's
-synchronisation points make the left arm wait for it, so the dumbbell stays level. The
+object-level controller lifts it. The planner runs the shipped task nets/tasks/dual_arm.toml;
+the right arm is slower, and the task's sync points make the left arm wait for it at the end
+of each phase, so the dumbbell stays level. The
 scenario runs on the simulated clock (deterministic: the same numbers every time) and returns
 the verdict `mcaframe run armar --scenario dual-arm --sim --json` prints.
 
