@@ -1,6 +1,6 @@
 """The dual-arm lift as three parts in lock-step (execution, coordination, world) gives the
 verdict and metrics of one process with the same one-cycle boundaries, to the last digit: the
-arms synchronised by the net in the coordination part, their drivers in the execution part,
+arms synchronised by the task net in the coordination part, their drivers in the execution part,
 the dumbbell in the world part."""
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ def test_dual_arm_as_parts_equals_one_process_with_the_boundaries():
     parts = json.loads(launched.stdout)
     assert list(parts) == list(alone)
     alone["metrics"].pop("wall_s"), parts["metrics"].pop("wall_s")  # measured, not computed
-    assert "left_sync" in alone["firings"]  # the net has synchronised across parts
+    assert "left_approach.completed" in alone["firings"]  # the left arm reached its sync point
     assert parts == alone
     for name in ("execution", "coordination", "world"):
         assert f"[{name:<12}] part '{name}': 400 cycles" in launched.stderr

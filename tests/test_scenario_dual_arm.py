@@ -18,7 +18,7 @@ from mcaframe.groups.armar.tasks import catalogue
 from mcaframe.groups.armar.tasks.arm import ArmTaskInterface
 from mcaframe.groups.scenarios.common.run import Firing
 from mcaframe.groups.scenarios.dual_arm import scenario as dual_arm
-from mcaframe.groups.scenarios.dual_arm.verdict import sync_waits
+from mcaframe.groups.scenarios.dual_arm.verdict import releases, sync_waits
 from mcaframe.groups.scenarios.dual_arm.world import build as build_world
 from mcaframe.modules.world import Box, Dumbbell
 from mcaframe.nets.tasks import task_file
@@ -157,7 +157,7 @@ def test_sync_waits_count_cycles_from_each_arms_completion_to_its_release():
         (2, "sync.approach.start"), (10, "left_approach.completed"),
         (25, "right_approach.completed"), (25, "sync.grasp.start"),
         (40, "right_grasp.completed"), (43, "left_grasp.completed"), (43, "sync.lift.start")]]
-    assert sync_waits(firings, task_net, period) == {
+    assert sync_waits(firings, releases(task_net), period) == {
         "approach": {"left": 15, "right": 0}, "grasp": {"left": 0, "right": 3}}
 
 

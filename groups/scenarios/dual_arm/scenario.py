@@ -19,13 +19,20 @@ import argparse
 from dataclasses import replace
 
 from mcaframe import Group
-from mcaframe.groups.scenarios.dual_arm.verdict import SCENARIO
+from mcaframe.errors import TargetError
+from mcaframe.groups.scenarios.common.run import compile_group, run_scenario
+from mcaframe.groups.scenarios.common.shares import combined_outcome, merge_facts, share
+from mcaframe.groups.scenarios.dual_arm.verdict import SCENARIO, decide, facts, settings
 from mcaframe.groups.scenarios.dual_arm.world import RIGHT_SPEED
 from mcaframe.groups.scenarios.dual_arm.world import build as build_world
 from mcaframe.nets.tasks import task_file
+from mcaframe.parts import Deployment
+from mcaframe.parts.runtime import PartSpec
+from mcaframe.petri.pnml import write_pnml
 from mcaframe.task import TaskSpec, read_task
 
 DEFAULT_DURATION_S = 40.0
+HOLD_S = 0.5  # the task done, the dumbbell is held this long before the verdict
 TASK = "dual_arm"
 
 
@@ -60,15 +67,45 @@ def build_group_no_sync() -> Group:
 
 def run(sim: bool = True, record: str | None = None, duration: float | None = None,
         seed: int = 1, quiet: bool = False, *, sync: bool = True,
-        right_speed: float = RIGHT_SPEED) -> dict:
+        right_speed: float = RIGHT_SPEED, deployment: Deployment | None = None,
+        part: PartSpec | None = None) -> dict:
     """The dual-arm lift, synchronised (or, --no-sync, not) by the task's sync points, and
-    its verdict."""
-    from mcaframe.groups.scenarios.tasks.run import run_task
-    result = run_task(task(sync=sync), sim=sim, record=record, seed=seed, quiet=quiet,
-                      duration=duration if duration is not None else DEFAULT_DURATION_S,
-                      world_options={"right_speed": right_speed})
-    result["scenario"] = SCENARIO
-    return result
+    its verdict: the run ends half a second after the task is done (the dumbbell held at the
+    goal height), or after it aborted. With a `deployment` the part boundaries are one-cycle
+    delays; with `part` too, this process runs that part only and returns its share of the
+    verdict (`combine` makes the verdict of all parts' shares)."""
+    if part is not None and deployment is None:
+        raise TargetError("a part needs its deployment")
+    spec = task(sync=sync)
+    root, parts = build_world(spec, seed, right_speed=right_speed)
+    plan = compile_group(root, deployment=deployment)
+    runner = parts["runner"]
+    ended_at: list[float] = []
+
+    def done() -> bool | str:
+        if runner.finished:
+            ended_at[:] = ended_at or [runner.time.now]
+            if runner.time.now - ended_at[0] >= HOLD_S:
+                return "dumbbell held at the goal height" if runner.state == 1.0 \
+                    else "task aborted"
+        return False
+
+    outcome = run_scenario(
+        plan, nets=[runner], done=done, sim=sim, record=record, quiet=quiet,
+        duration=duration if duration is not None else DEFAULT_DURATION_S,
+        config={"scenario": SCENARIO, "task": spec.name, "seed": seed, "sync": sync,
+                "right_speed": right_speed},
+        net_pnml=write_pnml(parts["report"].task_net.net), part=part)
+    setup = settings(parts, period=plan.partitions["main"].time.period) | {"name": SCENARIO}
+    if part is not None:
+        local = set(outcome.part["local"]) if outcome.part else set()
+        return share(outcome, facts(parts, local.__contains__), **setup)
+    return decide(outcome, facts(parts), **setup)
+
+
+def combine(shares: list[dict], wall_s: float) -> dict:
+    """The verdict of a deployed run from every part's share (`run(..., part=...)`)."""
+    return decide(combined_outcome(shares, wall_s), merge_facts(shares), **shares[0]["options"])
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -81,3 +118,4 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 run.add_arguments = _add_arguments  # type: ignore[attr-defined]
+run.combine = combine  # type: ignore[attr-defined]

@@ -56,20 +56,29 @@ def phase(subtask: str) -> str:
     return subtask.split("_", 1)[1] if "_" in subtask else subtask
 
 
-def sync_waits(firings, task_net, period: float) -> dict[str, dict[str, int]]:
+def releases(task_net) -> dict[str, list[list[str]]]:
+    """Per arm, its subtasks in order, each with the transition that sets the arm moving again
+    after it (the start of its next subtask, or the end of the task)."""
+    out: dict[str, list[list[str]]] = {}
+    for arm in ARMS:
+        names = arm_phases(task_net.task, arm)
+        out[arm] = [[name, task_net.start_of[names[k + 1]] if k + 1 < len(names)
+                     else "task.finish"] for k, name in enumerate(names)]
+    return out
+
+
+def sync_waits(firings, released: dict[str, list[list[str]]],
+               period: float) -> dict[str, dict[str, int]]:
     """Cycles each arm was held after each of its subtasks: from the firing that completed it
-    to the one that set the arm moving again (the start of its next subtask, or the end of the
-    task). Only phases both arms ended are listed."""
+    to the one that set the arm moving again (`releases`). Only phases both arms ended are
+    listed."""
     times: dict[str, float] = {}
     for firing in firings:
         times.setdefault(firing.transition, firing.t)
     waits: dict[str, dict[str, int]] = {}
-    for arm in ARMS:
-        names = arm_phases(task_net.task, arm)
-        for k, name in enumerate(names):
-            ended = times.get(f"{name}.completed")
-            release = task_net.start_of[names[k + 1]] if k + 1 < len(names) else "task.finish"
-            moved = times.get(release)
+    for arm, steps in released.items():
+        for name, release in steps:
+            ended, moved = times.get(f"{name}.completed"), times.get(release)
             if ended is not None and moved is not None:
                 waits.setdefault(phase(name), {})[arm.split("_")[0]] = \
                     round((moved - ended) / period)
@@ -85,49 +94,82 @@ def goal_of(task) -> tuple[float, float, float] | None:
     return (float(target[0]), float(target[1]), float(target[2]))
 
 
-def judge(outcome, parts) -> dict:
-    """The lift's verdict (see the module docstring): the scenario's keys and metrics."""
+def facts(parts, runs_here=lambda path: True) -> dict:
+    """What the verdict reads from the modules, each fact from one module (JSON-able). A part
+    of a deployed run collects the facts of its own modules (`runs_here(path)`); the facts of
+    all parts together are what one process collects."""
     dumbbell, monitor, runner = parts["dumbbell"], parts["monitor"], parts["runner"]
-    task_net = runner.task_net
+    out: dict = {}
+    if runs_here(dumbbell.path):
+        so, names = dumbbell.so, dumbbell.SO
+        out["dumbbell"] = {"z": float(so[names.z]), "lifted": bool(so[names.lifted] > 0.5),
+                           "dropped": bool(so[names.dropped] > 0.5),
+                           "grasp_width": float(so[names.grasp_width])}
+    if runs_here(monitor.path):
+        out["monitor"] = {"max_stretch": float(monitor.max_stretch),
+                          "max_tilt": float(monitor.max_tilt),
+                          "lifted_for": float(monitor.lifted_for)}
+    if runs_here(runner.path):
+        out["runner"] = {"state": {1.0: "done", -1.0: "aborted"}.get(runner.state, "running"),
+                         "subtasks_done": sorted(runner.progress().subtasks_in("done")),
+                         "failures": [dict(f) for f in runner.failures]}
+    return out
+
+
+def settings(parts, *, period: float) -> dict:
+    """What the verdict takes from the set-up: the planned task (the same in every part)."""
+    task_net = parts["report"].task_net
     task = task_net.task
     goal = goal_of(task)
-    z = float(dumbbell.so[dumbbell.SO.z])
-    lifted = bool(dumbbell.so[dumbbell.SO.lifted] > 0.5)
-    waits = sync_waits(outcome.firings, task_net, runner.time.period)
-    state = {1.0: "done", -1.0: "aborted"}.get(runner.state, "running")
-    phases = {phase(name) for arm in ARMS for name in arm_phases(task, arm)}
+    return {"period": period, "name": task.name, "goal_z": goal[2] if goal else None,
+            "sync": any(s.sync for s in task.subtasks), "released": releases(task_net)}
+
+
+def judge(outcome, parts) -> dict:
+    """The lift's verdict (see the module docstring): the scenario's keys and metrics."""
+    return decide(outcome, facts(parts), **settings(parts, period=parts["runner"].time.period))
+
+
+def decide(outcome, known: dict, *, period: float, name: str, goal_z: float | None, sync: bool,
+           released: dict[str, list[list[str]]]) -> dict:
+    """The verdict from the facts (`facts`) and the set-up (`settings`)."""
+    bar, monitor, runner = known["dumbbell"], known["monitor"], known["runner"]
+    z, lifted = bar["z"], bar["lifted"]
+    waits = sync_waits(outcome.firings, released, period)
+    state = runner["state"]
+    phases = {phase(subtask) for steps in released.values() for subtask, _ in steps}
     metrics = {
-        "max_stretch_mm": round(monitor.max_stretch * 1000.0, 3),
-        "max_tilt_deg": round(monitor.max_tilt, 3),
-        "height_error_m": round(abs(z - goal[2]), 4) if goal else None,
+        "max_stretch_mm": round(monitor["max_stretch"] * 1000.0, 3),
+        "max_tilt_deg": round(monitor["max_tilt"], 3),
+        "height_error_m": round(abs(z - goal_z), 4) if goal_z is not None else None,
         "final_height_m": round(z, 4),
-        "grasp_width_m": round(float(dumbbell.so[dumbbell.SO.grasp_width]), 4),
+        "grasp_width_m": round(bar["grasp_width"], 4),
         "lifted": lifted,
-        "dropped": bool(dumbbell.so[dumbbell.SO.dropped] > 0.5),
-        "sync": any(s.sync for s in task.subtasks),
+        "dropped": bar["dropped"],
+        "sync": sync,
         "sync_points": len(waits),
         "sync_waits": waits,
-        "lifted_for_s": round(monitor.lifted_for, 3),
+        "lifted_for_s": round(monitor["lifted_for"], 3),
         "task_state": state,
-        "subtasks_done": sorted(runner.progress().subtasks_in("done")),
-        "subsystem_failures": [dict(f) for f in runner.failures],
+        "subtasks_done": runner["subtasks_done"],
+        "subsystem_failures": runner["failures"],
         "wall_s": round(outcome.wall_s, 3),
     }
     failures = []
     if not lifted or metrics["dropped"]:
         failures.append("the dumbbell is not held up by both hands")
-    if monitor.max_stretch > STRETCH_LIMIT_M:
+    if monitor["max_stretch"] > STRETCH_LIMIT_M:
         failures.append(f"hand distance strayed {metrics['max_stretch_mm']} mm from the grasp "
                         f"width (> {STRETCH_LIMIT_M * 1000:.0f} mm)")
-    if monitor.max_tilt > TILT_LIMIT_DEG:
+    if monitor["max_tilt"] > TILT_LIMIT_DEG:
         failures.append(f"dumbbell tilted {metrics['max_tilt_deg']} deg (> {TILT_LIMIT_DEG})")
-    if goal is None:
-        failures.append(f"task '{task.name}' carries the dumbbell nowhere (no carry_bar)")
-    elif abs(z - goal[2]) > HEIGHT_TOLERANCE_M:
-        failures.append(f"dumbbell at {z:.3f} m, goal {goal[2]:.3f} m "
+    if goal_z is None:
+        failures.append(f"task '{name}' carries the dumbbell nowhere (no carry_bar)")
+    elif abs(z - goal_z) > HEIGHT_TOLERANCE_M:
+        failures.append(f"dumbbell at {z:.3f} m, goal {goal_z:.3f} m "
                         f"(> {HEIGHT_TOLERANCE_M * 100:.0f} cm off)")
     if state == "aborted":
-        last = runner.failures[-1] if runner.failures else None
+        last = runner["failures"][-1] if runner["failures"] else None
         why = (f"subtask '{last['subtask']}' failed on {last['subsystem']} with code "
                f"{last['failure']:g}") if last else "aborted"
         failures.append(f"the task net ended in its safe state (task.aborted): {why}")
@@ -140,4 +182,4 @@ def judge(outcome, parts) -> dict:
         failures.append("no arm waited for the other at any synchronisation point: the arms "
                         "ran in step by themselves, so the run does not exercise the "
                         "synchronisation")
-    return verdict(task.name, outcome, metrics, failures)
+    return verdict(name, outcome, metrics, failures)
