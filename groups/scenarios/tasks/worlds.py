@@ -36,15 +36,7 @@ def _fetch_and_place() -> TaskWorld:
                      "table behind two obstacles", build, judge)
 
 
-def _dual_arm() -> TaskWorld:
-    from mcaframe.groups.scenarios.dual_arm.verdict import judge
-    from mcaframe.groups.scenarios.dual_arm.world import build
-    return TaskWorld("dual-arm", "a dumbbell on a low stand, lifted with both arms; the right "
-                     "arm is the slower one", build, judge)
-
-
-WORLDS: dict[str, Callable[[], TaskWorld]] = {DEFAULT_WORLD: _fetch_and_place,
-                                               "dual-arm": _dual_arm}
+WORLDS: dict[str, Callable[[], TaskWorld]] = {DEFAULT_WORLD: _fetch_and_place}
 
 
 def _table2() -> TaskWorld:
@@ -54,6 +46,16 @@ def _table2() -> TaskWorld:
 
 
 WORLDS["table2"] = _table2
+
+
+def _dual_arm() -> TaskWorld:
+    from mcaframe.groups.scenarios.dual_arm.verdict import judge
+    from mcaframe.groups.scenarios.dual_arm.world import build
+    return TaskWorld("dual-arm", "a dumbbell on a low stand, lifted with both arms; the right "
+                     "arm is the slower one", build, judge)
+
+
+WORLDS["dual-arm"] = _dual_arm
 
 
 def world_for(spec: TaskSpec) -> TaskWorld:
