@@ -9,7 +9,7 @@ its global model pose. Paths are relative to the group holding the robot group `
 
 from __future__ import annotations
 
-from mcaframe.modules.world import fetch_scene
+from mcaframe.modules.world import dumbbell_scene, fetch_scene
 from mcaframe.task.catalogue import (
     ActionSpec,
     Catalogue,
@@ -28,11 +28,14 @@ HANDS = ("left_hand", "right_hand")
 """The person's hands, which the cameras deliver to the arms (to mimic them)."""
 OBJECT_HALF_HEIGHT = 0.1  # the bottle
 SHOULDER_OFFSET = 0.22  # a shoulder sits this far to the side of the platform centre
-ARM_ACTIONS = ("grasp", "place", "release", "move_to", "lift_with_both_arms", "mimic_person")
+ARM_ACTIONS = ("grasp", "place", "release", "move_to", "lift_with_both_arms", "mimic_person",
+               "approach_bar", "grasp_bar", "carry_bar")
 HEAD_ACTIONS = ("look_at", "track_person", "follow_person")
 PLATFORM_ACTIONS = ("drive_to", "turn_after_person", "turn_to_voice")
 TORSO_RANGE = (-0.5, 0.5)
 APPROACH_RANGE = (0.03, 0.3)
+BAR_WIDTH = 0.30  # the dumbbell's distance between its grasp points (m)
+BAR_REST_HEIGHT = 0.03  # its centre lies this far above the stand (m)
 
 
 def _subsystem(name: str, actions: tuple[str, ...], doc: str) -> SubsystemSpec:
@@ -90,6 +93,30 @@ def _person_actions() -> tuple[ActionSpec, ...]:
     )
 
 
+def _dumbbell() -> ObjectSpec:
+    stand = dumbbell_scene().table
+    return ObjectSpec("dumbbell", (stand.x, stand.y, stand.top + BAR_REST_HEIGHT, 0.0, 0.0, 0.0),
+                      doc="a two-handled bar on its stand, along the world y axis (its centre)")
+
+
+def _bar_actions(pose: ParameterSpec, obj: ParameterSpec) -> tuple[ActionSpec, ...]:
+    """One arm's share of a bar held by both hands (tasks/bar.py); the task's sync points start
+    both arms' shares together."""
+    width = ParameterSpec("width", range=(0.05, 1.0), default=BAR_WIDTH,
+                          doc="distance between the bar's grasp points (m)")
+    return (
+        ActionSpec("approach_bar", (obj, width, ParameterSpec(
+            "clearance", range=(0.0, 0.4), default=0.10, doc="above the handle (m)")),
+            doc="move the hand above its handle of the bar"),
+        ActionSpec("grasp_bar", (obj, width),
+                   doc="move the hand onto its handle and close the gripper"),
+        ActionSpec("carry_bar", (pose, width, ParameterSpec(
+            "duration", range=(0.1, 60.0), default=2.0, doc="s")),
+            doc="carry the bar's centre to target (position) on a minimum-jerk path, the "
+                "hands under object-level control once both hold it"),
+    )
+
+
 def catalogue() -> Catalogue:
     """ARMAR's catalogue (registered as the ``armar`` task catalogue)."""
     scene = fetch_scene()
@@ -135,6 +162,7 @@ def catalogue() -> Catalogue:
                 ParameterSpec("goal", "pose", doc="x, y and yaw are used"),),
                 doc="collision-free drive to the goal on the occupancy grid"),
             *_person_actions(),
+            *_bar_actions(pose, obj),
         ),
         objects=(
             ObjectSpec("bottle", doc="the bottle (tracked by the cameras)"),
@@ -143,6 +171,7 @@ def catalogue() -> Catalogue:
                        doc="the table top's centre"),
             ObjectSpec("left_hand", doc="the person's left hand (tracked by the cameras)"),
             ObjectSpec("right_hand", doc="the person's right hand (tracked by the cameras)"),
+            _dumbbell(),
         ),
         poses=_poses(),
         events=(

@@ -47,17 +47,25 @@ def _person_tracking() -> TaskWorld:
                      build, judge, facts)
 
 
-WORLDS: dict[str, Callable[[], TaskWorld]] = {DEFAULT_WORLD: _fetch_and_place}
-WORLDS["person-tracking"] = _person_tracking
-
-
 def _table2() -> TaskWorld:
     from mcaframe.groups.scenarios.table2.world import build, judge
     return TaskWorld("table2", "the seed paper's Table 2: subsystems A, B, C executing tasks "
                      "of random length", build, judge)
 
 
-WORLDS["table2"] = _table2
+def _dual_arm() -> TaskWorld:
+    from mcaframe.groups.scenarios.dual_arm.verdict import judge
+    from mcaframe.groups.scenarios.dual_arm.world import build
+    return TaskWorld("dual-arm", "a dumbbell on a low stand, lifted with both arms; the right "
+                     "arm is the slower one", build, judge)
+
+
+WORLDS: dict[str, Callable[[], TaskWorld]] = {
+    DEFAULT_WORLD: _fetch_and_place,
+    "person-tracking": _person_tracking,
+    "table2": _table2,
+    "dual-arm": _dual_arm,
+}
 
 
 def world_for(spec: TaskSpec) -> TaskWorld:
