@@ -12,13 +12,16 @@ only then queues the swap; an edit touching a subtask that already started is re
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
 from mcaframe.task.compile import Progress
 from mcaframe.task.errors import TaskEditError
-from mcaframe.task.runner import Edit
 from mcaframe.task.spec import SubtaskSpec, TaskSpec
 from mcaframe.task.subtasks import without_subtask
+
+Edit = Callable[[TaskSpec, Progress], TaskSpec]
+"""An edit: the new task from the running one and its progress (`TaskRunner.edit` verifies
+it before it is applied)."""
 
 
 def _pending(task: TaskSpec, progress: Progress, name: str, what: str) -> SubtaskSpec:

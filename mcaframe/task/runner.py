@@ -56,6 +56,7 @@ from mcaframe.task.compile import (
     done_event,
     failed_event,
 )
+from mcaframe.task.edits import Edit
 from mcaframe.task.errors import TaskEditError, TaskRejected
 from mcaframe.task.planner import examine
 from mcaframe.task.spec import TaskSpec
@@ -79,9 +80,6 @@ class ReplanContext:
 
 
 Replanner = Callable[[ReplanContext], "TaskSpec | None"]
-Edit = Callable[[TaskSpec, Progress], TaskSpec]
-
-
 def element(subsystem: str, name: str) -> str:
     """The runner's element for a subsystem's port: ``right_arm_status``."""
     return f"{subsystem}{SEPARATOR}{name}"
