@@ -126,8 +126,14 @@ def isolation_group(size: int, work: int, *, one_process: bool) -> tuple[Group, 
     return root, deployment
 
 
-def calibrate_size(target_s: float = TARGET_SHARE * PERIOD_S) -> tuple[int, float]:
-    """Modules of the rt graph whose cycle takes about `target_s` here, and that time."""
+def calibrate_size(target_s: float = TARGET_SHARE * PERIOD_S,
+                   cpus: list[int] | None = None) -> tuple[int, float]:
+    """Modules of the rt graph whose cycle takes about `target_s` here, and that time.
+
+    Each sample is one cycle at the start of its own period, on the loop's CPU (``cpus``), as
+    the 1 kHz run executes them: back-to-back cycles keep the graph hot in the caches and
+    measure it up to 2x cheaper than the run then finds it, which sized the graph past the
+    period on some runs."""
     from mcaframe.bench.rt import build_graph
 
     def cycle_s(n: int) -> float:
@@ -137,18 +143,26 @@ def calibrate_size(target_s: float = TARGET_SHARE * PERIOD_S) -> tuple[int, floa
             plan.cycle()
         samples = []
         for _ in range(300):
-            t0 = time.perf_counter_ns()
+            started = time.perf_counter_ns()
             plan.cycle()
-            samples.append(time.perf_counter_ns() - t0)
+            ended = time.perf_counter_ns()
+            samples.append(ended - started)
+            time.sleep(max(0.0, PERIOD_S - (ended - started) / 1e9))
         plan.stop()
         return float(np.median(samples)) / 1e9
 
-    size, measured = 100, cycle_s(100)
-    for _ in range(3):  # the machine's load moves: scale, measure again
-        size = max(10, int(round(size * target_s / measured)))
-        measured = cycle_s(size)
-        if abs(measured - target_s) < 0.1 * target_s:
-            break
+    previous = os.sched_getaffinity(0)
+    if cpus:
+        os.sched_setaffinity(0, cpus)
+    try:
+        size, measured = 100, cycle_s(100)
+        for _ in range(6):  # the machine's load moves: scale, measure again
+            size = max(10, int(round(size * target_s / measured)))
+            measured = cycle_s(size)
+            if abs(measured - target_s) < 0.1 * target_s:
+                break
+    finally:
+        os.sched_setaffinity(0, previous)
     return size, measured
 
 
@@ -388,11 +402,11 @@ def _pinning(wanted: bool) -> dict[str, list[int]] | None:
 
 def run(args) -> int:
     timeout = args.duration * 3 + 60
-    size, cycle_s = calibrate_size()
+    pinned = _pinning(not args.no_pin)
+    size, cycle_s = calibrate_size(cpus=pinned["loop"] if pinned else None)
     work = calibrate_work(args.load_ms)
     pair = _pair(("producer", "consumer"), ["--duration", repr(args.duration)], timeout)
     consumer = pair["consumer"]
-    pinned = _pinning(not args.no_pin)
     isolation = ["--duration", repr(args.duration), "--size", str(size), "--work", str(work)]
     if pinned is not None:
         isolation += ["--loop-cpus", ",".join(map(str, pinned["loop"])),
