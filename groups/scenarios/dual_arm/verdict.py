@@ -11,6 +11,7 @@ than arms that happen to run in step."""
 from __future__ import annotations
 
 from mcaframe import Module
+from mcaframe.groups.scenarios.common.aborted import aborted_failure
 from mcaframe.groups.scenarios.common.run import verdict
 
 SCENARIO = "dual-arm"
@@ -169,10 +170,7 @@ def decide(outcome, known: dict, *, period: float, name: str, goal_z: float | No
         failures.append(f"dumbbell at {z:.3f} m, goal {goal_z:.3f} m "
                         f"(> {HEIGHT_TOLERANCE_M * 100:.0f} cm off)")
     if state == "aborted":
-        last = runner["failures"][-1] if runner["failures"] else None
-        why = (f"subtask '{last['subtask']}' failed on {last['subsystem']} with code "
-               f"{last['failure']:g}") if last else "aborted"
-        failures.append(f"the task net ended in its safe state (task.aborted): {why}")
+        failures.append(aborted_failure(runner["failures"]))
     elif state == "running":
         failures.append("the task did not finish")
     if len(waits) < len(phases):

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from mcaframe import Group
 from mcaframe.errors import TargetError
+from mcaframe.groups.scenarios.common.aborted import aborted_failure
 from mcaframe.groups.scenarios.common.run import verdict
 from mcaframe.groups.scenarios.table2.catalogue import SUBSYSTEMS, catalogue
 from mcaframe.groups.scenarios.table2.tasks import ActivityMonitor, WorkInterface
@@ -130,10 +131,7 @@ def judge(outcome, parts) -> dict:
     }
     failures = []
     if state == "aborted":
-        last = runner.failures[-1] if runner.failures else None
-        why = (f"subtask '{last['subtask']}' failed on {last['subsystem']} with code "
-               f"{last['failure']:g}") if last else "aborted"
-        failures.append(f"the task net ended in its safe state (task.aborted): {why}")
+        failures.append(aborted_failure(runner.failures))
     never = [t for t in flow if t not in set(names)]
     if never:
         failures.append("transitions never fired: " + ", ".join(

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+from mcaframe.groups.scenarios.common.aborted import aborted_failure
 from mcaframe.groups.scenarios.common.run import verdict
 
 PLACE_TOLERANCE_M = 0.03
@@ -49,10 +50,7 @@ def judge(outcome, parts) -> dict:
     }
     failures = []
     if state == "aborted":
-        last = runner.failures[-1] if runner.failures else None
-        why = (f"subtask '{last['subtask']}' failed on {last['subsystem']} with code "
-               f"{last['failure']:g}") if last else "aborted"
-        failures.append(f"the task net ended in its safe state (task.aborted): {why}")
+        failures.append(aborted_failure(runner.failures))
     elif state == "running":
         failures.append("the task did not finish")
     if target is not None and state == "done":
