@@ -23,6 +23,8 @@ from collections import deque
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from mcaframe.live.address import DEFAULT_HOST, DEFAULT_PORT, check_host, is_loopback
 from mcaframe.live.commands import Command, CommandQueues
 from mcaframe.live.errors import LiveError
@@ -48,7 +50,7 @@ from mcaframe.log.recorder import (
     port_channel_metadata,
     port_layouts,
 )
-from mcaframe.log.schema import encode_cdr_rows
+from mcaframe.log.schema import CDR_HEADER
 from mcaframe.log.timebase import SIM_EPOCH_NS, TimeBase, clock_kind
 
 if TYPE_CHECKING:
@@ -409,15 +411,17 @@ class Live:
             return
         slots = [k % capacity for k in range(taken, written)]
         times = [self.epoch0_ns + int(round(tap.times[slot] * 1e9)) for slot in slots]
-        rows = tap.values[slots]  # one copy of the pass: the loop may refill the slots now
+        # one copy of the pass (the loop may refill the slots now), as bytes a cycle: a topic's
+        # message is the CDR header and its columns' slice of those bytes (encode_cdr_rows'
+        # layout), with no numpy call per topic
+        cycles = [row.tobytes() for row in np.ascontiguousarray(tap.values[slots], dtype="<f8")]
         tap.taken = written
         budget = _SLICE_MESSAGES
         for channel, a, b in targets:
-            payload = encode_cdr_rows(rows[:, a:b]).tobytes()  # one encoding per topic and pass
-            size = len(payload) // len(slots)
+            first, last = 8 * a, 8 * b
             log = channel.base.log  # the SDK's channel itself: bytes, log time, sink
-            for i, t_ns in enumerate(times):
-                log(payload[i * size:(i + 1) * size], t_ns, None)
+            for cycle, t_ns in zip(cycles, times, strict=True):
+                log(CDR_HEADER + cycle[first:last], t_ns, None)
                 budget -= 1
                 if budget == 0:
                     budget = _SLICE_MESSAGES
