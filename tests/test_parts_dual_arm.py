@@ -5,9 +5,7 @@ the dumbbell in the world part."""
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
+from parts_launch import assert_every_part_ran, launch_scenario
 
 from mcaframe.groups.armar.deployment import deployment
 from mcaframe.groups.scenarios.dual_arm.scenario import run
@@ -17,16 +15,9 @@ DURATION = "4"  # the left arm at the first synchronisation point, waiting for t
 
 def test_dual_arm_as_parts_equals_one_process_with_the_boundaries():
     alone = run(sim=True, quiet=True, duration=float(DURATION), deployment=deployment())
-    launched = subprocess.run(
-        [sys.executable, "-m", "mcaframe", "launch", "armar", "--parts",
-         "execution,coordination,world", "--scenario", "dual-arm", "--sim", "--json",
-         "--duration", DURATION, "--timeout", "120"],
-        capture_output=True, text=True, timeout=180)
-    assert launched.returncode in (0, 1), launched.stderr[-2000:]
-    parts = json.loads(launched.stdout)
+    parts, stderr = launch_scenario("dual-arm", DURATION)
     assert list(parts) == list(alone)
     alone["metrics"].pop("wall_s"), parts["metrics"].pop("wall_s")  # measured, not computed
     assert "left_approach.completed" in alone["firings"]  # the left arm reached its sync point
     assert parts == alone
-    for name in ("execution", "coordination", "world"):
-        assert f"[{name:<12}] part '{name}': 400 cycles" in launched.stderr
+    assert_every_part_ran(stderr, 400)

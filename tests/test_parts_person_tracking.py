@@ -6,8 +6,8 @@ drivers in the execution part, the person, cameras and microphones in the world 
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
+
+from parts_launch import assert_every_part_ran, launch_scenario
 
 from mcaframe.groups.armar.deployment import deployment
 from mcaframe.groups.scenarios.person_tracking.scenario import run
@@ -17,18 +17,11 @@ DURATION = "3"  # the head and arms follow the person, the platform stands
 
 def test_person_tracking_as_parts_equals_one_process_with_the_boundaries():
     alone = run(sim=True, quiet=True, duration=float(DURATION), deployment=deployment())
-    launched = subprocess.run(
-        [sys.executable, "-m", "mcaframe", "launch", "armar", "--parts",
-         "execution,coordination,world", "--scenario", "person-tracking", "--sim", "--json",
-         "--duration", DURATION, "--timeout", "120"],
-        capture_output=True, text=True, timeout=180)
-    assert launched.returncode in (0, 1), launched.stderr[-2000:]
-    parts = json.loads(launched.stdout)
+    parts, stderr = launch_scenario("person-tracking", DURATION)
     assert list(parts) == list(alone)
     alone["metrics"].pop("wall_s"), parts["metrics"].pop("wall_s")  # measured, not computed
     assert alone["firings"] == ["sync.follow.start"]  # the task started across parts
     assert alone["metrics"]["gaze_samples"] > 100
     # compared as JSON: the sound-only errors are NaN (nobody spoke unseen yet), never ==
     assert json.dumps(parts, sort_keys=True) == json.dumps(alone, sort_keys=True)
-    for name in ("execution", "coordination", "world"):
-        assert f"[{name:<12}] part '{name}': 300 cycles" in launched.stderr
+    assert_every_part_ran(stderr, 300)
