@@ -84,9 +84,9 @@ def measure(joints: int = 23, cycles: int = 2000, board_timing: str = "thread",
     if board_timing == "step":
         advance = boards.advance
 
-        def timed_advance(dt: float) -> None:  # the boards' CPU is not the driver's
+        def timed_advance(dt: float, host_stall: float = 0.0) -> None:  # not the driver's CPU
             start = time.thread_time_ns()
-            advance(dt)
+            advance(dt, host_stall)
             board_ns[0] += time.thread_time_ns() - start
 
         boards.advance = timed_advance
