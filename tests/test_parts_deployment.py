@@ -114,10 +114,15 @@ def test_parsing_needs_parts():
 
 def test_armar_deployment_places_drivers_servos_tasks_and_world():
     from mcaframe.groups.scenarios.fetch_and_place.scenario import build
+    from mcaframe.parts.runtime import part_priority
 
     shipped = deployment()
     assert [p.name for p in shipped.parts] == ["execution", "coordination", "world", "recorder"]
-    assert shipped.part("execution").rate_hz == 1000 and shipped.part("execution").realtime
+    # the servo loops at 500 Hz: ARMAR's drivers and simulated boards take about 0.9 ms a
+    # cycle on a 2-core machine; every part that runs modules is real time, ranked by rate
+    assert shipped.part("execution").rate_hz == 500
+    assert [part_priority(shipped, name) for name in ("execution", "coordination", "world",
+                                                      "recorder")] == [80, 79, 79, None]
     assert shipped.recorder is shipped.part("recorder")
     assert shipped.target == "armar" and Path(shipped.source) == DEPLOYMENT_FILE
     root, _ = build()

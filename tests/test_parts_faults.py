@@ -74,7 +74,22 @@ def test_a_killed_part_is_detected_and_its_dependents_brake(tmp_path):
     assert share["cycles"] > 400  # 3 s at 200 Hz: it kept running after the kill
 
 
-def _threaded_pair(text: str, producer_transport, duration_s: float):
+class _SlowSetUp:
+    """An observer whose part takes `seconds` longer to set up (as a big process's mlockall
+    does), just before the part's own start barrier."""
+
+    def __init__(self, seconds: float):
+        self.seconds = seconds
+
+    def on_ready(self, executor) -> None:
+        time.sleep(self.seconds)
+
+    def on_cycle(self, partition, t_intended) -> None:
+        pass
+
+
+def _threaded_pair(text: str, producer_transport, duration_s: float,
+                   set_up_s: dict[str, float] | None = None):
     """Both parts of a pair in threads of this process, on the real clock."""
     import parts_targets
 
@@ -94,7 +109,9 @@ def _threaded_pair(text: str, producer_transport, duration_s: float):
         runtime = runtimes[name] = PartRuntime(plan, name, configs[name], lockstep=False,
                                                transport=transport, start_timeout_s=20.0)
         rate = deployment.part(name).rate_hz
-        executor = Executor(plan, rate, "real", observers=[runtime], handle_signals=False,
+        slow = [_SlowSetUp(set_up_s[name])] if set_up_s and name in set_up_s else []
+        executor = Executor(plan, rate, "real", observers=[*slow, runtime],
+                            handle_signals=False,
                             realtime=RealtimeConfig.off(), print_table=False,
                             log=lambda line: None)
         results[name] = executor.run(duration=duration_s)
@@ -135,6 +152,19 @@ def test_a_part_too_slow_for_its_rate_overruns_and_its_consumer_sees_it_stale():
     assert results["fast"].overloaded and results["fast"].overloaded[0]["container"] == "main"
     assert runtimes["slow"].state.stale_events >= 1
     assert any(e.kind == "stale" and e.part == "fast" for e in runtimes["slow"].events)
+
+
+def test_parts_start_together_however_long_one_takes_to_set_up():
+    """The producer's set-up takes 0.6 s, four times the consumer's stale bound: the consumer
+    waits for it at the start barrier instead of judging its channel stale before its first
+    sample could exist."""
+    from parts_targets import PAIR_DEPLOYMENT
+
+    runtimes, results = _threaded_pair(PAIR_DEPLOYMENT, Transport, 1.0, {"fast": 0.6})
+    assert runtimes["slow"].start_wait_ms >= 500.0
+    assert runtimes["fast"].start_wait_ms < 500.0
+    assert runtimes["slow"].state.stale_events == 0, runtimes["slow"].events
+    assert not results["slow"].failed and not results["fast"].failed
 
 
 def test_on_the_real_clock_only_the_loop_thread_handles_what_arrives(monkeypatch):

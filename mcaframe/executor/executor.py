@@ -706,6 +706,9 @@ class Executor:
         self._emit(summary_line(process.results, ordered))
         self._emit(f"{self.clock.describe()}: {self._describe_containers()}")
         self._flush()
+        for observer in self.observers:  # e.g. a part waits here until every part is set up
+            if hasattr(observer, "on_ready"):
+                observer.on_ready(self)
         t0 = self.clock.now_ns() + START_DELAY_NS
         self.t0_unix_ns = time.time_ns() + (t0 - self.clock.now_ns())
         self._set_t0(t0)

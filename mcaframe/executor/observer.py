@@ -1,6 +1,9 @@
 """What the executor calls on the objects in `Executor(observers=...)` (a Recorder is one).
 
 `on_cycle` is the one required method. `on_start(executor)`, before the first cycle,
+`on_ready(executor)`, on the real clock once every container thread has finished its set-up
+(scheduling, memory locking) and just before the run's t0 is chosen (a start barrier: the
+parts of a deployment begin their first cycles together),
 `on_report(level, source, message, t)`, for a warning or error the executor reports while
 running (an overrun, an escalation; `t` the run time of the cycle it concerns), and `close()`,
 after the stop hooks, are called when an observer has them.

@@ -18,7 +18,8 @@ cycle boundary:
    tell a dead part at once, its channels are stale from then on;
 6. a stop of any part stops all at the same cycle boundary.
 
-Without lockstep (the real clock) steps 3 waits for nothing: the latest sample arrived is what
+Without lockstep (the real clock) the parts start together (`on_ready`: a ready token per
+part, each waits for every peer's before its first cycle) and step 3 waits for nothing: the latest sample arrived is what
 the consumer's next cycle reads, and a stale channel holds its dependents (the local modules
 downstream of its consumers) in their safe state (`Module.safe_state()`, the CAN drivers brake)
 for as long as it stays stale.
@@ -213,6 +214,8 @@ class PartRuntime:
         self.link_threads = 0  # Zenoh threads given link_priority
         self._inboxes: list[tuple[Inbox, Callable[[str, bytes, bytes], None]]] = []
         self._alive_inbox: LivelinessInbox | None = None
+        self._ready_inbox: LivelinessInbox | None = None
+        self.start_wait_ms: float | None = None  # real clock: how long the start barrier waited
 
     # -- set-up ----------------------------------------------------------------------------
     def open(self) -> None:
@@ -239,6 +242,7 @@ class PartRuntime:
             hook(transport)
         if self.polled:
             self._alive_inbox = transport.watch_inbox(transport.key("alive", "*"))
+            self._ready_inbox = transport.watch_inbox(transport.key("ready", "*"))
         else:
             transport.watch(transport.key("alive", "*"), self._on_alive)
         transport.token(transport.key("alive", self.part))
@@ -275,6 +279,42 @@ class PartRuntime:
                 self.open()
             except PartError as error:
                 self._fail(str(error))
+
+    def on_ready(self, executor) -> None:
+        """Real clock: the start barrier. A part's set-up after `open()` (memory locking,
+        scheduling, the container threads) takes from milliseconds to a second, so a part
+        that started at once would judge its channels stale before their producers' first
+        cycle and hold its drivers safe. Each part declares a ready token and waits for every
+        peer's; all then choose their t0 within the token's transit time."""
+        if self.lockstep or self.failure is not None or self._transport is None:
+            return
+        transport = self._transport
+        transport.token(transport.key("ready", self.part))
+        waiting_since = time.monotonic()
+        deadline = waiting_since + self.start_timeout_s
+        ready: set[str] = set()
+        assert self._ready_inbox is not None
+        while True:
+            for key, up in self._ready_inbox.drain():
+                if up:
+                    ready.add(key.rsplit("/", 1)[-1])
+            if set(self.peers) <= ready:
+                break
+            self._poll()
+            with self._condition:
+                dead = sorted(self._dead & set(self.peers))
+            missing = sorted(set(self.peers) - ready)
+            if dead:
+                self._fail(f"part(s) {', '.join(dead)} died before the first cycle")
+                return
+            if executor.stopping:
+                return
+            if time.monotonic() > deadline:
+                self._fail(f"part(s) {', '.join(missing)} did not finish their set-up within "
+                           f"{self.start_timeout_s:g} s")
+                return
+            time.sleep(START_POLL_S / 10)
+        self.start_wait_ms = round((time.monotonic() - waiting_since) * 1e3, 3)
 
     # -- the cycle boundary ----------------------------------------------------------------
     def on_cycle(self, partition, t_intended: float) -> None:
@@ -527,7 +567,7 @@ class PartRuntime:
         return {"part": self.part, "local": sorted(self.local), "cycles": self.cycles,
                 "failure": self.failure,
                 "stopped_by": self.stopped_by, "channels": self.state.summary(),
-                "link_threads": self.link_threads,
+                "link_threads": self.link_threads, "start_wait_ms": self.start_wait_ms,
                 "events": [e.to_dict() for e in self.events]}
 
 
