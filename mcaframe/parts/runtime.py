@@ -19,10 +19,10 @@ cycle boundary:
 6. a stop of any part stops all at the same cycle boundary.
 
 Without lockstep (the real clock) the parts start together (`on_ready`: a ready token per
-part, each waits for every peer's before its first cycle) and step 3 waits for nothing: the latest sample arrived is what
-the consumer's next cycle reads, and a stale channel holds its dependents (the local modules
-downstream of its consumers) in their safe state (`Module.safe_state()`, the CAN drivers brake)
-for as long as it stays stale.
+part, each waits for every peer's before its first cycle) and step 3 waits for nothing: the
+latest sample arrived is what the consumer's next cycle reads, and a stale channel holds its
+dependents (the local modules downstream of its consumers) in their safe state
+(`Module.safe_state()`, the CAN drivers brake) for as long as it stays stale.
 
 Where Python runs: on the real clock the samples, ticks and liveliness changes wait in Zenoh's
 own (Rust) rings and the loop thread takes them at step 4 (`Transport.inbox`): no Python runs
