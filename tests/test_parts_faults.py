@@ -165,6 +165,9 @@ def test_parts_start_together_however_long_one_takes_to_set_up():
     assert runtimes["fast"].start_wait_ms < 500.0
     assert runtimes["slow"].state.stale_events == 0, runtimes["slow"].events
     assert not results["slow"].failed and not results["fast"].failed
+    # at 100 Hz the consumer takes about every second of the 200 Hz producer's samples, and
+    # says how many it never saw
+    assert runtimes["slow"].superseded["fast"] >= 0.3 * runtimes["fast"].cycles
 
 
 def test_on_the_real_clock_only_the_loop_thread_handles_what_arrives(monkeypatch):

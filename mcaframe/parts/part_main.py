@@ -117,3 +117,9 @@ def _say(report: dict, reason: str) -> None:
     if report.get("failure"):
         line += f"; FAILED: {report['failure']}"
     print(line, file=sys.stderr, flush=True)
+    superseded = report.get("superseded") or {}
+    if superseded and report.get("recording"):
+        print(f"part '{report.get('part')}': the log holds each module's latest sample at every "
+              "cycle of this part; samples a faster part replaced before that: "
+              + ", ".join(f"{part} {n}" for part, n in superseded.items()),
+              file=sys.stderr, flush=True)

@@ -193,6 +193,10 @@ class PartRuntime:
         held = sorted({path for paths in self.dependents.values() for path in paths})
         self._modules = {path: plan.find(path) for path in held}  # no lookups in the loop
         self.events: list[PartEvent] = []
+        # per producer part: module samples that a newer one replaced before this part's
+        # boundary took them (the real clock with a faster producer; for the recorder part:
+        # cycles of that part the log does not hold)
+        self.superseded: dict[str, int] = {}
         self.failure: str | None = None
         self.cycles = 0
         self.stopped_by: str | None = None
@@ -391,6 +395,11 @@ class PartRuntime:
                     continue
                 stamp, payload = chosen
                 buffer[item.indices] = np.frombuffer(payload, dtype="<f8", offset=4)
+                if item.stamp is not None and stamp.cycle > item.stamp.cycle + 1:
+                    # real clock, a faster producer: cycles this part never saw
+                    superseded = self.superseded
+                    superseded[item.producer] = superseded.get(item.producer, 0) + (
+                        stamp.cycle - item.stamp.cycle - 1)
                 item.stamp = stamp
         for channel in self._all_channels:
             if channel.src.size:
@@ -565,9 +574,11 @@ class PartRuntime:
 
     def report(self) -> dict:
         return {"part": self.part, "local": sorted(self.local), "cycles": self.cycles,
+                "recording": self.recording,
                 "failure": self.failure,
                 "stopped_by": self.stopped_by, "channels": self.state.summary(),
                 "link_threads": self.link_threads, "start_wait_ms": self.start_wait_ms,
+                "superseded": dict(sorted(self.superseded.items())),
                 "events": [e.to_dict() for e in self.events]}
 
 

@@ -7,8 +7,9 @@ resolver's, the fused one the Kalman filter's. The comparison the verdict makes 
 cycles where both senses have the person (the cameras detect the head and the voice is
 localised), where fusion has something to fuse. Beside it: the cycles where only the voice has
 the person (the cameras do not detect them) and its side is resolved, where sound is all there
-is; the frames heard before front and back were told apart; and the fused estimate counted
-over every cycle, since a tracker must always answer.
+is; the frames heard before front and back were told apart; when the fused estimate first
+answers (the pipeline's own delay: a cycle more for each part boundary on its way), and that it
+answers in every cycle from then on, since a tracker must always answer.
 """
 
 from __future__ import annotations
@@ -41,8 +42,9 @@ class BearingMonitor(Module):
         self.sound_only = {"acoustic": [], "fused": []}  # heard (side resolved), not seen
         self.unresolved = 0  # frames heard before front and back were told apart
         self.acoustic_all: list[float] = []
-        self.cycles = 0
+        self.cycles = 0  # from the first fused estimate on
         self.fused_cycles = 0
+        self.first_fused_s: float | None = None  # run time of the first fused estimate
 
     def sense(self) -> None:
         (ox, oy, tx, ty, seen, vx, vy, heard, acoustic, resolved, fused_valid,
@@ -52,8 +54,11 @@ class BearingMonitor(Module):
             else ABSENT
         acoustic_error = _error_deg(acoustic, truth) if heard > 0.5 else ABSENT
         fused_error = _error_deg(fused, truth) if fused_valid > 0.5 else ABSENT
-        self.cycles += 1
-        self.fused_cycles += fused_valid > 0.5
+        if self.first_fused_s is None and fused_valid > 0.5:
+            self.first_fused_s = self.time.now
+        if self.first_fused_s is not None:
+            self.cycles += 1
+            self.fused_cycles += fused_valid > 0.5
         if heard > 0.5:
             self.acoustic_all.append(acoustic_error)
             self.unresolved += resolved <= 0.5

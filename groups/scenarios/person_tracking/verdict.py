@@ -16,6 +16,7 @@ REACQUIRE_LIMIT_S = 3.0
 MIMIC_LIMIT_M = 0.10
 FUSION_LIMIT = 1.1  # fused bearing p95 over the better sense's
 MIN_BOTH_SAMPLES = 100  # cycles with both senses needed for the fusion's verdict
+FIRST_FUSED_LIMIT_S = 0.1  # the fused bearing's first answer after the run's start
 ROUND = ("sync.follow.start", "follow.completed", "find_voice.start", "find_voice.completed",
          "task.restart", "sync.follow.start")
 """The firings of one round of the task: seen, lost, heard, reacquired, seen again."""
@@ -40,7 +41,9 @@ def facts(parts, runs_here=lambda path: True) -> dict:
             "sound_only": {k: [float(e) for e in v] for k, v in referee.sound_only.items()},
             "acoustic_all": [float(e) for e in referee.acoustic_all],
             "unresolved": int(referee.unresolved), "cycles": int(referee.cycles),
-            "fused_cycles": int(referee.fused_cycles)}
+            "fused_cycles": int(referee.fused_cycles),
+            "first_fused_s": None if referee.first_fused_s is None
+            else float(referee.first_fused_s)}
     if runs_here(runner.path):
         out["net"] = {"missed_events": dict(runner.net_state.missed_events),
                       "state": STATES.get(runner.state, "running"), "version": runner.version}
@@ -121,6 +124,8 @@ def _bearing_metrics(referee: BearingMonitor | SimpleNamespace) -> dict:
         "bearing_error_acoustic_all_deg": round(percentile(referee.acoustic_all, 95), 3),
         "acoustic_frames": len(referee.acoustic_all),
         "acoustic_unresolved_frames": referee.unresolved,
+        "first_fused_s": None if referee.first_fused_s is None
+        else round(referee.first_fused_s, 3),
         "fused_cycles": referee.fused_cycles,
         "cycles": referee.cycles,
     }
@@ -128,6 +133,8 @@ def _bearing_metrics(referee: BearingMonitor | SimpleNamespace) -> dict:
 
 def _bearing_failures(referee: BearingMonitor | SimpleNamespace) -> list[str]:
     both = referee.both
+    if referee.first_fused_s is None:
+        return ["the fusion never gave a bearing"]
     if len(both["fused"]) < MIN_BOTH_SAMPLES:
         return [f"only {len(both['fused'])} cycles had the person both seen and heard "
                 f"(< {MIN_BOTH_SAMPLES}): the fusion cannot be judged"]
@@ -137,7 +144,10 @@ def _bearing_failures(referee: BearingMonitor | SimpleNamespace) -> list[str]:
     if fused > FUSION_LIMIT * better:
         failures.append(f"fused bearing error p95 {fused:.3f} deg > {FUSION_LIMIT} x the better "
                         f"sense's {better:.3f} deg (vision {vision:.3f}, sound {acoustic:.3f})")
+    if referee.first_fused_s > FIRST_FUSED_LIMIT_S:
+        failures.append(f"the first fused bearing came at {referee.first_fused_s:.3f} s "
+                        f"> {FIRST_FUSED_LIMIT_S} s")
     if referee.fused_cycles < referee.cycles:
-        failures.append(f"no fused bearing in {referee.cycles - referee.fused_cycles} of "
-                        f"{referee.cycles} cycles")
+        failures.append(f"no fused bearing in {referee.cycles - referee.fused_cycles} of the "
+                        f"{referee.cycles} cycles since its first")
     return failures
