@@ -58,6 +58,7 @@ START_TIMEOUT_S = 60.0  # every peer part must be up by then
 CYCLE_TIMEOUT_S = 20.0  # lockstep: a peer that sends nothing for this long is gone
 DEATH_GRACE_S = 0.5  # lockstep: a dead peer's last ticks may still be on their way
 START_POLL_S = 0.01  # real clock: how often open() looks for the peers' liveliness tokens
+CLOSE_LINGER_S = 0.05  # real clock: Zenoh's transmit thread sends what is queued by then
 LINK_PRIORITY = 1  # real-time parts: Zenoh's threads above ordinary load, below every loop
 
 
@@ -570,6 +571,8 @@ class PartRuntime:
             except Exception as error:  # noqa: BLE001 - the session must still close
                 log.error("part '%s': %s failed at close: %s", self.part, hook, error)
         if self._transport is not None:
+            if self.polled:  # the last queued puts (the stopping tick) leave before the token
+                time.sleep(CLOSE_LINGER_S)  # ends: the peers then see an end, not a death
             self._transport.close()
 
     def report(self) -> dict:

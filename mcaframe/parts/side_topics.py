@@ -182,8 +182,10 @@ class SideSender:
         if self._put is None:
             self._put = transport.publisher(transport.key("side", self.runtime.part),
                                             express=self.runtime.lockstep)  # as the runtime
-        self._put(self.proxy.take(), encode_stamp(Stamp(self._cycle, 0.0, time.time_ns(),
-                                                        flags)))
+        payload = self.proxy.take()
+        if not payload and not flags and not self.runtime.lockstep:
+            return  # only lock-step waits for every cycle's batch: on the real clock, no put
+        self._put(payload, encode_stamp(Stamp(self._cycle, 0.0, time.time_ns(), flags)))
 
     def close(self) -> None:
         """The side recordings' last flush (the stop hooks' frames too), sent as FINAL."""
