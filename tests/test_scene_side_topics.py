@@ -81,6 +81,43 @@ def test_structure_images_follow_the_gating_at_most_once_a_second(tmp_path):
     assert images[0] == images[2] and images[1] == images[3] and images[0] != images[1]
 
 
+def test_no_child_process_starts_while_the_run_goes(tmp_path, monkeypatch):
+    """`dot` runs in a helper started with the recording, before the loop: a child process
+    started from a real-time process's thread would hold the interpreter lock until it exec'd."""
+    import subprocess
+
+    plan = _gated_plan()
+    partition = next(iter(plan.partitions.values()))
+    path = tmp_path / "run.mcap"
+    with mlog.Recorder(str(path), plan) as recorder:
+        def no_spawn(*args, **kwargs):
+            raise AssertionError(f"a child process started in the run: {args}")
+
+        monkeypatch.setattr(subprocess, "Popen", no_spawn)
+        plan.start()
+        for k in range(int(round(2.0 / PERIOD))):
+            partition.time.now, partition.time.dt = k * PERIOD, PERIOD
+            partition.cycle()
+            recorder.on_cycle(partition, k * PERIOD)
+        plan.stop()
+    monkeypatch.undo()
+    # drawn at 0 and 1.51 s, and at the end the gating as the run left it (on since 1.8 s)
+    assert read_mcap(path)["counts"]["/structure"] == 3
+
+
+def test_a_graph_dot_refuses_is_a_dot_failed_error_with_its_message():
+    from mcaframe.render.dot_helper import DotHelper
+    from mcaframe.render.errors import DotFailedError
+
+    helper = DotHelper(writer.find_dot())
+    try:
+        with pytest.raises(DotFailedError, match=r"dot -Tpng failed \(exit 1\): .*syntax"):
+            helper.render("digraph { a -> }", "png")
+        assert helper.render("digraph { a -> b }", "png").startswith(b"\x89PNG")  # still up
+    finally:
+        helper.close()
+
+
 def test_without_dot_no_image_and_one_warning(tmp_path, monkeypatch, caplog):
     monkeypatch.setattr(writer, "find_dot", lambda: None)
     with caplog.at_level(logging.WARNING, logger="mcaframe.render"):

@@ -214,6 +214,7 @@ class PartRuntime:
         # what rides on this part's session (mcaframe.parts.side_topics): called once it is open
         # (before this part declares itself alive) and before it closes
         self.on_open: list[Callable[[Transport], None]] = []
+        self.before_ready: list[Callable[[], None]] = []  # real clock, before the barrier
         self.before_close: list[Callable[[], None]] = []
         self.polled = not lockstep  # real clock: the loop thread drains Zenoh's rings
         self.link_threads = 0  # Zenoh threads given link_priority
@@ -286,17 +287,33 @@ class PartRuntime:
                 self._fail(str(error))
 
     def on_ready(self, executor) -> None:
-        """Real clock: the start barrier. A part's set-up after `open()` (memory locking,
-        scheduling, the container threads) takes from milliseconds to a second, so a part
-        that started at once would judge its channels stale before their producers' first
-        cycle and hold its drivers safe. Each part declares a ready token and waits for every
-        peer's; all then choose their t0 within the token's transit time."""
+        """Real clock: warm the links, then the start barrier.
+
+        Each part first sends every outgoing module's value before its first cycle (cycle
+        -1: what a one-cycle delay gives the consumer's cycle 0 in one process) and the
+        side topics recorded so far, and takes those of its producers: a link's first
+        samples (routes matched, buffers allocated, a large first side batch) take tens of
+        milliseconds, which in the run would make channels stale and brake the drivers.
+        A part's set-up after `open()` (memory locking, scheduling, the container threads)
+        takes from milliseconds to a second, so each part then declares a ready token and
+        waits for every peer's; all choose their t0 within the token's transit time."""
         if self.lockstep or self.failure is not None or self._transport is None:
             return
         transport = self._transport
-        transport.token(transport.key("ready", self.part))
         waiting_since = time.monotonic()
         deadline = waiting_since + self.start_timeout_s
+        stamp = encode_stamp(Stamp(-1, 0.0, time.time_ns(), 0))
+        for put, (_, indices) in zip(self._puts, self.outgoing, strict=True):
+            put(payload_of(self._buffer, indices), stamp)
+        for hook in self.before_ready:
+            hook()
+        warm: set[str] = set()
+        while not self._warm(warm):
+            self._poll()
+            if self._not_starting(executor, deadline, "sent no first samples"):
+                return
+            time.sleep(START_POLL_S / 10)
+        transport.token(transport.key("ready", self.part))
         ready: set[str] = set()
         assert self._ready_inbox is not None
         while True:
@@ -306,20 +323,39 @@ class PartRuntime:
             if set(self.peers) <= ready:
                 break
             self._poll()
-            with self._condition:
-                dead = sorted(self._dead & set(self.peers))
-            missing = sorted(set(self.peers) - ready)
-            if dead:
-                self._fail(f"part(s) {', '.join(dead)} died before the first cycle")
-                return
-            if executor.stopping:
-                return
-            if time.monotonic() > deadline:
-                self._fail(f"part(s) {', '.join(missing)} did not finish their set-up within "
-                           f"{self.start_timeout_s:g} s")
+            if self._not_starting(executor, deadline, "did not finish their set-up",
+                                  sorted(set(self.peers) - ready)):
                 return
             time.sleep(START_POLL_S / 10)
+        self._apply(-1)
         self.start_wait_ms = round((time.monotonic() - waiting_since) * 1e3, 3)
+
+    def _warm(self, warm: set[str]) -> bool:
+        """Whether a first sample of every module this part reads has come (`warm` collects
+        their paths)."""
+        with self._condition:
+            warm.update(p for p, item in self.incoming.items() if item.latest is not None)
+        return len(warm) == len(self.incoming)
+
+    def _not_starting(self, executor, deadline: float, what: str,
+                      missing: Sequence[str] | None = None) -> bool:
+        """Before the first cycle: True (after failing the run if so) when a peer died, the
+        run is stopping or `deadline` passed."""
+        with self._condition:
+            dead = sorted(self._dead & set(self.peers))
+        if dead:
+            self._fail(f"part(s) {', '.join(dead)} died before the first cycle")
+            return True
+        if executor.stopping:
+            return True
+        if time.monotonic() > deadline:
+            if missing is None:
+                missing = sorted({self.incoming[p].producer for p in self.incoming
+                                  if self.incoming[p].latest is None})
+            self._fail(f"part(s) {', '.join(missing)} {what} within "
+                       f"{self.start_timeout_s:g} s")
+            return True
+        return False
 
     # -- the cycle boundary ----------------------------------------------------------------
     def on_cycle(self, partition, t_intended: float) -> None:

@@ -38,6 +38,8 @@ ADD_TOPIC, ADD_JSON_TOPIC, MESSAGE, JSON, FRAMES = range(1, 6)
 _RECORD = struct.Struct("<BHdI")
 CLOSE_TIMEOUT_S = 10.0  # the recorder waits this long for every part's last batch
 CYCLE_TIMEOUT_S = 20.0  # lock-step: a part whose batch of a cycle does not come in this long
+SIDE_QUEUE = 4096  # real clock: batches waiting per sender (a second at 1 kHz, with room)
+POLL_S = 0.005  # real clock, at the end: how often the recorder looks for the last batches
 
 
 class SideProxy:
@@ -163,9 +165,15 @@ class SideSender:
         self._cycle = -1
         self._closed = False
         runtime.before_close.append(self.close)
+        runtime.before_ready.append(self._send_first)
 
     def on_start(self, executor: Any) -> None:
         self.proxy.executor = executor
+
+    def _send_first(self) -> None:
+        """Real clock, before the first cycle: what the side recordings declared and wrote
+        while setting up (topics, a robot description) goes now, not in the first cycle."""
+        self._send(0)
 
     def on_cycle(self, partition: Any, t_intended: float) -> None:
         if self.runtime.failure is not None:
@@ -212,6 +220,7 @@ class SideReceiver:
         self._final: set[str] = set()
         self._condition = threading.Condition()
         self._subscribed = False
+        self._queues: list[Any] = []  # real clock: the batches wait in Zenoh's queues
         self.records = 0
         runtime.on_open.append(self._subscribe)  # before the senders can see this part alive
         runtime.before_close.append(self.close)
@@ -219,7 +228,17 @@ class SideReceiver:
     def _subscribe(self, transport: Any) -> None:
         self._subscribed = True
         for part in self.senders:
-            transport.subscribe(transport.key("side", part), self._on_batch)
+            key = transport.key("side", part)
+            if self.lockstep:  # the loop waits for each cycle's batch: woken by callbacks
+                transport.subscribe(key, self._on_batch)
+            else:  # no Python on Zenoh's threads: its receiving thread never waits for the
+                # interpreter lock behind this part's loop, so no sender is slowed by it
+                self._queues.append(transport.queue(key, SIDE_QUEUE))
+
+    def _drain(self) -> None:
+        for queue in self._queues:
+            for key, payload, attachment in queue.drain():
+                self._on_batch(key, payload, attachment)
 
     def _on_batch(self, key: str, payload: bytes, attachment: bytes) -> None:
         part = key.rsplit("/", 1)[-1]
@@ -235,6 +254,7 @@ class SideReceiver:
         if self.runtime.failure is not None:
             return
         cycle = partition.cycle_count - 1
+        self._drain()
         if self.lockstep:
             self._wait(lambda: all(self._last[p] >= cycle or p in self._final
                                    for p in self.senders), CYCLE_TIMEOUT_S,
@@ -243,15 +263,18 @@ class SideReceiver:
 
     def _wait(self, ready: Callable[[], bool], timeout_s: float, what: str) -> None:
         deadline = time.monotonic() + timeout_s
-        with self._condition:
-            while not ready():
+        while True:
+            self._drain()
+            with self._condition:
+                if ready():
+                    return
                 left = deadline - time.monotonic()
                 if left <= 0:
                     missing = [p for p in self.senders if p not in self._final]
                     log.warning("part '%s': no side topics of %s from part(s) %s within %g s",
                                 self.runtime.part, what, ", ".join(missing), timeout_s)
                     return
-                self._condition.wait(min(left, 0.5))
+                self._condition.wait(min(left, 0.5 if not self._queues else POLL_S))
 
     def _write(self) -> None:
         with self._condition:

@@ -164,6 +164,17 @@ class Transport:
         self._keep.append(subscriber)
         return Inbox(subscriber)
 
+    def queue(self, key: str, capacity: int) -> Inbox:
+        """Every sample on `key`, kept in order until `Inbox.drain()` (at most `capacity`
+        waiting: then Zenoh's receiving thread waits for room, and reliable senders with
+        congestion control BLOCK with it; nothing is lost)."""
+        if capacity < 1:
+            raise PartError(f"queue capacity for '{key}' must be at least 1 (got {capacity})")
+        subscriber = self.session.declare_subscriber(
+            key, self._zenoh.handlers.FifoChannel(capacity))
+        self._keep.append(subscriber)
+        return Inbox(subscriber)
+
     def watch_inbox(self, key: str, depth: int = LIVELINESS_DEPTH) -> LivelinessInbox:
         """Liveliness changes on `key` (tokens already there too), kept until drained."""
         subscriber = self.session.liveliness().declare_subscriber(

@@ -5,8 +5,10 @@ recorded plan's structure with its gated-off groups greyed, as a PNG on `topic`
 (foxglove_msgs/CompressedImage, shown by Foxglove's image panel): at the first cycle and
 whenever the gating in effect changes, at most once every `min_period_s` of run time (a change
 within that time is drawn once it has passed, as it is then). The loop thread compares one
-counter of the plan's run state per cycle; `dot` lays the graph out on a worker thread, and
-`close()` waits for it, so every image asked for is in the file. Without `dot` no image is
+counter of the plan's run state per cycle; `dot` lays the graph out for a worker thread, in a
+helper process started before the run (`dot_helper.py`: starting a child process from a
+real-time process stalls its loop), and `close()` waits for it, so every image asked for is in
+the file. Without `dot` no image is
 recorded and one warning says why.
 
 Building a graph's DOT text is Python (tens of milliseconds for a robot): on the worker it would
@@ -27,9 +29,10 @@ from collections.abc import Collection, Iterable
 from typing import Any
 
 from mcaframe.log.scene_messages import declare, encode_compressed_image
-from mcaframe.render.errors import RenderError
+from mcaframe.render import writer
+from mcaframe.render.dot_helper import DotHelper
+from mcaframe.render.errors import DotNotFoundError, RenderError
 from mcaframe.render.structure_graph import structure_graph
-from mcaframe.render.writer import run_dot
 
 log = logging.getLogger("mcaframe.render")
 
@@ -74,6 +77,8 @@ class StructureImages:
         self._jobs: queue.Queue = queue.Queue()
         self._failed = False
         declare(recorder, topic, "foxglove_msgs/CompressedImage")
+        dot = writer.find_dot()  # started now, before the loop: no child process is started in it
+        self._helper = DotHelper(dot) if dot is not None else None
         self._worker = threading.Thread(target=self._render_loop, daemon=True,
                                         name=f"mcaframe-structure-{module.name}")
         self._worker.start()
@@ -113,8 +118,11 @@ class StructureImages:
                 continue
             now, active = job
             try:
+                if self._helper is None:
+                    raise DotNotFoundError()
                 source = self._dot.get(active)
-                png = run_dot(source if source is not None else self._dot_source(active), "png")
+                png = self._helper.render(source if source is not None
+                                          else self._dot_source(active), "png")
                 stamp = self.recorder.log_time_ns(now)
                 self.recorder.log_message(self.topic, now,
                                           encode_compressed_image(stamp, "", png, "png"))
@@ -130,3 +138,5 @@ class StructureImages:
             self._ask(self.module.time.now, active)
         self._jobs.put(_DONE)
         self._worker.join()
+        if self._helper is not None:
+            self._helper.close()
