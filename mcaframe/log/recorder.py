@@ -104,6 +104,21 @@ def _nothing() -> None:
     """Copier of a partition that records no elements."""
 
 
+
+def encode_frames(frames: Iterable[Any]) -> bytes:
+    """The JSON message of `/can/<bus>` (json_schemas.CAN_SCHEMA) for python-can Messages or
+    (arbitration_id, data[, is_rx]) tuples."""
+    out = []
+    for frame in frames:
+        if hasattr(frame, "arbitration_id"):
+            out.append({"id": int(frame.arbitration_id), "data": bytes(frame.data).hex(),
+                        "rx": bool(getattr(frame, "is_rx", True))})
+        else:
+            ident, data, *rest = frame
+            out.append({"id": int(ident), "data": bytes(data).hex(),
+                        "rx": bool(rest[0]) if rest else True})
+    return js.encode({"frames": out})
+
 class _Tap:
     """Staging ring of one partition: the loop thread writes rows, the writer reads them."""
 
@@ -578,16 +593,13 @@ class Recorder:
 
     def log_frames(self, t: float, frames: Iterable[Any], bus: str = "can0") -> None:
         """Raw CAN frames: python-can Messages or (arbitration_id, data[, is_rx]) tuples."""
-        out = []
-        for frame in frames:
-            if hasattr(frame, "arbitration_id"):
-                out.append({"id": int(frame.arbitration_id), "data": bytes(frame.data).hex(),
-                            "rx": bool(getattr(frame, "is_rx", True))})
-            else:
-                ident, data, *rest = frame
-                out.append({"id": int(ident), "data": bytes(data).hex(),
-                            "rx": bool(rest[0]) if rest else True})
-        self._described(f"/can/{bus}", t, {"frames": out}, (js.CAN_SCHEMA_NAME, js.CAN_SCHEMA))
+        self.log_encoded_frames(t, encode_frames(frames), bus)
+
+    def log_encoded_frames(self, t: float, message: bytes, bus: str = "can0") -> None:
+        """CAN frames already encoded by `encode_frames` (a part's side batch carries them)."""
+        if self._failure is not None:
+            return
+        self._queue(f"/can/{bus}", t, message, (js.CAN_SCHEMA_NAME, js.CAN_SCHEMA))
 
     # ---- writing -----------------------------------------------------------------------------
     def _flush_in_loop(self, tap: _Tap, flush: Callable[[_Tap], None]) -> bool:

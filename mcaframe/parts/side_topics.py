@@ -28,6 +28,7 @@ from typing import Any
 
 from mcaframe.log import json_schemas as js
 from mcaframe.log.errors import LogError
+from mcaframe.log.recorder import encode_frames
 from mcaframe.log.timebase import TimeBase
 from mcaframe.parts.messages import Stamp, decode_stamp, encode_stamp
 
@@ -87,15 +88,7 @@ class SideProxy:
         self._put(JSON, topic, t, js.encode(obj))
 
     def log_frames(self, t: float, frames: Iterable[Any], bus: str = "can0") -> None:
-        out = []
-        for frame in frames:
-            if hasattr(frame, "arbitration_id"):
-                out.append([int(frame.arbitration_id), bytes(frame.data).hex(),
-                            bool(getattr(frame, "is_rx", True))])
-            else:
-                ident, data, *rest = frame
-                out.append([int(ident), bytes(data).hex(), bool(rest[0]) if rest else True])
-        self._put(FRAMES, bus, t, json.dumps(out).encode())
+        self._put(FRAMES, bus, t, encode_frames(frames))  # the log's bytes: no work there
 
     def log_time_ns(self, t: float) -> int:
         """As the Recorder's: the run's start epoch (a simulated run: 2000-01-01) + t."""
@@ -137,8 +130,7 @@ def replay_batch(recorder: Any, payload: bytes, source: str = "") -> int:
         elif kind == JSON:
             recorder.log_json(topic, t, json.loads(data))
         elif kind == FRAMES:
-            recorder.log_frames(t, [(i, bytes.fromhex(d), rx) for i, d, rx in json.loads(data)],
-                                topic)
+            recorder.log_encoded_frames(t, data, topic)
         else:
             raise LogError(f"a side batch{f' from part {source!r}' if source else ''} has a "
                            f"record of unknown kind {kind}")
