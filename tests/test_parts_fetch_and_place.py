@@ -85,7 +85,8 @@ def _draws_the_parts(path):
     source = load_source(str(path))
     assert source.parts is not None
     dot = parts_graph(source.structure, source.parts).source
-    for label in ("part execution · 1000 Hz · real time", "part coordination · 100 Hz",
-                  "part world · 100 Hz", "part recorder · records the run"):
+    for label in ("part execution · 500 Hz · real time",
+                  "part coordination · 100 Hz · real time", "part world · 100 Hz · real time",
+                  "part recorder · records the run"):
         assert label in dot
     assert 'class="sensor cross-part"' in dot and 'class="control cross-part"' in dot
