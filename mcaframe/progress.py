@@ -44,6 +44,9 @@ def _shape() -> tuple[int, int]:
 def _bar(total: float | None, enabled: bool | None, **options: Any) -> Any:
     from tqdm import tqdm
 
+    # no monitor thread: it wakes every 10 s for the interpreter lock, in a real-time process
+    # too (its one job, a bar whose updates stopped, needs no thread here)
+    tqdm.monitor_interval = 0
     columns, rows = _shape()
     return tqdm(total=total, disable=None if enabled is None else not enabled,
                 file=sys.stderr, mininterval=REFRESH_S, ncols=columns, nrows=rows,
