@@ -8,7 +8,7 @@ sees only values of the declared JSON types; anything else is refused with Comma
 naming the argument, what it expected and what it got.
 
     def operator_commands(self):
-        return {"cancel": OperatorCommand(self.cancel_pending, doc="drop a pending subtask",
+        return {"drop": OperatorCommand(self.drop_pending, doc="drop a pending subtask",
                                           arguments={"name": Argument("string", "its name")})}
 
 `at_boundary` (default True): the command runs in the module's container between two of its

@@ -4,7 +4,7 @@
 The client decodes the CAN frames, /tf, /robot_description and a SceneUpdate with the schemas
 the server advertised and must see what the recording of the same run holds, message for
 message at the same log times; and it edits the running task through the task runner's
-services (insert, cancel, a refused reorder, a restart of the running subtask), each effect
+services (insert, drop, a refused reorder, a restart of the running subtask), each effect
 then found in the recorded log.
 """
 
@@ -46,7 +46,7 @@ STEPS = [
     {"op": "wait", "topic": SCENE, "count": 1},
     {"op": "wait", "topic": BUS, "count": 5},
     _service("/mcaframe/task/insert", {"subtask": GLANCE, "before": ["drive"]}),  # 5
-    _service("/mcaframe/task/cancel", {"name": "watch_hand_over", "module": f"{WORLD}/tasks"}),
+    _service("/mcaframe/task/drop", {"name": "watch_hand_over"}),
     _service("/mcaframe/task/reorder", {"name": "drive", "after": ["drive"]}),  # 7
     _service("/mcaframe/task/cancel_current", {"name": "nope"}),  # 8
     # "look" (the only subtask that waits for nothing but an event) runs

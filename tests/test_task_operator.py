@@ -40,7 +40,7 @@ def test_operator_edits_of_a_running_task_are_verified_applied_and_logged(tmp_pa
     recorder = Recorder(str(path), plan)
     live = Live(plan, port=0, recorder=recorder)
     services = set(live.services.handlers)
-    assert {f"/mcaframe/task/{name}" for name in ("cancel_current", "restart_current", "cancel",
+    assert {f"/mcaframe/task/{name}" for name in ("cancel_current", "restart_current", "drop",
                                                   "reorder", "insert")} <= services
     executor = Executor(plan, 100.0, PacedSimClock(4.0), observers=[recorder, live],
                         print_table=False, handle_signals=False, log=lambda line: None)
@@ -53,7 +53,7 @@ def test_operator_edits_of_a_running_task_are_verified_applied_and_logged(tmp_pa
         answers["restart"] = call(live, "/mcaframe/task/restart_current")
         for name, request in {
             "reorder_cycle": ("/mcaframe/task/reorder", {"name": "second", "after": ["third"]}),
-            "cancel_running": ("/mcaframe/task/cancel", {"name": "first"}),
+            "drop_running": ("/mcaframe/task/drop", {"name": "first"}),
             "unknown_action": ("/mcaframe/task/insert", {"subtask": {
                 "name": "fly", "subsystem": "a", "action": "fly"}}),
             "bad_argument": ("/mcaframe/task/reorder", {"name": "second", "after": "first"}),
@@ -62,7 +62,7 @@ def test_operator_edits_of_a_running_task_are_verified_applied_and_logged(tmp_pa
             with pytest.raises(LiveError) as refused:
                 call(live, request[0], **request[1])
             refusals[name] = str(refused.value)
-        answers["cancel"] = call(live, "/mcaframe/task/cancel", name="third")
+        answers["drop"] = call(live, "/mcaframe/task/drop", name="third")
         answers["insert"] = call(live, "/mcaframe/task/insert", subtask={
             "name": "look", "subsystem": "b", "action": "wait",
             "parameters": {"duration": 0.1}, "after": ["second"]}, before=["fourth"])
@@ -75,13 +75,13 @@ def test_operator_edits_of_a_running_task_are_verified_applied_and_logged(tmp_pa
         live.close()
         recorder.close()
 
-    for key in ("restart", "cancel", "insert", "reorder", "cancel_current"):
+    for key in ("restart", "drop", "insert", "reorder", "cancel_current"):
         assert answers[key]["result"]["applied"] is True, answers[key]
     versions = [answers[k]["result"]["net_version"]
-                for k in ("restart", "cancel", "insert", "reorder", "cancel_current")]
+                for k in ("restart", "drop", "insert", "reorder", "cancel_current")]
     assert versions == [2, 3, 4, 5, 6]
     assert "in a cycle: second -> third -> second" in refusals["reorder_cycle"]
-    assert "'first': it is running" in refusals["cancel_running"]
+    assert "'first': it is running" in refusals["drop_running"]
     assert "edit refused" in refusals["unknown_action"]
     assert "subsystem 'a' has no action 'fly'" in refusals["unknown_action"]
     assert "'after' must be a list of strings" in refusals["bad_argument"]
@@ -112,7 +112,7 @@ def test_a_runner_command_outside_a_running_task_is_refused():
     root, runner, _ = build_world(plan_task(_task(), CATALOGUE).task_net)
     commands = runner.operator_commands()
     with pytest.raises(CommandRefused, match="'name' must be a string"):
-        commands["cancel"].checked("cancel", {"name": 3})
+        commands["drop"].checked("drop", {"name": 3})
     with pytest.raises(CommandRefused, match="0 subtasks run now"):
         commands["restart_current"]()  # not started: nothing runs
     with pytest.raises(CommandRefused, match="'nope' is not running \\(no such subtask"):

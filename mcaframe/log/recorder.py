@@ -107,7 +107,12 @@ def _nothing() -> None:
 
 def encode_frames(frames: Iterable[Any]) -> bytes:
     """The JSON message of `/can/<bus>` (json_schemas.CAN_SCHEMA) for python-can Messages or
-    (arbitration_id, data[, is_rx]) tuples."""
+    (arbitration_id, data[, is_rx]) tuples: the bytes `log_frames` writes."""
+    return js.encode(frames_object(frames))
+
+
+def frames_object(frames: Iterable[Any]) -> dict:
+    """The `/can/<bus>` message as an object (see `encode_frames`)."""
     out = []
     for frame in frames:
         if hasattr(frame, "arbitration_id"):
@@ -117,7 +122,7 @@ def encode_frames(frames: Iterable[Any]) -> bytes:
             ident, data, *rest = frame
             out.append({"id": int(ident), "data": bytes(data).hex(),
                         "rx": bool(rest[0]) if rest else True})
-    return js.encode({"frames": out})
+    return {"frames": out}
 
 class _Tap:
     """Staging ring of one partition: the loop thread writes rows, the writer reads them."""
@@ -593,7 +598,8 @@ class Recorder:
 
     def log_frames(self, t: float, frames: Iterable[Any], bus: str = "can0") -> None:
         """Raw CAN frames: python-can Messages or (arbitration_id, data[, is_rx]) tuples."""
-        self.log_encoded_frames(t, encode_frames(frames), bus)
+        self._described(f"/can/{bus}", t, frames_object(frames),
+                        (js.CAN_SCHEMA_NAME, js.CAN_SCHEMA))
 
     def log_encoded_frames(self, t: float, message: bytes, bus: str = "can0") -> None:
         """CAN frames already encoded by `encode_frames` (a part's side batch carries them)."""

@@ -3,7 +3,8 @@
 - `cancel_current` `{"name"?}`: drop the running subtask (the only one when no name is given):
   its subsystems stop, what waited for it goes on (`TaskRunner.cancel_running`);
 - `restart_current` `{"name"?}`: start the running subtask over (`TaskRunner.restart_running`);
-- `cancel` `{"name"}`: drop a pending subtask (`edits.cancel`);
+- `drop` `{"name"}`: drop a pending subtask (`edits.cancel`; not `cancel`, which an arm's
+  task interface offers for its running grasp);
 - `reorder` `{"name", "after": [...]}`: a pending subtask now runs after exactly these;
 - `insert` `{"subtask": {...}, "before"?: [...]}`: add a subtask, given as the table a task
   file has under `[subtasks.<name>]` plus its "name" (`edits.insert`).
@@ -43,9 +44,9 @@ def runner_commands(runner: TaskRunner) -> dict[str, OperatorCommand]:
             "string", "the running subtask (may be left out when only one runs)",
             required=False)}, doc=f"{what} the running subtask", at_boundary=False)
 
-    def cancel_pending(name: str) -> dict:
+    def drop_pending(name: str) -> dict:
         return _answer(runner, lambda: runner.queue_edit(
-            cancel(name), reason=f"operator: cancel '{name}'"))
+            cancel(name), reason=f"operator: drop '{name}'"))
 
     def reorder_pending(name: str, after: list[str]) -> dict:
         return _answer(runner, lambda: runner.queue_edit(
@@ -68,7 +69,7 @@ def runner_commands(runner: TaskRunner) -> dict[str, OperatorCommand]:
     return {
         "cancel_current": current(False),
         "restart_current": current(True),
-        "cancel": OperatorCommand(cancel_pending, {"name": Argument("string", pending)},
+        "drop": OperatorCommand(drop_pending, {"name": Argument("string", pending)},
                                   doc="drop a pending subtask", at_boundary=False),
         "reorder": OperatorCommand(reorder_pending, {
             "name": Argument("string", pending),
