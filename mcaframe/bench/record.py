@@ -68,7 +68,9 @@ def build_graph(n_modules: int = 100, per_group: int = 10) -> Group:
     return root
 
 
-def _plan(n_modules: int):
+def started_plan(n_modules: int) -> Plan:
+    """The benchmark graph of `n_modules` modules, compiled and started (the record and live
+    benchmarks measure the same graph)."""
     import logging
 
     logging.getLogger("mcaframe.plan").setLevel(logging.ERROR)  # unconnected ends are on purpose
@@ -83,7 +85,7 @@ class _ClosingObserver(Protocol):
     def close(self) -> None: ...
 
 
-class _Runner:
+class BlockRunner:
     """Runs a plan's single partition block by block in simulated time (t = k * DT)."""
 
     def __init__(self, plan: Plan, observer: _ClosingObserver | None = None) -> None:
@@ -176,14 +178,14 @@ def measure(n_modules: int = 100, cycles: int = 10_000, granularity: str = "grou
 
     with tempfile.TemporaryDirectory(dir=directory) as tmp:
         path = os.path.join(tmp, "bench.mcap")
-        plain = _Runner(_plan(n_modules))
-        plan = _plan(n_modules)
+        plain = BlockRunner(started_plan(n_modules))
+        plan = started_plan(n_modules)
         if reference:
             observer = _McapWriterObserver(path, plan, granularity)
         else:
             observer = Recorder(path, plan, granularity=granularity,
                                 writer_thread=writer_thread, compression=compression)
-        recording = _Runner(plan, observer)
+        recording = BlockRunner(plan, observer)
         plain.run(200)  # warm-up, not counted
         plain.wall = plain.cpu = 0.0
         plain.k = 0
@@ -234,7 +236,7 @@ def paced(n_modules: int, period_s: float, seconds: float, arrangement: str) -> 
     from mcaframe.log import Recorder
 
     with tempfile.TemporaryDirectory() as tmp:
-        plan = _plan(n_modules)
+        plan = started_plan(n_modules)
         partition = next(iter(plan.partitions.values()))
         recorder = None
         if arrangement != "none":

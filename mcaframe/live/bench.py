@@ -24,7 +24,7 @@ import subprocess
 import sys
 import time
 
-from mcaframe.bench.record import _plan, _Runner
+from mcaframe.bench.record import BlockRunner, started_plan
 from mcaframe.live import probe
 from mcaframe.live.server import DEFAULT_RATE_HZ
 
@@ -74,13 +74,13 @@ def _drained(live, timeout_s: float = 10.0) -> None:
 def per_cycle(n_modules: int, cycles: int) -> dict:
     from mcaframe.live import Live
 
-    plain = _Runner(_plan(n_modules))
-    plan = _plan(n_modules)
+    plain = BlockRunner(started_plan(n_modules))
+    plan = started_plan(n_modules)
     live = Live(plan, port=0)
     clients = _Clients(live.url, 1)
     try:
         _wait_subscribed(live)
-        watched = _Runner(plan, live)
+        watched = BlockRunner(plan, live)
         plain.run(200)
         watched.run(200)
         plain.wall = watched.wall = plain.cpu = watched.cpu = 0.0
@@ -120,7 +120,7 @@ def realtime(n_modules: int, seconds: float, clients: int,
     from mcaframe.executor import Executor
     from mcaframe.live import Live
 
-    plan = _plan(n_modules)
+    plan = started_plan(n_modules)
     plan.stop()
     live = Live(plan, port=0, max_rate_hz=max_rate_hz)
     probes = _Clients(live.url, clients) if clients else None
