@@ -7,7 +7,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.mcaframe-installed
 ROBOT_STAMP := $(VENV)/.mcaframe-robot-installed
 
-.PHONY: demo test lint docs bench-deps system-deps js-deps clean
+.PHONY: demo test lint docs bench-deps system-deps net-deps js-deps clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +28,14 @@ system-deps:
 		echo "installing graphviz (dot) with apt-get"; \
 		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq graphviz >/dev/null; \
 	else echo "note: 'dot' not found; structure graphs will be written as .dot (install graphviz)"; fi
+
+# The parts tests put two parts on two hosts: network namespaces joined by a veth pair (root).
+net-deps:
+	@if command -v ip >/dev/null 2>&1; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+		echo "installing iproute2 (ip netns, for the parts tests) with apt-get"; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq iproute2 >/dev/null; \
+	else echo "note: 'ip' not found; the two-host parts test will fail (install iproute2)"; fi
 
 # Foxglove's own TypeScript readers and protocol client, which the tests use to check that
 # Foxglove opens our logs and talks to our live server. Node.js comes from apt-get as root.
@@ -56,7 +64,7 @@ lint: $(STAMP)
 docs: $(STAMP)
 	$(PY) -m mkdocs build --strict --quiet
 
-test: lint docs system-deps js-deps
+test: lint docs system-deps net-deps js-deps
 	$(PY) -m pytest
 
 bench-deps: $(STAMP)
