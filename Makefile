@@ -22,20 +22,22 @@ $(ROBOT_STAMP): pyproject.toml
 	$(PY) -m pip install -q -e '.[robot]'
 	touch $@
 
-system-deps:
-	@if command -v dot >/dev/null 2>&1; then :; \
+# $(call apt_program,PROGRAM,PACKAGE,WHAT FOR,WITHOUT IT): PACKAGE from apt-get as root when
+# PROGRAM is missing; otherwise a note of what goes without it
+define apt_program
+	@if command -v $(1) >/dev/null 2>&1; then :; \
 	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-		echo "installing graphviz (dot) with apt-get"; \
-		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq graphviz >/dev/null; \
-	else echo "note: 'dot' not found; structure graphs will be written as .dot (install graphviz)"; fi
+		echo "installing $(2) ($(3)) with apt-get"; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(2) >/dev/null; \
+	else echo "note: '$(1)' not found: $(4) (install $(2))"; fi
+endef
+
+system-deps:
+	$(call apt_program,dot,graphviz,structure graphs,structure graphs will be written as .dot)
 
 # The parts tests put two parts on two hosts: network namespaces joined by a veth pair (root).
 net-deps:
-	@if command -v ip >/dev/null 2>&1; then :; \
-	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-		echo "installing iproute2 (ip netns, for the parts tests) with apt-get"; \
-		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq iproute2 >/dev/null; \
-	else echo "note: 'ip' not found; the two-host parts test will fail (install iproute2)"; fi
+	$(call apt_program,ip,iproute2,network namespaces for the parts tests,the two-host parts test will fail)
 
 # Foxglove's own TypeScript readers and protocol client, which the tests use to check that
 # Foxglove opens our logs and talks to our live server. Node.js comes from apt-get as root.

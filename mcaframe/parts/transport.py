@@ -157,21 +157,18 @@ class Transport:
 
     def inbox(self, key: str, depth: int = 1) -> Inbox:
         """The samples on `key`, the newest `depth` of them, kept until `Inbox.drain()`."""
-        if depth < 1:
-            raise PartError(f"inbox depth for '{key}' must be at least 1 (got {depth})")
-        subscriber = self.session.declare_subscriber(
-            key, self._zenoh.handlers.RingChannel(depth))
-        self._keep.append(subscriber)
-        return Inbox(subscriber)
+        return self._held(key, depth, "inbox depth", self._zenoh.handlers.RingChannel)
 
     def queue(self, key: str, capacity: int) -> Inbox:
         """Every sample on `key`, kept in order until `Inbox.drain()` (at most `capacity`
         waiting: then Zenoh's receiving thread waits for room, and reliable senders with
         congestion control BLOCK with it; nothing is lost)."""
-        if capacity < 1:
-            raise PartError(f"queue capacity for '{key}' must be at least 1 (got {capacity})")
-        subscriber = self.session.declare_subscriber(
-            key, self._zenoh.handlers.FifoChannel(capacity))
+        return self._held(key, capacity, "queue capacity", self._zenoh.handlers.FifoChannel)
+
+    def _held(self, key: str, size: int, what: str, channel: Any) -> Inbox:
+        if size < 1:
+            raise PartError(f"{what} for '{key}' must be at least 1 (got {size})")
+        subscriber = self.session.declare_subscriber(key, channel(size))
         self._keep.append(subscriber)
         return Inbox(subscriber)
 
