@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -58,6 +59,7 @@ START_TIMEOUT_S = 60.0  # every peer part must be up by then
 CYCLE_TIMEOUT_S = 20.0  # lockstep: a peer that sends nothing for this long is gone
 DEATH_GRACE_S = 0.5  # lockstep: a dead peer's last ticks may still be on their way
 START_POLL_S = 0.01  # real clock: how often open() looks for the peers' liveliness tokens
+WARM_RESEND_S = 0.1  # real clock, before the first cycle: first samples sent again this often
 CLOSE_LINGER_S = 0.05  # real clock: Zenoh's transmit thread sends what is queued by then
 LINK_PRIORITY = 1  # real-time parts: Zenoh's threads above ordinary load, below every loop
 
@@ -302,33 +304,41 @@ class PartRuntime:
         transport = self._transport
         waiting_since = time.monotonic()
         deadline = waiting_since + self.start_timeout_s
-        stamp = encode_stamp(Stamp(-1, 0.0, time.time_ns(), 0))
-        for put, (_, indices) in zip(self._puts, self.outgoing, strict=True):
-            put(payload_of(self._buffer, indices), stamp)
         for hook in self.before_ready:
             hook()
+        # sent again now and then while waiting: a sample put before a peer's subscription
+        # reached this part would not reach that peer, and it would wait for it in vain
+        sent_at = -math.inf
         warm: set[str] = set()
-        while not self._warm(warm):
-            self._poll()
-            if self._not_starting(executor, deadline, "sent no first samples"):
-                return
-            time.sleep(START_POLL_S / 10)
-        transport.token(transport.key("ready", self.part))
         ready: set[str] = set()
         assert self._ready_inbox is not None
         while True:
-            for key, up in self._ready_inbox.drain():
-                if up:
-                    ready.add(key.rsplit("/", 1)[-1])
-            if set(self.peers) <= ready:
-                break
+            if time.monotonic() - sent_at >= WARM_RESEND_S:
+                self._send_first_samples()
+                sent_at = time.monotonic()
             self._poll()
-            if self._not_starting(executor, deadline, "did not finish their set-up",
-                                  sorted(set(self.peers) - ready)):
+            if not ready and self._warm(warm):
+                transport.token(transport.key("ready", self.part))
+                ready.add(self.part)
+            if ready:
+                for key, up in self._ready_inbox.drain():
+                    if up:
+                        ready.add(key.rsplit("/", 1)[-1])
+                if set(self.peers) <= ready:
+                    break
+            what = "did not finish their set-up" if ready else "sent no first samples"
+            missing = sorted(set(self.peers) - ready) if ready else None
+            if self._not_starting(executor, deadline, what, missing):
                 return
             time.sleep(START_POLL_S / 10)
         self._apply(-1)
         self.start_wait_ms = round((time.monotonic() - waiting_since) * 1e3, 3)
+
+    def _send_first_samples(self) -> None:
+        """Every outgoing module's value before the first cycle, as cycle -1."""
+        stamp = encode_stamp(Stamp(-1, 0.0, time.time_ns(), 0))
+        for put, (_, indices) in zip(self._puts, self.outgoing, strict=True):
+            put(payload_of(self._buffer, indices), stamp)
 
     def _warm(self, warm: set[str]) -> bool:
         """Whether a first sample of every module this part reads has come (`warm` collects
