@@ -5,8 +5,9 @@ A log stores each module's class path (``mcaframe.groups.scenario_fetch_task.Fet
 the demo printed replay TARGETs (``mcaframe.groups.scenario_fetch:build_group``); `mcaframe
 replay` imports both. Importing an old path gives a stand-in module that looks each name up in
 the module(s) the code now lives in, with a DeprecationWarning naming the new location.
-Code that was removed (`REMOVED`) fails to import with a message saying what replaced it, which
-`mcaframe replay` passes on: such a log still replays with that module played from the log.
+Code that was removed (`REMOVED`, `REMOVED_CLASSES`: a module's `__removed__`) fails to import
+with a message saying what replaced it, which `mcaframe replay` passes on: such a log still
+replays with that module played from the log.
 """
 
 from __future__ import annotations
@@ -50,11 +51,37 @@ TRACKING_TASK_REMOVED = (
     "nets/tasks/person_tracking.toml (a TaskRunner and ARMAR's task interfaces); a log that "
     "recorded it replays with that module played from the log, or record the run anew")
 # removed module -> why, and what replaces it
+DUAL_ARM_FOLLOWER_REMOVED = (
+    "the dual-arm follower (HandFromObject) was removed: the dual-arm lift runs as the task "
+    "nets/tasks/dual_arm.toml (a TaskRunner and ARMAR's task interfaces); a log that recorded "
+    "it replays with that module played from the log, or record the run anew")
+TABLE2_PLANNER_REMOVED = (
+    "Table 2's stand-in planner and executor were removed: Table 2 runs as the task "
+    "nets/tasks/table2.toml; a log that recorded them replays with them played from the log, "
+    "or record the run anew")
+
 REMOVED: dict[str, str] = {
     _OLD + "scenario_fetch_task": FETCH_TASK_REMOVED,
     _NEW + "fetch_and_place.task": FETCH_TASK_REMOVED,
     _NEW + "person_tracking.task": TRACKING_TASK_REMOVED,
+    _NEW + "dual_arm.task": DUAL_ARM_FOLLOWER_REMOVED,
 }
+
+# classes removed from modules that still exist (a module's `__removed__`, which replay reads)
+REMOVED_CLASSES: dict[str, str] = {
+    _OLD + "scenario_tasks.TaskExecutor": TABLE2_PLANNER_REMOVED,
+    _OLD + "scenario_tasks.TaskPlanner": TABLE2_PLANNER_REMOVED,
+    _NEW + "table2.tasks.TaskExecutor": TABLE2_PLANNER_REMOVED,
+    _NEW + "table2.tasks.TaskPlanner": TABLE2_PLANNER_REMOVED,
+    _OLD + "scenario_dual_arm.HandFromObject": DUAL_ARM_FOLLOWER_REMOVED,
+}
+
+
+def removed_names(module: str) -> dict[str, str]:
+    """What was removed from `module`, by name: the message saying what replaced it."""
+    prefix = module + "."
+    return {path[len(prefix):]: why for path, why in REMOVED_CLASSES.items()
+            if path.startswith(prefix) and "." not in path[len(prefix):]}
 
 
 class MovedModule(types.ModuleType):
@@ -63,6 +90,7 @@ class MovedModule(types.ModuleType):
     def __init__(self, name: str, targets: tuple[str, ...]):
         super().__init__(name, f"moved to {', '.join(targets)}")
         self.__moved_to__ = targets
+        self.__removed__ = removed_names(name)
 
     def __getattr__(self, attribute: str) -> Any:
         if attribute.startswith("__"):

@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import importlib
 import sys
+import warnings
 from pathlib import Path
 
 import pytest
 
 import mcaframe.groups
 import mcaframe.log as mlog
-from mcaframe.groups.moved_modules import MOVED, REMOVED
+from mcaframe.groups.moved_modules import MOVED, REMOVED, REMOVED_CLASSES
 from mcaframe.groups.scenarios.table2 import scenario as table2
 from mcaframe.log.errors import ReplayError
 from mcaframe.log.rebuild import build_graph, rebuild_from_structure
@@ -102,3 +103,19 @@ def test_a_log_naming_the_removed_fetch_task_replays_it_played_and_says_why_not_
         rebuilt = rebuild_from_structure(old, live=set())  # every module played from the log
         played = next(m for m in rebuilt.walk() if m.path == "table2/a/task")
         assert played.recorded_class == "mcaframe.groups.scenario_fetch_task.FetchTask"
+
+
+@pytest.mark.parametrize("removed", sorted(REMOVED_CLASSES))
+def test_a_log_naming_a_removed_class_says_what_replaced_it_when_checked(removed, tmp_path):
+    path = tmp_path / "table2.mcap"
+    table2.run(sim=True, seed=1, duration=0.2, quiet=True, record=str(path))
+    with mlog.open(str(path)) as log:
+        recorded = log.structure.to_dict()
+    (info,) = [m for m in recorded["modules"] if m["path"] == "table2/a/task"]
+    info["class"] = removed  # as an older log holds it
+    old = Structure.from_dict(recorded)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # an old path (warned elsewhere)
+        with pytest.raises(ReplayError, match=r"cannot rebuild 'table2/a/task': class .* is "
+                                              r"gone: .* runs as the task nets/tasks/\w+\.toml"):
+            rebuild_from_structure(old, live={"table2/a/task"})

@@ -5,7 +5,8 @@ Rebuilding from the log works for module classes that can be constructed as
 recorded element names; a class that needs other constructor arguments (joint lists, a bus)
 cannot be rebuilt from the structure alone, and the error says which module and why, so the user
 can pass a TARGET (`package.module:factory`) instead. The current code of each class is used:
-that is the point of `replay --check` (re-test a changed controller against an old run).
+that is the point of `replay --check` (re-test a changed controller against an old run). A
+module's `__removed__` (name -> what replaced it) turns a class that is gone into that message.
 """
 
 from __future__ import annotations
@@ -53,6 +54,10 @@ def _import_class(path: str, module_path: str):
             # no nested class either: the module itself is what is missing (say why)
             raise ReplayError(f"cannot rebuild '{module_path}': class '{path}' cannot be "
                               f"imported ({import_error}); give a TARGET")
+        removed = getattr(obj, "__removed__", None)
+        if isinstance(removed, dict) and part in removed and not hasattr(obj, part):
+            raise ReplayError(f"cannot rebuild '{module_path}': class '{path}' is gone: "
+                              f"{removed[part]}")
         if "<locals>" in part or not hasattr(obj, part):
             raise ReplayError(f"cannot rebuild '{module_path}': class '{path}' is not reachable "
                               "by import (defined inside a function?); give a TARGET")

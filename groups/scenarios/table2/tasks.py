@@ -14,8 +14,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from mcaframe import Module, Parameter
+from mcaframe.groups.moved_modules import removed_names
 from mcaframe.task.catalogue import Catalogue
 from mcaframe.task.interface import TaskInterface
+
+__removed__ = removed_names(__name__)  # old logs name the stand-in planner and executor
 
 FAIL_INVERTED_RANGE = 1
 """Failure code: the request's ``longest`` is below its ``shortest``."""
