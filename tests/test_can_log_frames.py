@@ -1,6 +1,7 @@
 """Every recorded run that drives CAN boards carries its raw frames on `/can/<bus>`, and they
 decode with cantools against joint_boards.dbc into the values the driver published."""
 
+import can
 import cantools
 import pytest
 
@@ -81,3 +82,19 @@ def test_a_hardware_bus_is_named_by_its_channel():
     joints = _right_arm_joints()[:3]
     assert JointDriver("d", joints, interface="socketcan", channel="can3").bus_name == "can3"
     assert JointDriver("d", joints).bus_name == "d"  # a virtual bus: the driver's path
+
+
+def test_a_parts_frame_batch_is_the_logs_message_byte_for_byte():
+    """A part encodes its frames as text; the recording part writes those bytes as they are,
+    so they must be what the Recorder writes for the same frames."""
+    import json
+
+    from mcaframe.log.recorder import encode_frames, frames_object
+
+    batches = [[(0x101, bytes(range(16)), True), (0x7FF, b"", False)],
+               [can.Message(arbitration_id=0x80, data=b"\x00\xff", is_rx=False),
+                can.Message(arbitration_id=0x1, data=b"\x10")], [], [(3, b"\x01")]]
+    for frames in batches:
+        encoded = encode_frames(frames)
+        assert encoded == json.dumps(frames_object(frames)).encode()
+        assert json.loads(encoded) == frames_object(frames)

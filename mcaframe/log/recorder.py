@@ -107,8 +107,20 @@ def _nothing() -> None:
 
 def encode_frames(frames: Iterable[Any]) -> bytes:
     """The JSON message of `/can/<bus>` (json_schemas.CAN_SCHEMA) for python-can Messages or
-    (arbitration_id, data[, is_rx]) tuples: the bytes `log_frames` writes."""
-    return js.encode(frames_object(frames))
+    (arbitration_id, data[, is_rx]) tuples: the bytes `log_frames` writes (`json.dumps` of
+    `frames_object`), built as text, at half its cost: a part that runs the drivers encodes
+    its frames in its loop."""
+    out = []
+    for frame in frames:
+        if hasattr(frame, "arbitration_id"):
+            ident, data = frame.arbitration_id, frame.data
+            rx = getattr(frame, "is_rx", True)
+        else:
+            ident, data, *rest = frame
+            rx = rest[0] if rest else True
+        out.append(f'{{"id": {int(ident)}, "data": "{bytes(data).hex()}", '
+                   f'"rx": {"true" if rx else "false"}}}')
+    return ('{"frames": [' + ", ".join(out) + "]}").encode()
 
 
 def frames_object(frames: Iterable[Any]) -> dict:
