@@ -155,19 +155,19 @@ def test_a_part_too_slow_for_its_rate_overruns_and_its_consumer_sees_it_stale():
 
 
 def test_parts_start_together_however_long_one_takes_to_set_up():
-    """The producer's set-up takes 0.6 s, four times the consumer's stale bound: the consumer
+    """The producer's set-up takes 1 s, seven times the consumer's stale bound: the consumer
     waits for it at the start barrier instead of judging its channel stale before its first
     sample could exist."""
     from parts_targets import PAIR_DEPLOYMENT
 
-    runtimes, results = _threaded_pair(PAIR_DEPLOYMENT, Transport, 1.0, {"fast": 0.6})
-    assert runtimes["slow"].start_wait_ms >= 500.0
-    assert runtimes["fast"].start_wait_ms < 500.0
+    runtimes, results = _threaded_pair(PAIR_DEPLOYMENT, Transport, 1.0, {"fast": 1.0})
+    assert runtimes["slow"].start_wait_ms >= 700.0
+    assert runtimes["fast"].start_wait_ms < 300.0
     assert runtimes["slow"].state.stale_events == 0, runtimes["slow"].events
     assert not results["slow"].failed and not results["fast"].failed
     # at 100 Hz the consumer takes about every second of the 200 Hz producer's samples, and
     # says how many it never saw
-    assert runtimes["slow"].superseded["fast"] >= 0.3 * runtimes["fast"].cycles
+    assert runtimes["slow"].superseded.get("fast", 0) >= 0.3 * runtimes["fast"].cycles
 
 
 def test_on_the_real_clock_only_the_loop_thread_handles_what_arrives(monkeypatch):

@@ -706,9 +706,12 @@ class Executor:
         self._emit(summary_line(process.results, ordered))
         self._emit(f"{self.clock.describe()}: {self._describe_containers()}")
         self._flush()
-        for observer in self.observers:  # e.g. a part waits here until every part is set up
-            if hasattr(observer, "on_ready"):
-                observer.on_ready(self)
+        try:
+            self._observers_ready()
+        except BaseException:  # interrupted while waiting: the containers end before a cycle
+            self._stop.set()
+            go.set()
+            raise
         t0 = self.clock.now_ns() + START_DELAY_NS
         self.t0_unix_ns = time.time_ns() + (t0 - self.clock.now_ns())
         self._set_t0(t0)
@@ -732,6 +735,21 @@ class Executor:
             self._flush()
         if self._stop_reason is None:
             self._stop_reason = "end"
+
+    def _observers_ready(self) -> None:
+        """Each observer's `on_ready` (a part waits here until every part is set up); one that
+        fails is reported and stops the run at its first cycle boundary."""
+        for observer in self.observers:
+            if not hasattr(observer, "on_ready"):
+                continue
+            try:
+                observer.on_ready(self)
+            except Exception as error:  # noqa: BLE001 - reported, and the run stops
+                name = type(observer).__name__
+                self._emit(f"error: observer {name}.on_ready() failed: "
+                           f"{type(error).__name__}: {error}")
+                self._failed = True
+                self.stop(f"observer {name} could not start: {error}")
 
     def _thread_main(self, container: Container, rank: int, ready: threading.Event,
                      go: threading.Event, results: dict, timing: dict) -> None:

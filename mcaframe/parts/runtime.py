@@ -197,8 +197,8 @@ class PartRuntime:
         self._modules = {path: plan.find(path) for path in held}  # no lookups in the loop
         self.events: list[PartEvent] = []
         # per producer part: module samples that a newer one replaced before this part's
-        # boundary took them (the real clock with a faster producer; for the recorder part:
-        # cycles of that part the log does not hold)
+        # boundary took them (the real clock with a faster producer; for the recording part:
+        # module samples the log does not hold)
         self.superseded: dict[str, int] = {}
         self.failure: str | None = None
         self.cycles = 0
@@ -217,6 +217,7 @@ class PartRuntime:
         # (before this part declares itself alive) and before it closes
         self.on_open: list[Callable[[Transport], None]] = []
         self.before_ready: list[Callable[[], None]] = []  # real clock, before the barrier
+        self.after_barrier: list[Callable[[], None]] = []  # real clock, before the 1st cycle
         self.before_close: list[Callable[[], None]] = []
         self.polled = not lockstep  # real clock: the loop thread drains Zenoh's rings
         self.link_threads = 0  # Zenoh threads given link_priority
@@ -331,6 +332,8 @@ class PartRuntime:
             if self._not_starting(executor, deadline, what, missing):
                 return
             time.sleep(START_POLL_S / 10)
+        for hook in self.after_barrier:
+            hook()
         self._apply(-1)
         self.start_wait_ms = round((time.monotonic() - waiting_since) * 1e3, 3)
 

@@ -157,14 +157,16 @@ class SideSender:
         self._cycle = -1
         self._closed = False
         runtime.before_close.append(self.close)
-        runtime.before_ready.append(self._send_first)
+        runtime.after_barrier.append(self._send_first)
 
     def on_start(self, executor: Any) -> None:
         self.proxy.executor = executor
 
     def _send_first(self) -> None:
         """Real clock, before the first cycle: what the side recordings declared and wrote
-        while setting up (topics, a robot description) goes now, not in the first cycle."""
+        while setting up (topics, a robot description) goes now, not in the first cycle; after
+        the start barrier, so the recording part's subscription has surely reached this part
+        (its first samples came over the same link)."""
         self._send(0)
 
     def on_cycle(self, partition: Any, t_intended: float) -> None:
@@ -212,6 +214,7 @@ class SideReceiver:
         self._final: set[str] = set()
         self._condition = threading.Condition()
         self._subscribed = False
+        self._closed = False
         self._queues: list[Any] = []  # real clock: the batches wait in Zenoh's queues
         self.records = 0
         runtime.on_open.append(self._subscribe)  # before the senders can see this part alive
@@ -278,10 +281,15 @@ class SideReceiver:
                 self.records += replay_batch(self.recorder, payload, part)
 
     def close(self) -> None:
-        """Every part's last batch (its stop hooks' frames), then nothing more."""
+        """Every part's last batch (its stop hooks' frames), then nothing more (once: the
+        runtime calls it before its session closes, the executor as an observer after)."""
+        if self._closed:
+            return
+        self._closed = True
         if self.runtime.transport is not None and self._subscribed:
             self._wait(lambda: self._final >= set(self.senders) or not self._alive(),
                        CLOSE_TIMEOUT_S, "the run's end")
+            self._drain()  # a last batch queued just before its sender's token ended
         self._write()
 
     def _alive(self) -> bool:

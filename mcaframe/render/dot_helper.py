@@ -34,7 +34,8 @@ class DotHelper:
     def __init__(self, dot: str):
         self._process = subprocess.Popen(
             [sys.executable, "-I", str(Path(__file__)), dot], stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+            start_new_session=True)  # a Ctrl-C of the run is not for it: it ends at EOF
         self._lock = threading.Lock()
 
     def render(self, source: str, fmt: str) -> bytes:
