@@ -44,3 +44,22 @@ def test_side_topics_of_a_parts_run_equal_one_process(tmp_path, capsys):
     described = {p["name"]: p for p in parts.config["deployment"]["parts"]}
     assert described["fast"]["rate_hz"] == 200 and described["fast"]["realtime"] is True
     assert described["log"]["record"] is True
+
+
+def test_side_topics_of_a_real_time_parts_run_reach_the_log_to_the_last_batch(tmp_path):
+    """On the real clock the batches wait in Zenoh's queues for the recording part's loop:
+    the topics declared before the first cycle, every cycle's notes and the batch each part
+    sends as it closes are in the log, and no part reports an error."""
+    from parts_targets import LOGGED_DEPLOYMENT
+
+    deployment = tmp_path / "logged.toml"
+    deployment.write_text(LOGGED_DEPLOYMENT)
+    done = _run(["launch", "parts_targets:logged_pair", "--parts", "fast,slow",
+                 "--deployment", str(deployment), "--duration", "0.5",
+                 "--record", str(tmp_path / "real.mcap"), "--timeout", "90"])
+    assert "error" not in done.stderr.lower(), done.stderr[-3000:]
+    parts = log.open(tmp_path / "real.mcap")
+    assert {"/robot/counter/raw", "/robot/counter/notes", "/can/counter"} <= set(parts.topics)
+    notes = [value for _, value in parts.read_json("/robot/counter/notes")]
+    assert len(notes) >= 50 and notes[-1] == {"closed": True}  # 100 cycles at 200 Hz
+    assert len(list(parts.messages("/can/counter"))) >= 50
