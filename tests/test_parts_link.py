@@ -154,3 +154,33 @@ def test_launch_forwards_sigint_and_every_part_stops(pair_file):
     # each part stops at a cycle boundary: on its own SIGINT, or on the other's stop before it
     for part in ("fast", "slow"):
         assert f"{part} exit 130" in out or f"{part} exit 0" in out, out
+
+
+def test_a_part_waiting_for_its_peers_stops_on_sigint(pair_file):
+    """A part whose peer never comes up waits for it (up to a minute); a SIGINT while it
+    waits ends it at once, interrupted, naming why."""
+    import signal
+    import subprocess
+    import sys
+
+    from mcaframe.parts.launch import free_port
+
+    port = free_port()
+    part = subprocess.Popen(
+        [sys.executable, "-m", "mcaframe", "part", "fast", "--target", "parts_targets:pair",
+         "--deployment", str(pair_file), "--duration", "5", "--prefix", f"test/alone/{port}",
+         "--listen", f"tcp/127.0.0.1:{port}"],
+        cwd=TESTS, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert wait_until(lambda: listening(port), 30.0)  # its session is open: it waits
+        time.sleep(0.3)
+        started = time.monotonic()
+        part.send_signal(signal.SIGINT)
+        _, err = part.communicate(timeout=20)
+    finally:
+        if part.poll() is None:
+            part.kill()
+            part.wait(5)
+    assert part.returncode == 130, err[-2000:]
+    assert time.monotonic() - started < 10.0
+    assert "stopped (interrupted by SIGINT) before every part came up" in err

@@ -100,9 +100,11 @@ def _run(args) -> int:
     shares = launcher.shares()
     missing = [n for n in names if n not in {(s.get("part") or {}).get("part") for s in shares}]
     recording = next((s["recording"] for s in shares if "recording" in s), None)
-    verdict = scenario.combine(shares, wall) if shares else {
-        "scenario": args.scenario, "success": False, "interrupted": None, "metrics": {},
-        "firings": [], "duration_s": 0.0, "reason": "", "failures": []}
+    # a verdict needs every part's share (each holds the facts of its own modules)
+    verdict = scenario.combine(shares, wall) if shares and not missing else {
+        "scenario": args.scenario, "success": False,
+        "interrupted": signal.Signals(interrupted).name if interrupted else None,
+        "metrics": {}, "firings": [], "duration_s": 0.0, "reason": "", "failures": []}
     if missing:
         verdict["success"] = False
         why = f"part(s) {', '.join(missing)} ended without a result (exit codes: " + \

@@ -48,6 +48,9 @@ def register(subparsers) -> None:
 
 
 def _run(args) -> int:
+    from mcaframe.executor.shutdown import catch_early_signals
+
+    catch_early_signals()  # a launcher's forwarded Ctrl-C may come while this part sets up
     from mcaframe.parts.part_main import run_part
 
     report = run_part(args)

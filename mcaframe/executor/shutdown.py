@@ -15,6 +15,12 @@ A hard exit says so on stderr: the stop hooks did not finish and the log may lac
 SIGHUP stays ignored when it was ignored when the run started (`nohup`). Handlers are only
 installed when `run` is called on the main thread (Python delivers signals there only) and are
 put back afterwards.
+
+Before a run: `catch_early_signals()` (what `mcaframe part` calls first) remembers a SIGINT or
+SIGTERM that comes while the process still sets up (imports, builds, opens its links): without
+it one would be a traceback from inside an import, or, where the signal was ignored when the
+process started (a background job), lost. The next run then takes it as its first signal at
+once and stops before its first cycle.
 """
 
 from __future__ import annotations
@@ -40,6 +46,25 @@ def signal_name(signum: int) -> str:
         return signal.Signals(signum).name
     except ValueError:
         return f"signal {signum}"
+
+
+_early: list[int] = []  # signals catch_early_signals() took, for the next run
+
+
+def catch_early_signals() -> None:
+    """Remember SIGINT and SIGTERM from now until a run's own handlers take over (main thread
+    only: Python delivers signals there)."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+
+    def remember(signum: int, frame: FrameType | None) -> None:
+        if not _early:
+            _say(f"{signal_name(signum)} while setting up: the run stops before its first "
+                 "cycle")
+        _early.append(signum)
+
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, remember)
 
 
 def _say(line: str) -> None:
@@ -105,6 +130,10 @@ class ShutdownSignals:
                 if signum == signal.SIGHUP and signal.getsignal(signum) == signal.SIG_IGN:
                     continue  # nohup: the user asked to survive a hang-up
                 self._previous[signum] = signal.signal(signum, self._handle)
+            if _early:  # came while the process set up: the run's first signal, now
+                early = _early[0]
+                _early.clear()
+                self._handle(early, None)
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -24,7 +24,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib.metadata import entry_points
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 from mcaframe.errors import TargetError
 from mcaframe.parts.deployment import Deployment, load_deployment
@@ -93,6 +93,7 @@ class Launcher:
         self.workdir = Path(tempfile.mkdtemp(prefix="mcaframe-launch-"))
         self._lock = threading.Lock()
         self._signal: int | None = None
+        self._previous_handlers: dict[int, Any] | None = None
 
     def endpoints(self, name: str) -> tuple[list[str], list[str]]:
         """(listen, connect) of one part: each listens on its own port and connects to the
@@ -107,6 +108,7 @@ class Launcher:
         """Start every part: `command` plus the part's own name, endpoints, prefix, share (and
         `extra[name]`)."""
         width = max(len(n) for n in self.parts)
+        self._forward_signals()
         for name in self.parts:
             listen, connect = self.endpoints(name)
             share = self.workdir / f"{name}.json"
@@ -137,18 +139,28 @@ class Launcher:
                 except ProcessLookupError:
                     pass
 
-    def wait(self) -> dict[str, int]:
-        """Wait for every child (forwarding SIGINT/SIGTERM; past the time limit, stopping
-        them); their exit codes by name."""
-        previous = {}
+    def _forward_signals(self) -> None:
+        """SIGINT/SIGTERM to every child from now until `wait()` ends. Installed before the
+        first child starts: a child inherits an ignored signal (a launch run as a background
+        job ignores SIGINT), and a handler of ours makes it start with the default instead."""
+        if self._previous_handlers is not None:
+            return
+        self._previous_handlers = {}
+        if threading.current_thread() is not threading.main_thread():
+            return
 
         def forward(signum, _frame) -> None:
             self._signal = signum
             self.signal_all(signum)
 
-        if threading.current_thread() is threading.main_thread():
-            for signum in (signal.SIGINT, signal.SIGTERM):
-                previous[signum] = signal.signal(signum, forward)
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            self._previous_handlers[signum] = signal.signal(signum, forward)
+
+    def wait(self) -> dict[str, int]:
+        """Wait for every child (forwarding SIGINT/SIGTERM; past the time limit, stopping
+        them); their exit codes by name."""
+        self._forward_signals()
+        previous = self._previous_handlers or {}
         deadline = time.monotonic() + self.timeout_s if self.timeout_s else None
         try:
             while any(c.process.poll() is None for c in self.children):
@@ -161,6 +173,7 @@ class Launcher:
         finally:
             for signum, handler in previous.items():
                 signal.signal(signum, handler)
+            self._previous_handlers = None
             self.stop_all()
         for child in self.children:
             for thread in child.threads:

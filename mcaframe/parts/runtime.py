@@ -261,6 +261,9 @@ class PartRuntime:
             with self._condition:
                 if set(self.peers) <= self._alive:
                     break
+                if self._executor is not None and self._executor.stopping:
+                    raise PartError(f"stopped ({self._executor.stop_reason}) before every "
+                                    "part came up")
                 left = deadline - time.monotonic()
                 if left <= 0 or self._dead & set(self.peers):
                     missing = sorted(set(self.peers) - self._alive)
