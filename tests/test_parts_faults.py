@@ -11,6 +11,7 @@ import threading
 import time
 from pathlib import Path
 
+import pytest
 import zenoh  # noqa: E402 - the parts extra, in the test extra too
 from parts_helpers import listening, wait_until
 
@@ -221,3 +222,34 @@ def test_an_inbox_keeps_the_newest_samples_and_liveliness_changes_until_drained(
     finally:
         sender.close()
         receiver.close()
+
+
+def _lockstep_runtime():
+    import parts_targets
+
+    deployment = parse_deployment(parts_targets.PAIR_DEPLOYMENT, "pair.toml")
+    plan = parts_targets.pair().compile(deployment=deployment)
+    runtime = PartRuntime(plan, "slow", LinkConfig("test/judged"), lockstep=True)
+    runtime._alive.add("fast")
+    runtime.cycles = 400  # this part sent its tick of cycle 399, the last
+    return runtime
+
+
+def _tick(runtime, cycle: int) -> None:
+    from mcaframe.parts.messages import Stamp, encode_stamp
+
+    runtime._on_tick("test/judged/tick/fast", b"", encode_stamp(Stamp(cycle, cycle / 100, 0, 0)))
+
+
+@pytest.mark.parametrize("last_tick", [399, 398])
+def test_in_lock_step_a_token_that_ends_before_the_last_tick_is_judged_at_the_end(last_tick):
+    """A part's token may end before its last tick arrives: the end is judged once the run
+    is over, an end if the tick of the last cycle came, a death if it did not."""
+    runtime = _lockstep_runtime()
+    _tick(runtime, 398)
+    runtime._on_alive("test/judged/alive/fast", False)  # the token's end overtook tick 399
+    assert [e.kind for e in runtime.events] == []
+    if last_tick == 399:
+        _tick(runtime, 399)
+    runtime._judge_gone()
+    assert [e.kind for e in runtime.events] == ["ended" if last_tick == 399 else "dead"]

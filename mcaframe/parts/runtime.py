@@ -207,6 +207,7 @@ class PartRuntime:
         self._alive: set[str] = set()
         self._dead: set[str] = set()
         self._died_at: dict[str, float] = {}
+        self._gone: set[str] = set()  # lock-step: token ended, last tick perhaps still coming
         self._condition = threading.Condition()
         self._transport: Transport | None = None
         self._executor = None
@@ -597,11 +598,29 @@ class PartRuntime:
                 self._alive.discard(peer)
                 self._dead.add(peer)
                 self._died_at[peer] = time.monotonic()
-            tick = self._ticks.get(peer)
-            ended = not alive and tick is not None and (
-                tick[0].flags & STOP or self.lockstep and tick[0].cycle >= self.cycles - 1)
+            ended = not alive and self._ended(peer)
+            gone_early = not alive and not ended and self.lockstep
+            if gone_early:  # its last tick may still be on its way: judged at close
+                self._gone.add(peer)
             self._condition.notify_all()
-        self._event("alive" if alive else "ended" if ended else "dead", peer, self.cycles)
+        if not gone_early:
+            self._event("alive" if alive else "ended" if ended else "dead", peer, self.cycles)
+
+    def _ended(self, peer: str) -> bool:
+        """Whether a part whose token ended had finished: it said it stops, or (lock-step) it
+        sent the tick of the last cycle (under the lock)."""
+        tick = self._ticks.get(peer)
+        return tick is not None and bool(
+            tick[0].flags & STOP or self.lockstep and tick[0].cycle >= self.cycles - 1)
+
+    def _judge_gone(self) -> None:
+        """Lock-step, at the end: a token's end can overtake the part's last tick (it is
+        judged once the run is over: the lock-step wait failed the run if a tick never came)."""
+        with self._condition:
+            judged = [(peer, self._ended(peer)) for peer in sorted(self._gone)]
+            self._gone.clear()
+        for peer, ended in judged:
+            self._event("ended" if ended else "dead", peer, self.cycles)
 
     # -- end -------------------------------------------------------------------------------
     def _event(self, kind: str, part: str, cycle: int, detail: str = "") -> None:
@@ -617,6 +636,7 @@ class PartRuntime:
             self._executor.stop(f"part '{self.part}': {reason}")
 
     def close(self) -> None:
+        self._judge_gone()
         for hook in self.before_close:
             try:
                 hook()
