@@ -126,7 +126,6 @@ def test_a_zenoh_subscriber_reads_a_running_part(pair_file, capsys):
 
 
 def test_launch_forwards_sigint_and_every_part_stops(pair_file):
-    import signal
     import subprocess
     import sys
 
@@ -144,12 +143,8 @@ def test_launch_forwards_sigint_and_every_part_stops(pair_file):
 
         assert wait_until(cycling, 30.0), lines
         time.sleep(0.5)
-        launch.send_signal(signal.SIGINT)
-        out, err = launch.communicate(timeout=30)
     finally:
-        if launch.poll() is None:
-            launch.kill()
-            launch.wait(5)
+        out, _ = _interrupt(launch, 30)
     assert launch.returncode == 130
     # each part stops at a cycle boundary: on its own SIGINT, or on the other's stop before it
     for part in ("fast", "slow"):
@@ -159,7 +154,6 @@ def test_launch_forwards_sigint_and_every_part_stops(pair_file):
 def test_a_part_waiting_for_its_peers_stops_on_sigint(pair_file):
     """A part whose peer never comes up waits for it (up to a minute); a SIGINT while it
     waits ends it at once, interrupted, naming why."""
-    import signal
     import subprocess
     import sys
 
@@ -174,13 +168,23 @@ def test_a_part_waiting_for_its_peers_stops_on_sigint(pair_file):
     try:
         assert wait_until(lambda: listening(port), 30.0)  # its session is open: it waits
         time.sleep(0.3)
-        started = time.monotonic()
-        part.send_signal(signal.SIGINT)
-        _, err = part.communicate(timeout=20)
     finally:
-        if part.poll() is None:
-            part.kill()
-            part.wait(5)
+        started = time.monotonic()
+        _, err = _interrupt(part, 20)
     assert part.returncode == 130, err[-2000:]
     assert time.monotonic() - started < 10.0
     assert "stopped (interrupted by SIGINT) before every part came up" in err
+
+
+def _interrupt(process, timeout_s: float) -> tuple[str, str]:
+    """SIGINT to `process` and its output once it ended (killed if it outlives `timeout_s`)."""
+    import signal
+
+    try:
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+        return process.communicate(timeout=timeout_s)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait(5)
